@@ -1,0 +1,149 @@
+"""The coverage checker: legality, conflicts, coverage, makespan, turns, redundancy, revisits, bound.
+
+Definitions (DESIGN.md, "Exact semantics"):
+
+* covered set: the union of the footprints over all robots and all steps; ``coverage`` is its share
+  of the free cells;
+* ``makespan``: steps until the last robot finishes (the longest path's last step index);
+* ``lower_bound``: ``ceil(M / N) - 1`` steps, with ``M`` the sub-cells of side ``2R + 1`` (tiled from
+  cell (0, 0)) that hold free space: in the STC model every sub-cell centre is visited, so some robot
+  visits at least ``ceil(M / N)`` of them, which takes that many positions (one fewer steps);
+* ``worst_revisit``: with ``meta["patrol"]`` (closed cycles that the robots keep following), the
+  longest time between two sensings of a covered cell, in steady state.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..grid import GridMap
+from ..plan import Plan
+from ..sensor import footprints
+from .moves import conflicts, move_counts, step_violations, turn_counts, weighted_lengths
+from .report import Report
+
+__all__ = ["check_coverage", "subcell_count", "revisit_intervals"]
+
+
+def subcell_count(grid: GridMap, side: int) -> int:
+    """Number of ``side x side`` blocks (tiled from (0, 0)) holding at least one free cell."""
+    h, w = grid.shape
+    H, W = -(-h // side) * side, -(-w // side) * side
+    free = np.zeros((H, W), dtype=bool)
+    free[:h, :w] = grid.free
+    return int(free.reshape(H // side, side, W // side, side).any(axis=(1, 3)).sum())
+
+
+def _cycle_ok(grid: GridMap, cycle: np.ndarray) -> bool:
+    if len(cycle) == 0:
+        return False
+    closed = np.vstack([cycle, cycle[:1]])
+    return not step_violations(grid, (closed,))
+
+
+def revisit_intervals(grid: GridMap, plan: Plan, patrol: dict) -> tuple[int | None, np.ndarray | None]:
+    """Worst steady-state revisit interval of the cells sensed while patrolling, and per-cell values.
+
+    ``patrol = {"cycles": [[[r, c], ...], ...], "robots": [[cycle_index, offset], ...]}``: robot ``i``
+    is at ``cycles[k][(offset + t) % len(cycles[k])]`` at patrol time ``t``.  With one shared cycle the
+    answer is exact (one period); with several, the robots' joint period (lcm) is simulated when it is at
+    most four times the longest cycle, else two longest periods are (a lower estimate).
+    """
+    cycles = [np.asarray(c, dtype=np.int64).reshape(-1, 2) for c in patrol.get("cycles", [])]
+    assign = [(int(k), int(o)) for k, o in patrol.get("robots", [])]
+    if not cycles or not assign or any(not _cycle_ok(grid, c) for c in cycles):
+        return None, None
+    fp = footprints(grid, plan.sensor)
+    lengths = [len(cycles[k]) for k, _ in assign]
+    lcm = math.lcm(*lengths)
+    exact = lcm <= 4 * max(lengths)
+    period = lcm if exact else 2 * max(lengths)
+    hw = grid.height * grid.width
+    cell_parts, time_parts = [], []
+    for k, off in assign:
+        c = cycles[k]
+        owner, target = fp.pairs(c)
+        L = len(c)
+        # cycle position j is visited at patrol times t = (j - off) mod L, + m L
+        base = (owner - off) % L
+        reps = period // L if exact else -(-period // L)
+        for m in range(reps):
+            t = base + m * L
+            keep = t < period
+            cell_parts.append(target[keep])
+            time_parts.append(t[keep])
+    cells = np.concatenate(cell_parts)
+    times = np.concatenate(time_parts)
+    order = np.lexsort((times, cells))
+    cells, times = cells[order], times[order]
+    keep = np.ones(len(cells), bool)
+    keep[1:] = (cells[1:] != cells[:-1]) | (times[1:] != times[:-1])
+    cells, times = cells[keep], times[keep]
+    first = np.ones(len(cells), bool)
+    first[1:] = cells[1:] != cells[:-1]
+    gaps = np.zeros(len(cells), dtype=np.int64)
+    gaps[1:] = times[1:] - times[:-1]
+    gaps[first] = 0
+    starts = np.flatnonzero(first)
+    ends = np.append(starts[1:], len(cells)) - 1
+    if exact:  # wrap-around gap
+        gaps[starts] = times[starts] + period - times[ends]
+    per_cell = np.full(hw, -1, dtype=np.int64)
+    np.maximum.at(per_cell, cells, gaps)
+    return int(per_cell.max()), per_cell.reshape(grid.shape)
+
+
+def check_coverage(plan: Plan, grid: GridMap) -> Report:
+    """Check a coverage plan; see the module docstring for the figures."""
+    violations = step_violations(grid, plan.paths)
+    legal = not violations
+    metrics: dict = {}
+    n = plan.n_robots
+    if legal:
+        pos = plan.positions()
+        n_vertex, n_swap, conf = conflicts(pos, grid.width)
+        violations += conf
+        fp = footprints(grid, plan.sensor)
+        all_cells = np.concatenate(plan.paths)
+        counts = fp.counts(all_cells).ravel()
+        covered = counts > 0
+        free = grid.free.ravel()
+        n_cov = int(covered.sum())
+        uncovered = np.flatnonzero(free & ~covered)
+        metrics.update(
+            coverage=n_cov / grid.n_free,
+            covered_cells=n_cov,
+            free_cells=grid.n_free,
+            uncovered=[list(divmod(int(k), grid.width)) for k in uncovered],
+            redundancy=float(counts.sum() / max(n_cov, 1)),
+            conflicts=n_vertex,
+            swaps=n_swap,
+        )
+    steps = [len(p) - 1 for p in plan.paths]
+    makespan = max(steps)
+    side = plan.sensor.side
+    m_sub = subcell_count(grid, side)
+    bound = max(math.ceil(m_sub / n) - 1, 0)
+    metrics.update(
+        robots=n,
+        makespan=makespan,
+        steps=steps,
+        moves=move_counts(plan.paths),
+        turns=turn_counts(plan.paths),
+        subcells=m_sub,
+        lower_bound=bound,
+        ratio_to_bound=makespan / bound if bound else None,
+    )
+    if grid.weighted:
+        wl = weighted_lengths(grid, plan.paths)
+        metrics.update(weighted_lengths=wl, weighted_makespan=max(wl))
+    patrol = plan.meta.get("patrol") if isinstance(plan.meta, dict) else None
+    if legal and patrol:
+        worst, _ = revisit_intervals(grid, plan, patrol)
+        metrics["worst_revisit"] = worst
+    metrics["complete"] = bool(legal and metrics.get("coverage", 0) == 1.0)
+    return Report(kind="coverage", valid=legal, metrics=metrics, violations=tuple(violations))
+
+

@@ -1,0 +1,59 @@
+"""The ``sweepopt`` command line: thin wrappers over the Python API.
+
+Every subcommand lives in its own module with ``add_parser(subparsers)`` and ``run(args) -> int``.
+Errors the user can fix become one line on stderr and exit code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from .._version import __version__
+from ..errors import SweepoptError
+from . import check_cmd, common
+
+__all__ = ["main", "build_parser"]
+
+# -- subcommands (one module each, in the order of --help) --
+SUBCOMMANDS = [check_cmd]
+try:
+    from . import cover_cmd
+
+    SUBCOMMANDS.insert(0, cover_cmd)
+except ImportError:  # pragma: no cover
+    pass
+# -- end subcommands --
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = common.OneLineParser(
+        prog="sweepopt",
+        description="Plan surveillance coverage and security sweeps for robot teams, and check any plan.",
+    )
+    parser.add_argument("--version", action="version", version=f"sweepopt {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=common.OneLineParser)
+    for mod in SUBCOMMANDS:
+        mod.add_parser(sub)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "command", None):
+        parser.print_help(sys.stderr)
+        return 2
+    try:
+        return int(args.run(args) or 0)
+    except SweepoptError as e:
+        print(f"sweepopt {args.command}: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"sweepopt {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

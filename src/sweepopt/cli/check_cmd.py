@@ -1,0 +1,38 @@
+"""``sweepopt check PLAN``: re-check a plan file from scratch with the one checker."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..check import check
+from ..instance import load_instance
+from ..plan import read_plan
+from .common import emit, format_report
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("check", help="re-check a plan file from scratch and print its report",
+                       description="Replay a sweepopt.plan/1 file on its map and print the checker's report. "
+                                   "Exit code 0 if the plan is valid, 1 if not, 2 on bad input.")
+    p.add_argument("plan", help="plan file (JSON)")
+    p.add_argument("--map", help="map or instance to check against (default: the plan's map.source)")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    plan = read_plan(args.plan)
+    grid = load_instance(args.map).grid if args.map else None
+    report = check(plan, grid)
+    d = report.to_dict()
+    stored = plan.report
+    agrees = None
+    if stored is not None:
+        keys = [k for k in ("valid", "makespan", "coverage", "secure", "mission_time") if k in stored and k in d]
+        agrees = all(stored[k] == d[k] for k in keys)
+        d["matches_stored_report"] = agrees
+    text = format_report(d, title=f"{args.plan}: {plan.kind} plan, {plan.n_robots} robots, method {plan.method}")
+    if agrees is False:
+        text += "\n  note: the report stored in the file differs from this check"
+    emit(args, d, text)
+    return 0 if report.valid else 1

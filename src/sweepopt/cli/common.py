@@ -1,0 +1,145 @@
+"""What the subcommands share: the one-line error parser, instance options, output and progress."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any, NoReturn
+
+import numpy as np
+
+from ..check import Report
+from ..instance import DIRECTIONS, PREFERENCES, VARIANTS, Instance, load_instance
+from ..plan import Plan, write_plan
+
+__all__ = [
+    "OneLineParser",
+    "add_instance_args",
+    "instance_from_args",
+    "emit",
+    "progress_bar",
+    "write_outputs",
+    "format_report",
+]
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ``ArgumentParser`` whose usage errors are one line (exit code 2)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def add_instance_args(p: argparse.ArgumentParser, *, robots_help: str = "team size") -> None:
+    p.add_argument("instance", help="instance file (.toml), map file (.map, .txt, .png) or published benchmark instance")
+    p.add_argument("--robots", "-n", type=int, help=robots_help)
+    p.add_argument("--range", "-r", type=int, help="sensor range R in cells")
+    p.add_argument("--shape", choices=["square", "disc"], help="sensor footprint shape")
+    p.add_argument("--occlusion", dest="occlusion", action="store_true", default=None, help="obstacles block the view (default)")
+    p.add_argument("--no-occlusion", dest="occlusion", action="store_false", help="sense through obstacles")
+    p.add_argument("--seed", type=int, help="random seed (alternate trees, tie-breaks)")
+    p.add_argument("--out", "-o", type=Path, help="write the plan as sweepopt.plan/1 JSON")
+    p.add_argument("--plot", type=Path, help="write a figure of the plan (PNG)")
+    p.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
+    p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
+
+
+def instance_from_args(args: argparse.Namespace, **more: Any) -> Instance:
+    over = dict(robots=args.robots, range=args.range, shape=args.shape, occlusion=args.occlusion, seed=args.seed)
+    over.update(more)
+    return load_instance(args.instance, **over)
+
+
+class _Bar:
+    def __init__(self, enabled: bool) -> None:
+        self.enabled = enabled
+        self.bars: dict[str, Any] = {}
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        if not self.enabled:
+            return
+        from tqdm import tqdm
+
+        bar = self.bars.get(stage)
+        if bar is None:
+            bar = self.bars[stage] = tqdm(total=total, desc=stage, file=sys.stderr, leave=False)
+        bar.total = total
+        bar.n = done
+        bar.refresh()
+        if done >= total:
+            bar.close()
+            del self.bars[stage]
+
+    def close(self) -> None:
+        for bar in self.bars.values():
+            bar.close()
+        self.bars.clear()
+
+
+def progress_bar(args: argparse.Namespace) -> _Bar:
+    """A tqdm-backed progress callback, on only when stderr is a terminal and output is for people."""
+    return _Bar(enabled=sys.stderr.isatty() and not args.quiet and not args.json)
+
+
+def _jsonable(o: Any) -> Any:
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def emit(args: argparse.Namespace, payload: dict, text: str) -> None:
+    """Print the result: one JSON object with ``--json``, text for people otherwise."""
+    if getattr(args, "json", False):
+        print(json.dumps(payload, default=_jsonable))
+    else:
+        print(text)
+
+
+def write_outputs(args: argparse.Namespace, plan: Plan, plot: Any = None) -> list[str]:
+    """Write ``--out`` and ``--plot`` (via the callable ``plot(plan, path)``); return what was written."""
+    written = []
+    if getattr(args, "out", None):
+        write_plan(plan, args.out)
+        written.append(str(args.out))
+    if getattr(args, "plot", None) and plot is not None:
+        plot(plan, args.plot)
+        written.append(str(args.plot))
+    return written
+
+
+_SKIP = {"uncovered", "violations", "steps", "moves", "turns", "weighted_lengths", "contaminated_cells"}
+
+
+def format_report(report: dict | Report, title: str = "") -> str:
+    """A few readable lines from a report dict: verdict first, then the scalar figures."""
+    d = report.to_dict() if isinstance(report, Report) else report
+    lines = [title] if title else []
+    verdict = "PASSED" if d.get("valid") else "FAILED"
+    lines.append(f"checker: {verdict}")
+    for k, v in d.items():
+        if k in ("valid", "kind") or k in _SKIP or isinstance(v, (list, dict)):
+            if isinstance(v, list) and k in ("steps", "moves", "turns") and v:
+                lines.append(f"  {k}: min {min(v)}, max {max(v)}, total {sum(v)}")
+            continue
+        if isinstance(v, float):
+            v = f"{v:.4g}"
+        lines.append(f"  {k}: {v}")
+    viol = d.get("violations") or []
+    if viol:
+        lines.append(f"  violations ({len(viol)} listed):")
+        for v in viol[:10]:
+            lines.append(f"    - {v['kind']} at step {v.get('time')}: {v.get('message', '')}")
+        if len(viol) > 10:
+            lines.append(f"    ... and {len(viol) - 10} more (see --json)")
+    return "\n".join(lines)
+
+
+DIRECTION_CHOICES = DIRECTIONS
+VARIANT_CHOICES = VARIANTS
+PREFER_CHOICES = PREFERENCES

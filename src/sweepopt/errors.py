@@ -1,0 +1,61 @@
+"""The exception hierarchy: one root, kinds a caller can tell apart.
+
+Every error a user can cause derives from :class:`SweepoptError`.  The CLI turns
+any of them into one line on stderr and exit code 2; the library never prints.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "SweepoptError",
+    "InstanceError",
+    "MapFormatError",
+    "UnknownOptionError",
+    "PlanFormatError",
+    "NoPathError",
+    "InfeasibleError",
+    "TooFewRobotsError",
+    "SolverError",
+]
+
+
+class SweepoptError(Exception):
+    """Root of every error that sweepopt raises on purpose."""
+
+
+class InstanceError(SweepoptError, ValueError):
+    """An instance, map, sensor or option that cannot be used as given."""
+
+
+class MapFormatError(InstanceError):
+    """A map file that cannot be read: ragged rows, unknown characters, missing header."""
+
+
+class UnknownOptionError(InstanceError, KeyError):
+    """A registry key (method, variant, backend, ...) that does not exist.
+
+    The message lists the valid keys.
+    """
+
+    def __str__(self) -> str:  # KeyError would repr() the message
+        return str(self.args[0]) if self.args else ""
+
+
+class PlanFormatError(SweepoptError, ValueError):
+    """A plan file that is not a valid ``sweepopt.plan/1`` document."""
+
+
+class NoPathError(SweepoptError):
+    """No path exists between two cells (or none within the search horizon)."""
+
+
+class InfeasibleError(SweepoptError):
+    """The request has no solution (for example a model proven infeasible)."""
+
+
+class TooFewRobotsError(InfeasibleError):
+    """The team is too small for the terrain (names the row or component that needs more)."""
+
+
+class SolverError(SweepoptError):
+    """The solver failed or is not available."""

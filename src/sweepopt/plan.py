@@ -1,0 +1,171 @@
+"""Plans: one timed grid path per robot, and the ``sweepopt.plan/1`` JSON file format.
+
+``paths[i][t]`` is the ``(row, col)`` of robot ``i`` at step ``t``; waits are repeated cells, so
+``paths`` alone replays the plan.  A plan is plain data and survives a write-then-read unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field, replace
+from pathlib import Path as FsPath
+from typing import Any
+
+import numpy as np
+
+from .errors import PlanFormatError
+from .sensor import Sensor
+from .types import Cell, PathArray
+
+__all__ = ["Plan", "PLAN_FORMAT", "KINDS", "read_plan", "write_plan"]
+
+PLAN_FORMAT = "sweepopt.plan/1"
+KINDS = ("coverage", "sweep")
+
+
+def _as_path(p: Any, i: int) -> PathArray:
+    a = np.asarray(p, dtype=np.int64)
+    if a.size == 0:
+        raise PlanFormatError(f"plan: path of robot {i} is empty (it needs at least its start cell)")
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise PlanFormatError(f"plan: path of robot {i} must be a list of [row, col] pairs")
+    a = a.copy()
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True, eq=False)
+class Plan:
+    """A timed path per robot, with the map, sensor and method that made it.
+
+    ``map_shape`` is ``(height, width)``.  ``sync`` holds sweep plans' waypoints and sync lines;
+    ``meta`` any method-specific data worth keeping (trees, solver status, timings); ``report`` the
+    checker's figures once the plan has been checked.
+    """
+
+    kind: str
+    paths: tuple[PathArray, ...]
+    sensor: Sensor
+    map_shape: tuple[int, int]
+    map_source: str | None = None
+    method: str = "heuristic"
+    sync: tuple[dict, ...] = ()
+    meta: dict = field(default_factory=dict)
+    report: dict | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise PlanFormatError(f"plan: kind must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        if len(self.paths) == 0:
+            raise PlanFormatError("plan: no robot paths")
+        object.__setattr__(self, "paths", tuple(_as_path(p, i) for i, p in enumerate(self.paths)))
+        object.__setattr__(self, "map_shape", (int(self.map_shape[0]), int(self.map_shape[1])))
+        object.__setattr__(self, "sync", tuple(self.sync))
+
+    @property
+    def n_robots(self) -> int:
+        return len(self.paths)
+
+    @property
+    def horizon(self) -> int:
+        """Last step index ``T`` of the longest path (robots stay put after their last step)."""
+        return max(len(p) for p in self.paths) - 1
+
+    def positions(self, horizon: int | None = None) -> np.ndarray:
+        """All positions as a ``(T + 1, N, 2)`` array, each path held at its last cell."""
+        t_end = self.horizon if horizon is None else horizon
+        out = np.empty((t_end + 1, self.n_robots, 2), dtype=np.int64)
+        for i, p in enumerate(self.paths):
+            k = min(len(p), t_end + 1)
+            out[:k, i] = p[:k]
+            out[k:, i] = p[-1]
+        return out
+
+    def cells(self, robot: int) -> list[Cell]:
+        return [(int(r), int(c)) for r, c in self.paths[robot]]
+
+    def with_report(self, report: dict) -> "Plan":
+        return replace(self, report=report)
+
+    # -- serialisation ---------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        return {
+            "format": PLAN_FORMAT,
+            "kind": self.kind,
+            "map": {"source": self.map_source, "height": self.map_shape[0], "width": self.map_shape[1]},
+            "sensor": self.sensor.to_dict(),
+            "method": self.method,
+            "paths": [p.tolist() for p in self.paths],
+            "sync": list(self.sync),
+            "meta": self.meta,
+            "report": self.report,
+        }
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "Plan":
+        if not isinstance(d, dict) or d.get("format") != PLAN_FORMAT:
+            got = d.get("format") if isinstance(d, dict) else type(d).__name__
+            raise PlanFormatError(f"plan: 'format' must be {PLAN_FORMAT!r}, got {got!r}")
+        try:
+            m = d["map"]
+            return cls(
+                kind=d["kind"],
+                paths=tuple(d["paths"]),
+                sensor=Sensor(**d["sensor"]),
+                map_shape=(m["height"], m["width"]),
+                map_source=m.get("source"),
+                method=d.get("method", "heuristic"),
+                sync=tuple(d.get("sync") or ()),
+                meta=d.get("meta") or {},
+                report=d.get("report"),
+            )
+        except KeyError as e:
+            raise PlanFormatError(f"plan: missing field {e.args[0]!r}") from None
+        except (TypeError, ValueError) as e:
+            if isinstance(e, PlanFormatError):
+                raise
+            raise PlanFormatError(f"plan: {e}") from None
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Plan):
+            return NotImplemented
+        return json.dumps(self.to_dict(), sort_keys=True, default=_json_default) == json.dumps(
+            other.to_dict(), sort_keys=True, default=_json_default
+        )
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+def _json_default(o: Any) -> Any:
+    if isinstance(o, np.integer):
+        return int(o)
+    if isinstance(o, np.floating):
+        return float(o)
+    if isinstance(o, np.bool_):
+        return bool(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, (set, frozenset, tuple)):
+        return list(o)
+    raise TypeError(f"cannot write {type(o).__name__} to JSON")
+
+
+def write_plan(plan: Plan, path: str | FsPath) -> None:
+    """Write ``plan`` as ``sweepopt.plan/1`` JSON."""
+    text = json.dumps(plan.to_dict(), default=_json_default, separators=(",", ":"))
+    FsPath(path).write_text(text + "\n")
+
+
+def read_plan(path: str | FsPath) -> Plan:
+    """Read a ``sweepopt.plan/1`` JSON file."""
+    p = FsPath(path)
+    if not p.exists():
+        raise PlanFormatError(f"{p}: plan file not found")
+    try:
+        d = json.loads(p.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise PlanFormatError(f"{p}: not JSON ({e})") from None
+    try:
+        return Plan.from_dict(d)
+    except PlanFormatError as e:
+        raise PlanFormatError(f"{p}: {e}") from None
