@@ -1,0 +1,227 @@
+"""The generic solver layer: the model builder, the HiGHS and cvxpy adapters, status handling."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sweepopt.errors import InstanceError, SolverError, UnknownOptionError
+from sweepopt.solve import BACKENDS, STATUS_MAP, LinearModel, SolveResult, solve, write_model
+from sweepopt.solve.result import STATUSES
+
+
+def knapsack() -> tuple[LinearModel, np.ndarray]:
+    m = LinearModel("knapsack")
+    x = m.add_vars("take", ["a", "b", "c", "d"], ub=1, integer=True, cost=[-10, -13, -7, -8])
+    m.add_row((x, [4, 6, 3, 5]), ub=10, name="capacity")
+    return m, x  # optimum: a + b (weight 10, value 23)
+
+
+def hard_model(n: int = 120, k: int = 6, seed: int = 3) -> LinearModel:
+    """A multi-dimensional 0-1 knapsack that no solver closes in 10 ms."""
+    rng = np.random.default_rng(seed)
+    m = LinearModel("mdk")
+    x = m.add_vars("x", n, ub=1, integer=True, cost=-rng.integers(50, 100, n))
+    W = rng.integers(20, 60, (k, n))
+    m.add_rows(W, ub=W.sum(axis=1) // 2, prefix="cap")
+    return m
+
+
+def test_knapsack_optimal_with_bound_equal_to_objective():
+    m, x = knapsack()
+    r = solve(m)
+    assert r.status == "optimal" and r.proven_optimal
+    assert r.objective == pytest.approx(-23)
+    assert r.bound == pytest.approx(r.objective)
+    assert r.gap == pytest.approx(0)
+    assert r.backend == "highs" and r.limit is None
+    assert np.round(r.values[x]).tolist() == [1, 1, 0, 0]
+
+
+def test_relaxation_is_an_lp_with_a_lower_objective():
+    m, _ = knapsack()
+    lp = m.relax()
+    assert not lp.is_mip and m.is_mip
+    r = solve(lp)
+    assert r.status == "optimal"
+    assert r.objective <= -23 - 1e-9  # the LP is a relaxation
+    assert r.nodes is None
+
+
+def test_infeasible_is_a_status():
+    m = LinearModel("infeasible")
+    x = m.add_vars("x", 2, ub=1, integer=True)
+    m.add_row((x, [1, 1]), lb=3, name="too_much")
+    r = solve(m)
+    assert r.status == "infeasible" and not r.has_solution and r.values is None
+
+
+def test_infeasible_lp_is_a_status():
+    m = LinearModel("infeasible_lp")
+    x = m.add_vars("x", 2, ub=1)
+    m.add_row((x, [1, 1]), lb=3)
+    assert solve(m).status == "infeasible"
+
+
+def test_unbounded_is_a_status():
+    m = LinearModel("unbounded")
+    m.add_var("x", cost=-1.0)
+    assert solve(m).status == "unbounded"
+
+
+def test_time_limit_never_claims_optimal():
+    r = solve(hard_model(), time_limit=0.01)
+    assert r.status in ("feasible", "no-solution")
+    assert r.limit == "time"
+    if r.status == "feasible":
+        assert r.objective is not None and r.values is not None
+    else:
+        assert r.objective is None and r.values is None
+
+
+def test_warm_start_is_accepted_and_reported():
+    m, x = knapsack()
+    start = np.zeros(m.num_cols)
+    start[x[[0, 1]]] = 1
+    r = solve(m, initial=start)
+    assert r.status == "optimal" and "warm start feasible" in r.message
+    partial = np.full(m.num_cols, np.nan)
+    partial[x[0]] = 1
+    r = solve(m, initial=partial)
+    assert r.status == "optimal" and "partial" in r.message
+
+
+@pytest.mark.parametrize("suffix", [".lp", ".mps"])
+def test_model_files_are_written_and_read_back(tmp_path, suffix):
+    import highspy
+
+    m, _ = knapsack()
+    path = write_model(m, tmp_path / f"knap{suffix}")
+    text = path.read_text()
+    assert "take_a" in text and "capacity" in text  # names survive
+    h = highspy.Highs()
+    h.setOptionValue("output_flag", False)
+    h.readModel(str(path))
+    h.run()
+    assert h.getNumCol() == 4 and h.getNumRow() == 1
+    assert h.getInfo().objective_function_value == pytest.approx(-23)
+
+
+def test_write_model_rejects_other_suffixes(tmp_path):
+    m, _ = knapsack()
+    with pytest.raises(InstanceError, match="path"):
+        write_model(m, tmp_path / "model.txt")
+
+
+def test_batch_rows_names_and_duplicates():
+    m = LinearModel("batch")
+    x = m.add_vars("x", [(0, 0), (0, 1), (1, 0)], cost=1)
+    m.add_row({int(x[0]): 1.0, int(x[1]): 2.0}, lb=1)
+    m.add_row((np.array([x[2], x[2]]), [1.0, 1.0]), lb=4)  # repeated columns add up
+    rows = m.add_rows_coo([0, 1], [x[0], x[1]], [1.0, 1.0], lb=[0.5, 0.0], ub=[np.inf, 3.0], prefix="extra")
+    assert rows.tolist() == [2, 3]
+    a = m.to_arrays()
+    assert a.A.shape == (4, 3)
+    assert a.A[1, 2] == 2.0
+    assert m.col_names == ["x_0_0", "x_0_1", "x_1_0"]
+    assert m.row_names[2:] == ["extra_0", "extra_1"]
+    r = solve(m)
+    assert r.status == "optimal" and r.objective == pytest.approx(0.5 + 0.25 + 2.0)
+    assert m.violation(r.values) < 1e-7
+
+
+def test_large_batch_builds():
+    m = LinearModel("large")
+    x = m.add_vars("x", 100_000, ub=1, cost=1)
+    rows = np.arange(100_000) // 10
+    m.add_rows_coo(rows, x, np.ones(100_000), lb=np.ones(10_000), ub=np.inf, prefix="sum")
+    assert m.to_arrays().A.nnz == 100_000
+    r = solve(m)
+    assert r.status == "optimal" and r.objective == pytest.approx(10_000)
+
+
+def test_objective_offset_and_maximize():
+    m = LinearModel("max", sense="maximize")
+    x = m.add_var("x", ub=2, integer=True, cost=3)
+    m.offset = 1.0
+    r = solve(m)
+    assert r.status == "optimal" and r.objective == pytest.approx(7) and r.values[x] == pytest.approx(2)
+
+
+def test_empty_model_is_optimal_at_its_offset():
+    m = LinearModel("empty")
+    m.offset = 4.0
+    r = solve(m)
+    assert r.status == "optimal" and r.objective == 4.0
+
+
+def test_status_map_covers_every_highs_status():
+    import highspy
+
+    names = set(highspy.HighsModelStatus.__members__)
+    assert names <= set(STATUS_MAP)
+    assert {s for s, _ in STATUS_MAP.values()} <= set(STATUSES)
+
+
+@pytest.mark.parametrize(
+    "kwargs, word",
+    [({"time_limit": 0}, "time_limit"), ({"time_limit": -1.0}, "time_limit"), ({"time_limit": "60"}, "time_limit"),
+     ({"gap": 1.5}, "gap"), ({"gap": -0.1}, "gap"), ({"threads": 0}, "threads"), ({"seed": 1.5}, "seed")],
+)
+def test_bad_arguments_name_the_argument(kwargs, word):
+    m, _ = knapsack()
+    with pytest.raises(InstanceError, match=word):
+        solve(m, **kwargs)
+
+
+def test_bad_initial_shape():
+    m, _ = knapsack()
+    with pytest.raises(InstanceError, match="initial"):
+        solve(m, initial=np.zeros(3))
+
+
+def test_unknown_backend_lists_the_valid_ones():
+    m, _ = knapsack()
+    with pytest.raises(UnknownOptionError, match="cvxpy, highs"):
+        solve(m, backend="gurobi")
+    assert list(BACKENDS) == ["cvxpy", "highs"]
+
+
+def test_highs_backend_wants_a_linear_model():
+    with pytest.raises(InstanceError, match="LinearModel"):
+        solve("not a model")
+
+
+def test_cvxpy_backend_milp_with_bound():
+    import cvxpy as cp
+
+    x = cp.Variable(4, boolean=True)
+    prob = cp.Problem(cp.Minimize(-np.array([10, 13, 7, 8]) @ x + 5), [np.array([4, 6, 3, 5]) @ x <= 10])
+    r = solve(prob, backend="cvxpy", time_limit=10, gap=0)
+    assert r.status == "optimal" and r.backend == "cvxpy"
+    assert r.objective == pytest.approx(-18)
+    assert r.bound == pytest.approx(-18)
+    assert r.gap == pytest.approx(0, abs=1e-9)
+
+
+def test_cvxpy_backend_infeasible():
+    import cvxpy as cp
+
+    x = cp.Variable(2, integer=True)
+    prob = cp.Problem(cp.Minimize(cp.sum(x)), [x >= 0, x <= 1, cp.sum(x) >= 3])
+    r = solve(prob, backend="cvxpy")
+    assert r.status == "infeasible" and r.objective is None
+
+
+def test_cvxpy_backend_rejects_other_objects():
+    with pytest.raises(SolverError, match="cvxpy.Problem"):
+        solve(LinearModel(), backend="cvxpy")
+
+
+def test_result_to_dict_drops_values():
+    m, _ = knapsack()
+    d = solve(m).to_dict()
+    assert "values" not in d and d["status"] == "optimal" and math.isclose(d["objective"], -23)
+    assert SolveResult(**d).status == "optimal"
