@@ -5,9 +5,13 @@ Definitions (DESIGN.md, "Exact semantics"):
 * covered set: the union of the footprints over all robots and all steps; ``coverage`` is its share
   of the free cells;
 * ``makespan``: steps until the last robot finishes (the longest path's last step index);
-* ``lower_bound``: ``ceil(M / N) - 1`` steps, with ``M`` the sub-cells of side ``2R + 1`` (tiled from
-  cell (0, 0)) that hold free space: in the STC model every sub-cell centre is visited, so some robot
-  visits at least ``ceil(M / N)`` of them, which takes that many positions (one fewer steps);
+* ``lower_bound``: a bound in steps that holds for *any* plan that covers everything: a footprint holds
+  at most ``K`` cells and one move brings at most ``m`` new cells into it (``K = (2R+1)**2``, ``m = 2R+1``
+  for the square; counted from the offsets for the disc), so ``N (K + m T) >= F`` free cells and
+  ``T >= ceil((F - N K) / (N m))``; ``ratio_to_bound`` is the makespan over it;
+* ``stc_bound``: ``s * (ceil(M / N) - 1)`` steps with ``M`` the sub-cells of side ``s = 2R + 1`` (tiled
+  from (0, 0)) that hold free space: a plan that visits every sub-cell centre (the STC model) has some
+  robot visit ``ceil(M / N)`` centres, ``s`` steps apart;
 * ``worst_revisit``: with ``meta["patrol"]`` (closed cycles that the robots keep following), the
   longest time between two sensings of a covered cell, in steady state.
 """
@@ -20,11 +24,11 @@ import numpy as np
 
 from ..grid import GridMap
 from ..plan import Plan
-from ..sensor import footprints
+from ..sensor import _offsets, footprints
 from .moves import conflicts, move_counts, step_violations, turn_counts, weighted_lengths
 from .report import Report
 
-__all__ = ["check_coverage", "subcell_count", "revisit_intervals"]
+__all__ = ["check_coverage", "subcell_count", "revisit_intervals", "footprint_growth"]
 
 
 def subcell_count(grid: GridMap, side: int) -> int:
@@ -34,6 +38,18 @@ def subcell_count(grid: GridMap, side: int) -> int:
     free = np.zeros((H, W), dtype=bool)
     free[:h, :w] = grid.free
     return int(free.reshape(H // side, side, W // side, side).any(axis=(1, 3)).sum())
+
+
+def footprint_growth(radius: int, shape: str) -> tuple[int, int]:
+    """Largest footprint size ``K`` and most new cells ``m`` that one move can add (open ground).
+
+    >>> footprint_growth(1, "square")
+    (9, 3)
+    """
+    offs, _ = _offsets(radius, shape, False)
+    pts = {tuple(o) for o in offs.tolist()}
+    m = max(len(pts - {(a + dr, b + dc) for a, b in pts}) for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)))
+    return len(pts), max(m, 1)
 
 
 def _cycle_ok(grid: GridMap, cycle: np.ndarray) -> bool:
@@ -62,10 +78,10 @@ def revisit_intervals(grid: GridMap, plan: Plan, patrol: dict) -> tuple[int | No
     period = lcm if exact else 2 * max(lengths)
     hw = grid.height * grid.width
     cell_parts, time_parts = [], []
+    sensed = {k: fp.pairs(cycles[k]) for k in {k for k, _ in assign}}
     for k, off in assign:
-        c = cycles[k]
-        owner, target = fp.pairs(c)
-        L = len(c)
+        owner, target = sensed[k]
+        L = len(cycles[k])
         # cycle position j is visited at patrol times t = (j - off) mod L, + m L
         base = (owner - off) % L
         reps = period // L if exact else -(-period // L)
@@ -125,7 +141,9 @@ def check_coverage(plan: Plan, grid: GridMap) -> Report:
     makespan = max(steps)
     side = plan.sensor.side
     m_sub = subcell_count(grid, side)
-    bound = max(math.ceil(m_sub / n) - 1, 0)
+    k_fp, m_new = footprint_growth(plan.sensor.range, plan.sensor.shape)
+    bound = max(math.ceil((grid.n_free - n * k_fp) / (n * m_new)), 0)
+    stc_bound = side * max(math.ceil(m_sub / n) - 1, 0)
     metrics.update(
         robots=n,
         makespan=makespan,
@@ -135,6 +153,7 @@ def check_coverage(plan: Plan, grid: GridMap) -> Report:
         subcells=m_sub,
         lower_bound=bound,
         ratio_to_bound=makespan / bound if bound else None,
+        stc_bound=stc_bound,
     )
     if grid.weighted:
         wl = weighted_lengths(grid, plan.paths)

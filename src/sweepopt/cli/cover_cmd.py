@@ -1,0 +1,65 @@
+"""``sweepopt cover``: plan surveillance coverage, check it, write the plan and a figure."""
+
+from __future__ import annotations
+
+import argparse
+
+from ..coverage import METHODS, cover
+from ..instance import PREFERENCES, VARIANTS
+from .common import add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
+
+
+def add_parser(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("cover", help="plan surveillance coverage paths and check them",
+                       description="Spanning-tree coverage for a robot team (the paper's part 1) or a solver "
+                                   "method; every plan is checked before it is reported.")
+    add_instance_args(p)
+    p.add_argument("--method", "-m", help=f"coverage method: {', '.join(METHODS.keys())} (default: the instance's)")
+    p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space")
+    p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
+    p.add_argument("--regions", choices=["all", "largest"], help="heuristic: cover every separate region (default) or only the largest ones")
+    p.add_argument("--time-limit", type=float, help="solver methods: time limit in seconds")
+    p.add_argument("--gap", type=float, help="solver methods: relative MIP gap to stop at")
+    p.set_defaults(run=run)
+
+
+def _plot(plan, path, grid):
+    from ..plotting import plot_coverage, save_figure
+
+    save_figure(plot_coverage(plan, grid), path)
+
+
+def run(args: argparse.Namespace) -> int:
+    inst = instance_from_args(args, variant=args.variant, prefer=args.prefer, method=args.method,
+                              time_limit=args.time_limit, gap=args.gap)
+    METHODS.check(inst.method)
+    bar = progress_bar(args)
+    try:
+        plan = cover(inst, progress=bar, regions=args.regions)
+    finally:
+        bar.close()
+    written = write_outputs(args, plan, plot=lambda pl, path: _plot(pl, path, inst.grid))
+    rep = dict(plan.report)
+    payload = {"instance": inst.name, "method": plan.method, "robots": plan.n_robots,
+               "range": inst.sensor.range, "report": rep, "timings": plan.meta.get("timings", {}),
+               "solver": plan.meta.get("solver"), "bounds": plan.meta.get("bounds"), "written": written}
+    lines = [f"{inst.name}: {plan.n_robots} robots, R = {inst.sensor.range}, method {plan.method}"]
+    solver = plan.meta.get("solver")
+    if solver:
+        bound = solver.get("bound")
+        gap = solver.get("gap")
+        lines.append(f"solver: {solver.get('status')}" + (f" (stopped by {solver['limit']} limit)" if solver.get("limit") else "")
+                     + (f", objective {solver.get('objective'):.6g}" if solver.get("objective") is not None else "")
+                     + (f", bound {bound:.6g}" if bound is not None else "")
+                     + (f", gap {100 * gap:.2f} %" if gap is not None else "")
+                     + f", {solver.get('time', 0):.2f} s")
+    for k, v in (plan.meta.get("bounds") or {}).items():
+        lines.append(f"bound ({k}): {v}")
+    text = "\n".join(lines) + "\n" + format_report(rep)
+    t = plan.meta.get("timings", {})
+    if t:
+        text += "\n  timings: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items())
+    if written:
+        text += "\n  wrote: " + ", ".join(written)
+    emit(args, payload, text)
+    return 0 if rep.get("valid") else 1

@@ -1,0 +1,263 @@
+"""The paper's surveillance pipeline: decompose, spanning tree (Prim), circumnavigate, split.
+
+Free space that falls into several 4-connected components (or, in the basic variant, several
+pieces of the mega-cell graph) is planned region by region: each region gets its own tree and tour,
+and the robots are shared in proportion to the tours' lengths (at least one each).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+from scipy import ndimage
+
+from ..errors import InstanceError, TooFewRobotsError
+from ..grid import GridMap
+from ..instance import Instance
+from ..plan import Plan
+from ..progress import Progress, no_progress
+from ..types import Cell
+from .decompose import Decomposition, decompose
+from .split import build_paths, equal_cuts, parts_of, step_costs
+from .tour import circumnavigate, tour_cells
+
+__all__ = ["Tour", "stc_tours", "stc_tour", "spanning_tree", "allocate", "heuristic_cover", "REGION_POLICIES"]
+
+REGION_POLICIES = ("all", "largest")
+
+
+@dataclass(frozen=True, eq=False)
+class Tour:
+    """One region's spanning tree and closed tour.
+
+    ``cells`` is the closed walk (K, 2): consecutive cells 4-adjacent, the last adjacent to the first.
+    ``grid`` is the region's own map (other components blocked), on which every detour was planned.
+    """
+
+    decomp: Decomposition
+    tree: nx.Graph
+    subcells: list[tuple[int, int]]
+    cells: np.ndarray
+    grid: GridMap
+    component: int = 0
+
+    @property
+    def length(self) -> int:
+        """Moves around the closed tour."""
+        return len(self.cells)
+
+    @property
+    def cost(self) -> float:
+        return float(step_costs(self.grid, self.cells).sum())
+
+
+def spanning_tree(graph: nx.Graph) -> nx.Graph:
+    """Minimum spanning tree by Prim (edge attribute ``weight``)."""
+    return nx.minimum_spanning_tree(graph, weight="weight", algorithm="prim")
+
+
+def _components(grid: GridMap) -> list[GridMap]:
+    lab, n = ndimage.label(grid.free)
+    if n <= 1:
+        return [grid]
+    sizes = np.bincount(lab.ravel())[1:]
+    order = np.argsort(-sizes, kind="stable")
+    out = []
+    for k in order:
+        out.append(GridMap(lab != (k + 1), source=grid.source, name=f"{grid.name}#{len(out)}", weights=grid.weights))
+    return out
+
+
+def stc_tours(instance: Instance, *, variant: str | None = None, prefer: str | None = None,
+              seed: int | None = None, timings: dict | None = None,
+              progress: Progress = no_progress) -> list[Tour]:
+    """One tour per region of the instance's free space (largest first)."""
+    timings = {} if timings is None else timings
+    variant = variant or instance.variant
+    prefer = prefer or instance.prefer
+    seed = instance.seed if seed is None else seed
+    tours: list[Tour] = []
+    t = time.perf_counter()
+    comps = _components(instance.grid)
+    decomps = [decompose(g, instance.sensor, variant, prefer, seed) for g in comps]
+    timings["decompose"] = timings.get("decompose", 0.0) + time.perf_counter() - t
+    total = sum(d.graph.number_of_nodes() for d in decomps)
+    done = 0
+    for ci, (g, d) in enumerate(zip(comps, decomps)):
+        for nodes in sorted(nx.connected_components(d.graph), key=lambda c: (-len(c), min(c))):
+            t = time.perf_counter()
+            tree = spanning_tree(d.graph.subgraph(nodes))
+            subs = circumnavigate(tree)
+            timings["tree"] = timings.get("tree", 0.0) + time.perf_counter() - t
+            t = time.perf_counter()
+            cells = tour_cells(d, subs, g)
+            timings["tour"] = timings.get("tour", 0.0) + time.perf_counter() - t
+            tours.append(Tour(d, tree, subs, cells, g, ci))
+            done += len(nodes)
+            progress("tours", done, total)
+    return tours
+
+
+def stc_tour(instance: Instance, **kw) -> Tour:
+    """The single tour of an instance whose free space is one region (else :class:`InstanceError`)."""
+    tours = stc_tours(instance, **kw)
+    if len(tours) != 1:
+        raise InstanceError(f"the free space forms {len(tours)} regions; use stc_tours() for one tour per region")
+    return tours[0]
+
+
+def allocate(n: int, sizes: list[float], caps: list[int]) -> list[int]:
+    """Share ``n`` robots over regions in proportion to ``sizes``: at least one each, at most ``caps``.
+
+    Largest remainder; requires ``n >= len(sizes)``.
+
+    >>> allocate(5, [30, 10, 10], [100, 100, 100])
+    [3, 1, 1]
+    """
+    k = len(sizes)
+    out = [1] * k
+    left = n - k
+    total = float(sum(sizes))
+    if left > 0 and total > 0:
+        share = [left * s / total for s in sizes]
+        base = [int(np.floor(x)) for x in share]
+        out = [o + b for o, b in zip(out, base)]
+        rem = left - sum(base)
+        order = sorted(range(k), key=lambda i: -(share[i] - base[i]))
+        for i in order[:rem]:
+            out[i] += 1
+    # respect caps, pushing the excess to regions with room
+    excess = 0
+    for i in range(k):
+        if out[i] > caps[i]:
+            excess += out[i] - caps[i]
+            out[i] = caps[i]
+    for i in sorted(range(k), key=lambda i: -sizes[i]):
+        if excess == 0:
+            break
+        room = caps[i] - out[i]
+        take = min(room, excess)
+        out[i] += take
+        excess -= take
+    return out
+
+
+def _too_few(n: int, tours: list[Tour]) -> TooFewRobotsError:
+    lens = sorted((t.length for t in tours), reverse=True)
+    return TooFewRobotsError(
+        f"the free space forms {len(tours)} separate regions (tours of {lens[0]} .. {lens[-1]} moves) and "
+        f"{n} robots cannot reach them all: use --robots {len(tours)} or more, or --regions largest "
+        "to cover only the largest regions"
+    )
+
+
+def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, regions: str = "all",
+                    variant: str | None = None, prefer: str | None = None, seed: int | None = None) -> Plan:
+    """The paper's pipeline: one tree and tour per region, cut into near-equal parts per robot.
+
+    ``regions="all"`` covers every region (error when there are fewer robots than regions);
+    ``"largest"`` covers as many of the largest regions as there are robots (with given starts: the
+    regions the robots start in).
+    """
+    if regions not in REGION_POLICIES:
+        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    n = instance.require_robots()
+    timings: dict[str, float] = {}
+    tours = stc_tours(instance, variant=variant, prefer=prefer, seed=seed, timings=timings, progress=progress)
+    if not tours:
+        raise InstanceError(
+            f"no mega-cell of side {2 * instance.sensor.side} fits in the free space (basic variant): "
+            "use --variant improved or a smaller --range"
+        )
+    t = time.perf_counter()
+    grid = instance.grid
+    starts = list(instance.starts) if instance.starts is not None else None
+    # which robots go to which region
+    groups: list[list[int]] = [[] for _ in tours]
+    if starts is None:
+        if n < len(tours):
+            if regions == "all":
+                raise _too_few(n, tours)
+            keep = list(range(n))  # tours are sorted largest first within components; take the longest
+            keep = sorted(range(len(tours)), key=lambda i: -tours[i].length)[:n]
+        else:
+            keep = list(range(len(tours)))
+        counts = allocate(n, [tours[i].cost for i in keep], [tours[i].length for i in keep])
+        r = 0
+        for i, c in zip(keep, counts):
+            groups[i] = list(range(r, r + c))
+            r += c
+    else:
+        comp_of = {}
+        for i, tr in enumerate(tours):
+            comp_of.setdefault(tr.component, []).append(i)
+        comp_grids = {tr.component: tr.grid for tr in tours}
+        by_comp: dict[int, list[int]] = {}
+        for ri, s in enumerate(starts):
+            comp = next((c for c, g in comp_grids.items() if g.is_free(s)), None)
+            if comp is not None:
+                by_comp.setdefault(comp, []).append(ri)
+        for comp, idx in comp_of.items():
+            robots = by_comp.get(comp, [])
+            if len(robots) < len(idx):
+                if regions == "all":
+                    raise TooFewRobotsError(
+                        f"region(s) of component {comp} ({len(idx)} tours) have {len(robots)} robots starting there: "
+                        "each separate region needs a robot that starts in it; add starts there or use --regions largest"
+                    )
+                idx = sorted(idx, key=lambda i: -tours[i].length)[: len(robots)]
+            if not idx:
+                continue
+            counts = allocate(len(robots), [tours[i].cost for i in idx], [tours[i].length for i in idx])
+            r = 0
+            for i, c in zip(idx, counts):
+                groups[i] = robots[r : r + c]
+                r += c
+    paths: list[np.ndarray | None] = [None] * n
+    cycles, patrol_robots, trees = [], [None] * n, []
+    for i, (tr, robots) in enumerate(zip(tours, groups)):
+        trees.append([[list(u), list(v)] for u, v in tr.tree.edges])
+        if not robots:
+            continue
+        cuts = equal_cuts(tr.grid, tr.cells, len(robots))
+        parts = parts_of(tr.cells, cuts)
+        ci = len(cycles)
+        cycles.append(tr.cells.tolist())
+        rstarts = [starts[r] for r in robots] if starts is not None else None
+        if rstarts is not None:
+            from .split import assign_parts
+
+            assign = assign_parts(tr.grid, rstarts, [tuple(map(int, p[0])) for p in parts])
+        else:
+            assign = list(range(len(robots)))
+        built = build_paths(tr.grid, parts, rstarts, assign)
+        for r, p, j in zip(robots, built, assign):
+            paths[r] = p
+            patrol_robots[r] = [ci, int(cuts[j])]
+    idle = [r for r in range(n) if paths[r] is None]
+    for r in idle:  # robots with nothing to cover (their region is too narrow for a mega-cell)
+        paths[r] = np.asarray([starts[r]] if starts is not None else [_any_free(grid)], dtype=np.int64)
+    timings["split"] = time.perf_counter() - t
+    patrol = {"cycles": cycles, "robots": [pr for pr in patrol_robots if pr is not None]} if not idle else None
+    meta = {
+        "timings": timings,
+        "trees": trees,
+        "regions": [{"moves": tr.length, "robots": len(g)} for tr, g in zip(tours, groups)],
+        "variant": variant or instance.variant,
+        "prefer": prefer or instance.prefer,
+        "seed": instance.seed if seed is None else seed,
+    }
+    if patrol is not None:
+        meta["patrol"] = patrol
+    if idle:
+        meta["idle_robots"] = idle
+    return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=grid.shape,
+                map_source=grid.source, method="heuristic", meta=meta)
+
+
+def _any_free(grid: GridMap) -> Cell:
+    r, c = np.argwhere(grid.free)[0]
+    return (int(r), int(c))
