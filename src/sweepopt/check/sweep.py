@@ -1,0 +1,178 @@
+"""The sweep checker: legal moves, no conflicts, and secure under the exact contamination rule.
+
+A sweep plan is ``valid`` when every step is a 4-move or a wait on a free cell, no two robots share a
+cell or swap, and nothing is contaminated at its last step (:mod:`.contamination`).
+
+Metrics (plain names, JSON-ready):
+
+* ``secure``, ``robots``, ``mission_time`` (last step), ``total_distance`` (moves), ``total_waiting``
+  (waits before each robot's last step), ``distances`` and ``waiting`` per robot;
+* ``contaminated_end`` (count) and ``contaminated_cells`` (``[r, c]``, at most ``MAX_CELLS``;
+  ``contaminated_cells_truncated`` says when the list was cut);
+* ``recontaminations``: number of steps at which cleared cells were contaminated again;
+* ``first_recontamination``: ``{step, cells, n_cells, rows, lines, breach, breach_lines, robots, gaps}``
+  or None;
+* ``broken_lines``: per recorded event, the sweep-frame lines through its breach with their unsensed
+  runs at that step (``[{step, line, gaps}]``, from :mod:`.chain`);
+* ``direction`` (``plan.meta["direction"]``, default ``top-to-bottom``) and ``line_axis`` (``row`` or
+  ``col``): ``lines`` are counted in the sweep frame, ``rows`` are grid rows.
+
+Violations: one ``recontamination`` per recorded event (time, robots that opened the gap, cells, grid
+rows, a message naming where the line broke) and one ``contaminated`` for what is left at the end, plus
+the move and conflict violations of :mod:`.moves`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import PlanFormatError
+from ..grid import GridMap
+from ..plan import Plan
+from .chain import DIRECTIONS, line_axis, line_gaps, lines_of, runs
+from .contamination import Recontamination, simulate
+from .moves import MAX_LISTED, conflicts, move_counts, step_violations
+from .report import Report, Violation
+
+__all__ = ["check_sweep", "wait_counts", "MAX_CELLS", "MAX_EVENTS"]
+
+MAX_CELLS = 5000
+"""Longest ``contaminated_cells`` list written into a report."""
+
+MAX_EVENTS = 100
+"""Recontamination events recorded in detail (all are counted)."""
+
+
+def wait_counts(paths: tuple[np.ndarray, ...]) -> list[int]:
+    """Per robot, the steps before its last one at which it stays on its cell."""
+    return [int((np.abs(np.diff(p, axis=0)).sum(axis=1) == 0).sum()) if len(p) > 1 else 0 for p in paths]
+
+
+def _direction(plan: Plan) -> str:
+    d = plan.meta.get("direction", "top-to-bottom") if isinstance(plan.meta, dict) else "top-to-bottom"
+    if d not in DIRECTIONS:
+        raise PlanFormatError(f"plan: meta.direction must be one of {', '.join(DIRECTIONS)}, got {d!r}")
+    return d
+
+
+def _span(values: list[int]) -> str:
+    """``3``, ``3-7`` or ``3-7, 9`` for a sorted list of ints."""
+    if not values:
+        return "-"
+    flags = np.zeros(max(values) + 1, bool)
+    flags[values] = True
+    return ", ".join(f"{a}" if a == b else f"{a}-{b}" for a, b in runs(flags))
+
+
+def _where(cells: np.ndarray, shape: tuple[int, int], direction: str, limit: int = 4) -> str:
+    """Human description of cells by sweep line: ``line 12 (row 12) cols 5-7``."""
+    if len(cells) == 0:
+        return "an unseen cell"
+    axis = line_axis(direction)
+    lines = lines_of(cells, shape, direction)
+    along = cells[:, 1] if axis == "row" else cells[:, 0]
+    other = "cols" if axis == "row" else "rows"
+    parts = []
+    uniq = sorted(set(int(k) for k in lines))
+    for k in uniq[:limit]:
+        g = int(cells[lines == k][0, 0 if axis == "row" else 1])
+        parts.append(f"line {k} ({axis} {g}) {other} {_span(sorted(set(int(a) for a in along[lines == k])))}")
+    if len(uniq) > limit:
+        parts.append(f"and {len(uniq) - limit} more lines")
+    return "; ".join(parts)
+
+
+def _event_record(ev: Recontamination, grid: GridMap, plan: Plan, pos: np.ndarray, direction: str
+                  ) -> tuple[dict, list[dict], Violation]:
+    shape = grid.shape
+    lines = sorted(set(int(k) for k in lines_of(ev.cells, shape, direction)))
+    breach_lines = sorted(set(int(k) for k in lines_of(ev.breach, shape, direction))) if len(ev.breach) else []
+    gaps = {k: [list(g) for g in line_gaps(grid, plan.sensor, pos[ev.step], k, direction)] for k in breach_lines}
+    cells = [[int(r), int(c)] for r, c in ev.cells[:MAX_LISTED]]
+    record = {
+        "step": ev.step,
+        "cells": cells,
+        "n_cells": int(len(ev.cells)),
+        "rows": list(ev.rows),
+        "lines": lines,
+        "breach": [[int(r), int(c)] for r, c in ev.breach[:MAX_LISTED]],
+        "breach_lines": breach_lines,
+        "robots": list(ev.robots),
+        "gaps": {str(k): v for k, v in gaps.items()},
+    }
+    broken = [{"step": ev.step, "line": k, "gaps": v} for k, v in gaps.items()]
+    who = (f"opened by robot{'s' if len(ev.robots) > 1 else ''} {', '.join(map(str, ev.robots))}"
+           if ev.robots else "no robot's footprint held it")
+    rows = list(ev.rows)
+    msg = (f"between steps {ev.step - 1} and {ev.step} the line broke at {_where(ev.breach, shape, direction)} "
+           f"({who}); {len(ev.cells)} cleared cell{'s' if len(ev.cells) != 1 else ''} contaminated again "
+           f"on rows {_span(rows)}")
+    viol = Violation("recontamination", ev.step, ev.robots, tuple((int(r), int(c)) for r, c in ev.cells[:MAX_LISTED]),
+                     tuple(rows), msg)
+    return record, broken, viol
+
+
+def check_sweep(plan: Plan, grid: GridMap) -> Report:
+    """Check a sweep plan; see the module docstring for the metrics and violations.
+
+    >>> import numpy as np
+    >>> from sweepopt import GridMap, Plan, Sensor
+    >>> g = GridMap(np.zeros((6, 3), bool))
+    >>> p = Plan("sweep", ([[r, 1] for r in range(6)],), Sensor(1), (6, 3))
+    >>> r = check_sweep(p, g)
+    >>> r.valid, r["secure"], r["mission_time"], r["recontaminations"]
+    (True, True, 5, 0)
+    """
+    direction = _direction(plan)
+    violations = step_violations(grid, plan.paths)
+    legal = not violations
+    moves = move_counts(plan.paths)
+    waits = wait_counts(plan.paths)
+    metrics: dict = {
+        "robots": plan.n_robots,
+        "mission_time": plan.horizon,
+        "total_distance": int(sum(moves)),
+        "total_waiting": int(sum(waits)),
+        "distances": moves,
+        "waiting": waits,
+        "direction": direction,
+        "line_axis": line_axis(direction),
+    }
+    if not legal:
+        metrics.update(secure=False, conflicts=None, swaps=None, contaminated_end=None, contaminated_cells=[],
+                       recontaminations=None, first_recontamination=None, broken_lines=[])
+        return Report(kind="sweep", valid=False, metrics=metrics, violations=tuple(violations))
+
+    pos = plan.positions()
+    n_vertex, n_swap, conf = conflicts(pos, grid.width)
+    violations += conf
+    cont = simulate(grid, plan.sensor, pos, max_events=MAX_EVENTS)
+    first = None
+    broken: list[dict] = []
+    for j, ev in enumerate(cont.events):
+        record, b, viol = _event_record(ev, grid, plan, pos, direction)
+        if j == 0:
+            first = record
+        if len(broken) < MAX_LISTED:
+            broken.extend(b[: MAX_LISTED - len(broken)])
+        violations.append(viol)
+    left = np.argwhere(cont.final)
+    if len(left):
+        rows = sorted(set(int(r) for r in left[:, 0]))
+        violations.append(Violation(
+            "contaminated", cont.last_step, (), tuple((int(r), int(c)) for r, c in left[:MAX_LISTED]), tuple(rows),
+            f"{len(left)} cell{'s' if len(left) != 1 else ''} still contaminated at the end (step {cont.last_step}) "
+            f"at {_where(left, grid.shape, direction)}: the sweep is not secure"))
+    metrics.update(
+        secure=cont.secure,
+        conflicts=n_vertex,
+        swaps=n_swap,
+        contaminated_end=int(len(left)),
+        contaminated_cells=[[int(r), int(c)] for r, c in left[:MAX_CELLS]],
+        contaminated_cells_truncated=bool(len(left) > MAX_CELLS),
+        recontaminations=cont.n_events,
+        first_recontamination=first,
+        broken_lines=broken,
+    )
+    valid = bool(cont.secure and n_vertex == 0 and n_swap == 0)
+    return Report(kind="sweep", valid=valid, metrics=metrics, violations=tuple(violations))
