@@ -24,6 +24,12 @@ try:
     SUBCOMMANDS.insert(0, cover_cmd)
 except ImportError:  # pragma: no cover
     pass
+try:
+    from . import bench_cmd
+
+    SUBCOMMANDS.append(bench_cmd)
+except ImportError:  # pragma: no cover
+    pass
 # -- end subcommands --
 
 
