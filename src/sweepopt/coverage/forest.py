@@ -1,0 +1,527 @@
+"""Rooted forest covers of the mega-cell graph: greedy balanced growth and a local search.
+
+A *tree cover* of a graph ``G`` with node weights ``w`` is ``k`` connected vertex sets ``S_1..S_k``
+(set ``i`` holding robot ``i``'s root when rooted) whose union is every vertex; a vertex may lie in
+several sets.  The weight of a set is ``W_i = sum(w[v] for v in S_i)`` and the cover's makespan is
+``max_i W_i``.  On whole mega-cells a tree of ``c`` mega-cells is circumnavigated in ``4 c`` sub-cell
+steps and each step costs the mean terrain weight of the two cells it joins, so ``W_i`` is exactly the
+robot's closed-tour cost divided by ``4 s`` (``s = 2R + 1``): the MIP-MCPP unit of the published
+benchmarks.  The tree inside a set does not change that cost, so sets are the search space and a
+spanning tree (minimum for the decomposition's edge ``weight``: fewest turns, no blocked crossings) is
+chosen at the end.
+
+* :func:`grow_forest` grows the sets from the roots, lightest first: a set takes its best uncovered
+  neighbour, or, when none is left next to it, the cheapest path to the nearest uncovered vertex
+  (through other sets: overlap, as in MFC-like covers).
+* :func:`improve_forest` is a descent on ``(max W, sum W^2)``: drop a vertex another set also covers,
+  move a boundary vertex to a lighter neighbouring set (``W_B + w_v < W_A``), and ejection chains
+  that pass one vertex along a path of sets from the heaviest set to a light one; then seeded
+  perturbations, each followed by the descent, keeping the best cover.  Every move keeps each set
+  connected (a vertex leaves a set only when it is not an articulation point of it) and its root.
+
+Both are deterministic for a seed; ``time_limit`` is a safety cap (when it stops the search, the result
+depends on the machine's speed, and the returned :class:`TreeCover` says so in ``stopped``).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+import time
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from ..errors import InfeasibleError, InstanceError
+from ..progress import Progress, no_progress
+
+__all__ = [
+    "TreeCover",
+    "cover_from_sets",
+    "forest_cover",
+    "grow_forest",
+    "improve_forest",
+    "set_weights",
+]
+
+Node = Hashable
+_EPS = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class TreeCover:
+    """``k`` trees covering a graph: tree ``i`` holds ``roots[i]`` (``None`` when unrooted).
+
+    ``weights[i]`` is the sum of the node weights of tree ``i``; ``makespan`` the largest of them.
+    """
+
+    trees: tuple[nx.Graph, ...]
+    roots: tuple[Node | None, ...]
+    weights: tuple[float, ...]
+    method: str = ""
+    stopped: str | None = None  # "time" when the time cap stopped the search
+    info: dict = field(default_factory=dict)
+
+    @property
+    def makespan(self) -> float:
+        return max(self.weights)
+
+    @property
+    def sets(self) -> list[set]:
+        return [set(t.nodes) for t in self.trees]
+
+    def edge_lists(self) -> list[list[list]]:
+        """Each tree's edges as ``[[u, v], ...]`` with nodes as lists (JSON-ready)."""
+        return [[[list(u) if isinstance(u, tuple) else u, list(v) if isinstance(v, tuple) else v]
+                 for u, v in sorted(t.edges)] for t in self.trees]
+
+
+def set_weights(graph: nx.Graph, sets: Sequence[set]) -> list[float]:
+    """Sum of node ``weight`` (default 1) over each set."""
+    return [float(sum(graph.nodes[v].get("weight", 1.0) for v in s)) for s in sets]
+
+
+def cover_from_sets(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], *,
+                    method: str = "", stopped: str | None = None, info: dict | None = None) -> TreeCover:
+    """Turn connected vertex sets into a :class:`TreeCover` (minimum spanning tree of each set by ``weight``)."""
+    trees = []
+    for i, s in enumerate(sets):
+        sub = graph.subgraph(s)
+        if len(s) == 0 or not nx.is_connected(sub):
+            raise InstanceError(f"tree {i} is empty or not connected")
+        if roots[i] is not None and roots[i] not in s:
+            raise InstanceError(f"tree {i} does not hold its root {roots[i]}")
+        t = nx.minimum_spanning_tree(sub, weight="weight")
+        t.add_nodes_from(s)
+        trees.append(t)
+    return TreeCover(tuple(trees), tuple(roots), tuple(set_weights(graph, sets)), method, stopped, info or {})
+
+
+# -- validation ------------------------------------------------------------------------------------
+def check_request(graph: nx.Graph, roots: Sequence[Node | None]) -> None:
+    """Raise unless every root is a node and every component of ``graph`` holds a root (when rooted)."""
+    if graph.number_of_nodes() == 0:
+        raise InstanceError("the mega-cell graph is empty: no mega-cell holds free space for this sensor range")
+    if len(roots) < 1:
+        raise InstanceError("robots must be at least 1")
+    if any(r is None for r in roots):
+        if not all(r is None for r in roots):
+            raise InstanceError("roots: give a root for every robot or for none (unrooted)")
+        n_comp = nx.number_connected_components(graph)
+        if n_comp > len(roots):
+            raise InfeasibleError(f"the mega-cell graph has {n_comp} components but there are only {len(roots)} "
+                                  f"robots: each component needs its own robot (add robots)")
+        return
+    for i, r in enumerate(roots):
+        if r not in graph:
+            raise InstanceError(f"root of robot {i} {r} is not a mega-cell of the graph (start on a kept mega-cell)")
+    rootset = set(roots)
+    for comp in nx.connected_components(graph):
+        if not comp & rootset:
+            v = min(comp)
+            raise InfeasibleError(f"no robot starts in the component of mega-cell {v} ({len(comp)} mega-cells): "
+                                  f"a tree cannot leave its component; add a robot starting there")
+
+
+# -- the index form used by the searches -------------------------------------------------------------
+class _Index:
+    def __init__(self, graph: nx.Graph) -> None:
+        self.nodes = sorted(graph.nodes)
+        self.id = {v: i for i, v in enumerate(self.nodes)}
+        self.w = np.array([float(graph.nodes[v].get("weight", 1.0)) for v in self.nodes])
+        self.adj = [sorted(self.id[u] for u in graph.adj[v]) for v in self.nodes]
+        self.n = len(self.nodes)
+
+
+def _articulation(adj: list[list[int]], s: set[int]) -> set[int]:
+    """Articulation points of the subgraph induced by ``s`` (iterative Tarjan)."""
+    out: set[int] = set()
+    disc: dict[int, int] = {}
+    low: dict[int, int] = {}
+    t = 0
+    for start in s:
+        if start in disc:
+            continue
+        disc[start] = low[start] = t
+        t += 1
+        children = 0
+        stack = [(start, -1, iter(adj[start]))]
+        while stack:
+            v, parent, it = stack[-1]
+            advanced = False
+            for u in it:
+                if u not in s:
+                    continue
+                if u not in disc:
+                    disc[u] = low[u] = t
+                    t += 1
+                    if v == start:
+                        children += 1
+                    stack.append((u, v, iter(adj[u])))
+                    advanced = True
+                    break
+                if u != parent:
+                    low[v] = min(low[v], disc[u])
+            if advanced:
+                continue
+            stack.pop()
+            if stack:
+                p = stack[-1][0]
+                low[p] = min(low[p], low[v])
+                if p != start and low[v] >= disc[p]:
+                    out.add(p)
+        if children > 1:
+            out.add(start)
+    return out
+
+
+# -- greedy growth -----------------------------------------------------------------------------------
+def _grow(ix: _Index, roots: list[int], rng: np.random.Generator) -> list[set[int]]:
+    k = len(roots)
+    sets = [{r} for r in roots]
+    W = [float(ix.w[r]) for r in roots]
+    count = np.zeros(ix.n, dtype=np.int64)
+    for r in roots:
+        count[r] += 1
+    n_unc = int((count == 0).sum())
+    jitter = rng.random(ix.n) * 1e-6
+    stuck = [False] * k
+    while n_unc > 0:
+        order = sorted((W[i], i) for i in range(k) if not stuck[i])
+        if not order:  # pragma: no cover - check_request guarantees every component has a root
+            raise InfeasibleError("some mega-cells cannot be reached from any root")
+        i = order[0][1]
+        s = sets[i]
+        best, best_key = -1, None
+        for v in s:
+            for u in ix.adj[v]:
+                if count[u] == 0:
+                    inside = sum(1 for x in ix.adj[u] if x in s)
+                    key = (ix.w[u], -inside, jitter[u])
+                    if best_key is None or key < best_key:
+                        best, best_key = u, key
+        if best >= 0:
+            s.add(best)
+            W[i] += ix.w[best]
+            count[best] += 1
+            n_unc -= 1
+            continue
+        path = _path_to_uncovered(ix, s, count)
+        if path is None:
+            stuck[i] = True
+            continue
+        for u in path:
+            s.add(u)
+            W[i] += ix.w[u]
+            if count[u] == 0:
+                n_unc -= 1
+            count[u] += 1
+    return sets
+
+
+def _path_to_uncovered(ix: _Index, s: set[int], count: np.ndarray) -> list[int] | None:
+    """Cheapest path (node weights of the new vertices) from set ``s`` to an uncovered vertex."""
+    dist: dict[int, float] = {}
+    prev: dict[int, int] = {}
+    heap: list[tuple[float, int]] = []
+    for v in s:
+        for u in ix.adj[v]:
+            if u in s:
+                continue
+            d = float(ix.w[u])
+            if d < dist.get(u, math.inf):
+                dist[u] = d
+                prev[u] = -1
+                heapq.heappush(heap, (d, u))
+    done: set[int] = set()
+    while heap:
+        d, u = heapq.heappop(heap)
+        if u in done:
+            continue
+        done.add(u)
+        if count[u] == 0:
+            path = [u]
+            while prev[path[-1]] != -1:
+                path.append(prev[path[-1]])
+            return path[::-1]
+        for x in ix.adj[u]:
+            if x in s or x in done:
+                continue
+            nd = d + float(ix.w[x])
+            if nd < dist.get(x, math.inf):
+                dist[x] = nd
+                prev[x] = u
+                heapq.heappush(heap, (nd, x))
+    return None
+
+
+def _spread_roots(ix: _Index, k: int, rng: np.random.Generator) -> list[int]:
+    """Unrooted start: one seed per component first, then farthest-point sampling by hops."""
+    g = nx.Graph()
+    g.add_nodes_from(range(ix.n))
+    g.add_edges_from((v, u) for v in range(ix.n) for u in ix.adj[v] if u > v)
+    comps = sorted((sorted(c) for c in nx.connected_components(g)), key=len, reverse=True)
+    seeds = [c[int(rng.integers(len(c)))] for c in comps]
+    dist = np.full(ix.n, np.inf)
+    for s in seeds:
+        for v, d in nx.single_source_shortest_path_length(g, s).items():
+            dist[v] = min(dist[v], d)
+    while len(seeds) < k:
+        far = np.flatnonzero(dist == dist.max())
+        s = int(far[int(rng.integers(len(far)))])
+        seeds.append(s)
+        for v, d in nx.single_source_shortest_path_length(g, s).items():
+            dist[v] = min(dist[v], d)
+    return seeds[:k]
+
+
+# -- local search ------------------------------------------------------------------------------------
+class _State:
+    """Sets, their weights, cover counts and articulation points, updated move by move."""
+
+    def __init__(self, ix: _Index, roots: list[int | None], sets: list[set[int]]) -> None:
+        self.ix = ix
+        self.roots = roots
+        self.sets = [set(s) for s in sets]
+        self.W = [float(ix.w[list(s)].sum()) for s in self.sets]
+        self.count = np.zeros(ix.n, dtype=np.int64)
+        for s in self.sets:
+            self.count[list(s)] += 1
+        self.art = [_articulation(ix.adj, s) for s in self.sets]
+
+    def key(self) -> tuple[float, float]:
+        m = max(self.W)
+        return (round(m, 9), round(sum(x * x for x in self.W), 6))
+
+    def removable(self, i: int, v: int) -> bool:
+        s = self.sets[i]
+        return v in s and len(s) > 1 and v != self.roots[i] and v not in self.art[i]
+
+    def remove(self, i: int, v: int) -> None:
+        self.sets[i].discard(v)
+        self.W[i] -= self.ix.w[v]
+        self.count[v] -= 1
+        self.art[i] = _articulation(self.ix.adj, self.sets[i])
+
+    def add(self, i: int, v: int) -> None:
+        self.sets[i].add(v)
+        self.W[i] += self.ix.w[v]
+        self.count[v] += 1
+        self.art[i] = _articulation(self.ix.adj, self.sets[i])
+
+    def neighbours_of(self, v: int, j: int) -> bool:
+        s = self.sets[j]
+        return any(u in s for u in self.ix.adj[v])
+
+    def snapshot(self) -> list[set[int]]:
+        return [set(s) for s in self.sets]
+
+
+def _drop_redundant(st: _State) -> bool:
+    changed = False
+    for i in sorted(range(len(st.sets)), key=lambda i: -st.W[i]):
+        again = True
+        while again:
+            again = False
+            for v in sorted(st.sets[i], key=lambda v: -st.ix.w[v]):
+                if st.count[v] > 1 and st.removable(i, v):
+                    st.remove(i, v)
+                    changed = again = True
+                    break
+    return changed
+
+
+def _best_move(st: _State, rng_order: np.ndarray) -> bool:
+    """Apply the best single move out of the heaviest sets that lowers ``sum W^2``; True if one was made."""
+    k = len(st.sets)
+    for a in sorted(range(k), key=lambda i: (-st.W[i], rng_order[i])):
+        best = None
+        for v in st.sets[a]:
+            if not st.removable(a, v):
+                continue
+            wv = st.ix.w[v]
+            for b in range(k):
+                if b == a or v in st.sets[b] or st.W[b] + wv >= st.W[a] - _EPS:
+                    continue
+                if not st.neighbours_of(v, b):
+                    continue
+                new_max = max(st.W[a] - wv, st.W[b] + wv)
+                key = (new_max, -wv, v, b)
+                if best is None or key < best:
+                    best = key
+        if best is not None:
+            _, _, v, b = best
+            st.remove(a, v)
+            st.add(b, v)
+            return True
+    return False
+
+
+def _chain(st: _State) -> bool:
+    """Ejection chain from the heaviest set: pass one vertex along sets ``H -> ... -> Z`` (BFS)."""
+    k = len(st.sets)
+    h = max(range(k), key=lambda i: st.W[i])
+    before = st.key()
+    # which sets can give a vertex to which: a -> b if a removable vertex of a touches b
+    give: dict[tuple[int, int], int] = {}
+    for a in range(k):
+        for v in st.sets[a]:
+            if not st.removable(a, v):
+                continue
+            for u in st.ix.adj[v]:
+                for b in range(k):
+                    if b != a and u in st.sets[b] and v not in st.sets[b] and (a, b) not in give:
+                        give[(a, b)] = v
+    prev = {h: -1}
+    queue = [h]
+    target = -1
+    wmin = float(st.ix.w.min())
+    for a in queue:
+        for b in range(k):
+            if (a, b) in give and b not in prev:
+                prev[b] = a
+                if st.W[b] + wmin < st.W[h] - _EPS:
+                    target = b
+                    break
+                queue.append(b)
+        if target >= 0:
+            break
+    if target < 0:
+        return False
+    path = [target]
+    while prev[path[-1]] != -1:
+        path.append(prev[path[-1]])
+    path = path[::-1]  # h ... target
+    saved = st.snapshot()
+    saved_w = list(st.W)
+    saved_art = [set(a) for a in st.art]
+    saved_count = st.count.copy()
+    ok = True
+    for a, b in reversed(list(zip(path[:-1], path[1:]))):
+        cands = [v for v in st.sets[a] if st.removable(a, v) and v not in st.sets[b] and st.neighbours_of(v, b)]
+        if not cands:
+            ok = False
+            break
+        v = min(cands, key=lambda v: (-st.ix.w[v] if a == h else st.ix.w[v], v))
+        st.remove(a, v)
+        st.add(b, v)
+    if ok and st.key() < before:
+        return True
+    st.sets, st.W, st.art, st.count = saved, saved_w, saved_art, saved_count
+    return False
+
+
+def _descend(st: _State, rng: np.random.Generator, deadline: float) -> None:
+    order = rng.permutation(len(st.sets))
+    while time.perf_counter() < deadline:
+        if _drop_redundant(st):
+            continue
+        if _best_move(st, order):
+            continue
+        if _chain(st):
+            continue
+        break
+
+
+def _kick(st: _State, rng: np.random.Generator, strength: int) -> None:
+    """Random boundary moves (any direction), keeping every set connected and rooted."""
+    k = len(st.sets)
+    for _ in range(strength):
+        a = int(rng.integers(k))
+        cand = [v for v in sorted(st.sets[a]) if st.removable(a, v)]
+        if not cand:
+            continue
+        v = cand[int(rng.integers(len(cand)))]
+        targets = [b for b in range(k) if b != a and v not in st.sets[b] and st.neighbours_of(v, b)]
+        if not targets:
+            continue
+        b = targets[int(rng.integers(len(targets)))]
+        st.remove(a, v)
+        st.add(b, v)
+
+
+# -- public entry points -----------------------------------------------------------------------------
+def grow_forest(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | None = 0) -> list[set]:
+    """Greedy balanced growth from the roots (``None`` roots: spread seeds); returns vertex sets.
+
+    >>> g = nx.path_graph([(0, j) for j in range(6)])
+    >>> [sorted(s) for s in grow_forest(g, [(0, 0), (0, 5)])]
+    [[(0, 0), (0, 1), (0, 2)], [(0, 3), (0, 4), (0, 5)]]
+    """
+    check_request(graph, roots)
+    ix = _Index(graph)
+    rng = np.random.default_rng(seed)
+    r = _spread_roots(ix, len(roots), rng) if roots[0] is None else [ix.id[v] for v in roots]
+    return [{ix.nodes[v] for v in s} for s in _grow(ix, r, rng)]
+
+
+def improve_forest(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], *, seed: int | None = 0,
+                   rounds: int = 200, time_limit: float = 10.0,
+                   progress: Progress = no_progress) -> tuple[list[set], str | None]:
+    """Local search from a cover: descent, then ``rounds`` seeded perturbations each followed by descent.
+
+    Returns the best sets found and ``"time"`` if the time cap stopped the search (else ``None``).
+    """
+    ix = _Index(graph)
+    rng = np.random.default_rng(seed)
+    r = [None if v is None else ix.id[v] for v in roots]
+    start = [{ix.id[v] for v in s} for s in sets]
+    deadline = time.perf_counter() + time_limit
+    st = _State(ix, r, start)
+    _descend(st, rng, deadline)
+    best, best_key = st.snapshot(), st.key()
+    stopped = None
+    strength = max(2, len(roots))
+    for done in range(rounds):
+        if time.perf_counter() >= deadline:
+            stopped = "time"
+            break
+        progress("local search", done, rounds)
+        st = _State(ix, r, best)
+        _kick(st, rng, strength + int(rng.integers(2 * strength)))
+        _descend(st, rng, deadline)
+        if st.key() < best_key:
+            best, best_key = st.snapshot(), st.key()
+    progress("local search", rounds, rounds)
+    return [{ix.nodes[v] for v in s} for s in best], stopped
+
+
+def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | None = 0, rounds: int = 200,
+                 time_limit: float = 10.0, initial: Sequence[set] | None = None,
+                 progress: Progress = no_progress) -> TreeCover:
+    """Greedy growth (or ``initial`` sets) improved by the local search, as a :class:`TreeCover`.
+
+    Parameters
+    ----------
+    graph : networkx.Graph
+        Mega-cell graph with node attribute ``weight`` (default 1) and edge attribute ``weight``
+        (tree preference).
+    roots : sequence
+        Robot ``i``'s root node, or all ``None`` for the unrooted cover.
+    seed : int
+        Tie-breaks and perturbations; the same seed gives the same cover (unless the time cap hits).
+    rounds, time_limit : int, float
+        Perturbation rounds of the local search, and a cap on its seconds.
+    initial : sequence of sets, optional
+        Start from these connected vertex sets (for example a split tour) instead of greedy growth.
+
+    >>> g = nx.grid_2d_graph(2, 4)
+    >>> c = forest_cover(g, [(0, 0), (1, 3)], rounds=5)
+    >>> c.makespan, c.weights
+    (4.0, (4.0, 4.0))
+    """
+    check_request(graph, roots)
+    t0 = time.perf_counter()
+    sets = list(initial) if initial is not None else grow_forest(graph, roots, seed=seed)
+    if len(sets) != len(roots):
+        raise InstanceError(f"initial: {len(sets)} sets given for {len(roots)} robots")
+    unrooted = roots[0] is None
+    if unrooted:
+        roots = [None] * len(roots)
+    grown = max(set_weights(graph, sets))
+    sets, stopped = improve_forest(graph, roots, sets, seed=seed, rounds=rounds,
+                                   time_limit=max(0.0, time_limit - (time.perf_counter() - t0)), progress=progress)
+    info = {"initial_makespan": grown, "time": time.perf_counter() - t0}
+    return cover_from_sets(graph, roots, sets, method="forest", stopped=stopped, info=info)
