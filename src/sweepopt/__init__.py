@@ -31,6 +31,7 @@ from .types import Cell
 
 # -- planners (one line each) --
 from .coverage import cover  # noqa: E402  (coverage pipeline)
+from .io import mcpp as _mcpp  # noqa: E402,F401  (registers the .istc.json / .mcpp loaders; not in io/__init__: instance.py imports io)
 # -- end planners --
 
 __all__ = [
