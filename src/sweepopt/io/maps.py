@@ -24,14 +24,16 @@ ASCII_BLOCKED = frozenset("#")
 
 
 def _rows_to_grid(rows: list[str], free: frozenset[str], blocked: frozenset[str], where: str,
-                  first_line: int) -> np.ndarray:
+                  first_line: int | list[int]) -> np.ndarray:
+    # the file line of each row: consecutive from ``first_line``, or listed when lines were skipped
+    line_of = first_line if isinstance(first_line, list) else list(range(first_line, first_line + len(rows)))
     if not rows:
         raise MapFormatError(f"{where}: no map rows")
     width = len(rows[0])
     for i, row in enumerate(rows):
         if len(row) != width:
             raise MapFormatError(
-                f"{where}:{first_line + i}: row {i} has {len(row)} characters, expected {width} "
+                f"{where}:{line_of[i]}: row {i} has {len(row)} characters, expected {width} "
                 "(ragged map; every row must have the same length)"
             )
     chars = np.array([list(r) for r in rows], dtype="<U1")
@@ -40,7 +42,7 @@ def _rows_to_grid(rows: list[str], free: frozenset[str], blocked: frozenset[str]
         r, c = map(int, np.argwhere(~known)[0])
         valid = "".join(sorted(free)) + " free, " + "".join(sorted(blocked)) + " obstacle"
         raise MapFormatError(
-            f"{where}:{first_line + r}: unknown character {chars[r, c]!r} at row {r}, column {c} "
+            f"{where}:{line_of[r]}: unknown character {str(chars[r, c])!r} at row {r}, column {c} "
             f"(valid: {valid})"
         )
     return np.isin(chars, list(blocked))
@@ -82,15 +84,14 @@ def parse_movingai(text: str, where: str = "<map>") -> np.ndarray:
 def parse_ascii(text: str, where: str = "<map>") -> np.ndarray:
     """Parse a plain ASCII grid (``.`` free, ``#`` obstacle) into an obstacle array."""
     rows: list[str] = []
-    first = None
+    lines: list[int] = []
     for n, line in enumerate(text.splitlines(), start=1):
         s = line.rstrip("\r\n").rstrip()
         if not s or s.startswith(";"):
             continue
-        if first is None:
-            first = n
+        lines.append(n)
         rows.append(s)
-    return _rows_to_grid(rows, ASCII_FREE, ASCII_BLOCKED, where, first_line=first or 1)
+    return _rows_to_grid(rows, ASCII_FREE, ASCII_BLOCKED, where, first_line=lines)
 
 
 def _load_png(path: Path) -> np.ndarray:
