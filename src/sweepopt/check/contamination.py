@@ -173,11 +173,8 @@ def _breach(grid: GridMap, sensor: Sensor, positions: np.ndarray, t: int, new: n
     hit[0] = False
     cand = s_prev & ~s & grid.free.ravel() & near & ~c_prev & hit[labels]
     flat = np.flatnonzero(cand)
-    fp = footprints(grid, sensor)
-    robots = []
-    for i, (r, c) in enumerate(positions[t - 1]):
-        if np.isin(fp.footprint((int(r), int(c))), flat).any():
-            robots.append(i)
+    owner, target = footprints(grid, sensor).pairs(positions[t - 1])
+    robots = [int(i) for i in np.unique(owner[cand[target]])]
     cells = np.stack([flat // w, flat % w], axis=1) if len(flat) else np.zeros((0, 2), np.int64)
     return cells, tuple(robots)
 

@@ -29,6 +29,7 @@ import numpy as np
 from ..errors import PlanFormatError
 from ..grid import GridMap
 from ..plan import Plan
+from ..sensor import footprints
 from .chain import DIRECTIONS, line_axis, line_gaps, lines_of, runs
 from .contamination import Recontamination, simulate
 from .moves import MAX_LISTED, conflicts, move_counts, step_violations
@@ -87,7 +88,9 @@ def _event_record(ev: Recontamination, grid: GridMap, plan: Plan, pos: np.ndarra
     shape = grid.shape
     lines = sorted(set(int(k) for k in lines_of(ev.cells, shape, direction)))
     breach_lines = sorted(set(int(k) for k in lines_of(ev.breach, shape, direction))) if len(ev.breach) else []
-    gaps = {k: [list(g) for g in line_gaps(grid, plan.sensor, pos[ev.step], k, direction)] for k in breach_lines}
+    sensed = footprints(grid, plan.sensor).mask(pos[ev.step])
+    gaps = {k: [list(g) for g in line_gaps(grid, plan.sensor, pos[ev.step], k, direction, sensed=sensed)]
+            for k in breach_lines}
     cells = [[int(r), int(c)] for r, c in ev.cells[:MAX_LISTED]]
     record = {
         "step": ev.step,
