@@ -58,10 +58,11 @@ def astar(grid: GridMap, start: Cell, goal: Cell, *, weighted: bool = False,
     g_cost: dict[Cell, float] = {start: 0.0}
     parent: dict[Cell, Cell] = {}
     counter = 0
-    heap: list[tuple[float, float, int, Cell]] = [(heur(*start), 0.0, counter, start)]
+    heap: list[tuple[float, float, int, Cell]] = [(heur(*start), -0.0, counter, start)]
     closed: set[Cell] = set()
     while heap:
-        _, g, _, cur = heapq.heappop(heap)
+        _, neg_g, _, cur = heapq.heappop(heap)
+        g = -neg_g  # entries hold -g for the tie-break (deeper first)
         if cur in closed:
             continue
         if cur == goal:
