@@ -31,6 +31,7 @@ from .types import Cell
 
 # -- planners (one line each) --
 from .coverage import cover  # noqa: E402  (coverage pipeline)
+from .sweep import sweep, min_robots  # noqa: E402  (security sweep pipeline)
 from .io import mcpp as _mcpp  # noqa: E402,F401  (registers the .istc.json / .mcpp loaders; not in io/__init__: instance.py imports io)
 # -- end planners --
 
@@ -52,6 +53,8 @@ __all__ = [
     "astar",
     "footprints",
     "cover",
+    "sweep",
+    "min_robots",
     "SweepoptError",
     "InstanceError",
     "MapFormatError",

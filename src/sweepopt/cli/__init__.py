@@ -30,6 +30,12 @@ try:
     SUBCOMMANDS.append(bench_cmd)
 except ImportError:  # pragma: no cover
     pass
+try:
+    from . import minrobots_cmd, sweep_cmd
+
+    SUBCOMMANDS[1:1] = [sweep_cmd, minrobots_cmd]
+except ImportError:  # pragma: no cover
+    pass
 # -- end subcommands --
 
 

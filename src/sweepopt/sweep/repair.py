@@ -126,12 +126,28 @@ def _place_zone(zone: Zone, xs: list[float]) -> tuple[list[int], list[bool]]:
     return cols, is_slot
 
 
+def _keep_if_intact(free_row: np.ndarray, radius: int, current: Sequence[float],
+                    zones: Sequence[Zone]) -> tuple[int, ...] | None:
+    """``current`` as cells, when they are distinct free cells of the line that sense all of it."""
+    cols = tuple(int(round(x)) for x in current)
+    w = len(free_row)
+    if len(set(cols)) != len(cols) or any(not (0 <= c < w) or not free_row[c] for c in cols):
+        return None
+    seen = np.zeros(w, dtype=bool)
+    for z in zones:
+        inside = [c for c in cols if z.start <= c <= z.end]
+        for c in inside:
+            seen[max(z.start, c - radius): min(z.end, c + radius) + 1] = True
+    return cols if bool(seen[np.asarray(free_row, bool)].all()) else None
+
+
 def line_positions(free_row: np.ndarray, radius: int, current: Sequence[float],
                    line: int | None = None) -> LinePositions:
     """Columns on one line that make it intact, for robots now at lateral positions ``current``.
 
     ``free_row`` is the line's mask of cells the team can stand on.  Robots are given to zones in
-    left-to-right order of ``current``; the result is in the caller's robot order.
+    left-to-right order of ``current``; the result is in the caller's robot order.  When the robots
+    already stand on distinct cells of the line that sense all of it, they keep them.
 
     >>> p = line_positions(np.array([1, 1, 1, 0] + [1] * 9, bool), 1, [0, 3, 6, 12])
     >>> p.cols, p.sync
@@ -139,6 +155,9 @@ def line_positions(free_row: np.ndarray, radius: int, current: Sequence[float],
     """
     zones = row_zones(free_row, radius)
     n = len(current)
+    kept = _keep_if_intact(free_row, radius, current, zones)
+    if kept is not None:
+        return LinePositions(cols=kept, sync=(True,) * n, zones=tuple(zones))
     order = sorted(range(n), key=lambda i: (current[i], i))
     xs = [float(current[i]) for i in order]
     zone_of = assign_to_zones(xs, zones, line)

@@ -1,0 +1,184 @@
+"""Sweep figures in the style of the paper's figures 5, 7 and 9.
+
+* :func:`plot_sweep`: the map with each robot's path in its own colour, sync points (blue), waypoints
+  (orange), starts (circles) and goals (squares), and the cells left contaminated (red);
+* :func:`plot_sweep_step`: the sensed (light green) and contaminated (red) areas at one step, with the
+  robots and their footprints;
+* :func:`animate_sweep`: a GIF of the contaminated area, step by step.
+
+Every function takes ``ax=None`` and returns the axes.  Figures are made with
+:class:`matplotlib.figure.Figure` directly, so nothing is left in pyplot's state.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..check.contamination import iter_contamination
+from ..grid import GridMap
+from ..plan import Plan
+
+__all__ = ["plot_sweep", "plot_sweep_step", "animate_sweep", "save_sweep_figure", "SYNC", "WAYPOINT"]
+
+SENSED = (0.80, 0.95, 0.78)     # light green
+CONTAMINATED = (0.93, 0.25, 0.22)  # red
+OBSTACLE = (0.18, 0.18, 0.20)
+FREE = (1.0, 1.0, 1.0)
+SYNC = "#1f5fd6"       # blue
+WAYPOINT = "#ff8c00"   # orange
+
+
+def _figure_axes(grid: GridMap, size: float = 7.0) -> Any:
+    from matplotlib.figure import Figure
+
+    h, w = grid.shape
+    scale = size / max(h, w)
+    fig = Figure(figsize=(max(3.0, w * scale) + 0.6, max(3.0, h * scale) + 0.8))
+    return fig.add_subplot()
+
+
+def _colours(n: int) -> list:
+    import matplotlib
+
+    cmap = matplotlib.colormaps["tab20" if n > 10 else "tab10"]
+    return [cmap(i % cmap.N) for i in range(n)]
+
+
+def _image(grid: GridMap, sensed: np.ndarray | None = None, contaminated: np.ndarray | None = None) -> np.ndarray:
+    img = np.empty(grid.shape + (3,))
+    img[:] = FREE
+    if sensed is not None:
+        img[sensed & grid.free] = SENSED
+    if contaminated is not None:
+        img[contaminated & grid.free] = CONTAMINATED
+    img[grid.obstacles] = OBSTACLE
+    return img
+
+
+def _frame_ax(ax: Any, grid: GridMap) -> None:
+    ax.set_xlim(-0.5, grid.width - 0.5)
+    ax.set_ylim(grid.height - 0.5, -0.5)
+    ax.set_xticks([])
+    ax.set_yticks([])
+
+
+def _lw(grid: GridMap) -> float:
+    return max(0.4, min(2.0, 60.0 / max(grid.shape)))
+
+
+def _left_contaminated(plan: Plan, grid: GridMap) -> np.ndarray | None:
+    cells = (plan.report or {}).get("contaminated_cells")
+    if not cells:
+        return None
+    mask = np.zeros(grid.shape, dtype=bool)
+    a = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    mask[a[:, 0], a[:, 1]] = True
+    return mask
+
+
+def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None = None) -> Any:
+    """Map, paths (one colour per robot), sync points (blue), waypoints (orange), starts and goals.
+
+    Cells the checker left contaminated at the end (``plan.report["contaminated_cells"]``) are red.
+    """
+    ax = _figure_axes(grid) if ax is None else ax
+    ax.imshow(_image(grid, contaminated=_left_contaminated(plan, grid)), interpolation="nearest", origin="upper")
+    lw = _lw(grid)
+    ms = 2.0 + 2.5 * lw
+    for p, col in zip(plan.paths, _colours(plan.n_robots)):
+        ax.plot(p[:, 1], p[:, 0], color=col, lw=lw, zorder=3)
+        ax.plot(p[0, 1], p[0, 0], "o", color=col, ms=ms, mec="k", mew=0.6, zorder=5)
+        ax.plot(p[-1, 1], p[-1, 0], "s", color=col, ms=ms, mec="k", mew=0.6, zorder=5)
+    for kind, colour, marker in (("sync", SYNC, "D"), ("waypoint", WAYPOINT, "o")):
+        cells = [c for s in plan.sync if s.get("kind") == kind for c in s.get("cells", [])]
+        if cells:
+            a = np.asarray(cells, dtype=float).reshape(-1, 2)
+            ax.plot(a[:, 1], a[:, 0], marker, color=colour, ms=0.7 * ms, mec="white", mew=0.3, ls="none",
+                    zorder=4, label=f"{kind} points")
+    if title is None:
+        rep = plan.report or {}
+        verdict = "secure" if rep.get("secure") else "NOT secure" if rep else "unchecked"
+        title = (f"sweep {plan.meta.get('direction', 'top-to-bottom')}: {plan.n_robots} robots, "
+                 f"R = {plan.sensor.range}, {verdict}")
+        if rep.get("mission_time") is not None:
+            title += f", mission time {rep['mission_time']}"
+    ax.set_title(title, fontsize=9)
+    _frame_ax(ax, grid)
+    return ax
+
+
+def _state_at(plan: Plan, grid: GridMap, t: int) -> tuple[np.ndarray, np.ndarray]:
+    pos = plan.positions()
+    t = int(np.clip(t, 0, len(pos) - 1))
+    for k, c, s in iter_contamination(grid, plan.sensor, pos[: t + 1]):
+        if k == t:
+            return c, s
+    raise ValueError(f"step {t} not reached")  # pragma: no cover
+
+
+def _draw_step(ax: Any, plan: Plan, grid: GridMap, t: int, contaminated: np.ndarray, sensed: np.ndarray,
+               pos_t: np.ndarray, artists: dict | None = None) -> None:
+    img = _image(grid, sensed=sensed, contaminated=contaminated)
+    if artists is not None and "img" in artists:
+        artists["img"].set_data(img)
+        artists["pts"].set_data(pos_t[:, 1], pos_t[:, 0])
+        artists["title"].set_text(_step_title(plan, t, contaminated))
+        return
+    im = ax.imshow(img, interpolation="nearest", origin="upper")
+    (pts,) = ax.plot(pos_t[:, 1], pos_t[:, 0], "o", color="k", ms=2.0 + 2.5 * _lw(grid), mfc="#333333",
+                     mec="white", mew=0.6, ls="none", zorder=4)
+    title = ax.set_title(_step_title(plan, t, contaminated), fontsize=9)
+    _frame_ax(ax, grid)
+    if artists is not None:
+        artists.update(img=im, pts=pts, title=title)
+
+
+def _step_title(plan: Plan, t: int, contaminated: np.ndarray) -> str:
+    return f"step {t} of {plan.horizon}: {int(contaminated.sum())} contaminated cells"
+
+
+def plot_sweep_step(plan: Plan, grid: GridMap, t: int, ax: Any = None) -> Any:
+    """Sensed (light green) and contaminated (red) areas at step ``t``, with the robots (dots)."""
+    ax = _figure_axes(grid) if ax is None else ax
+    c, s = _state_at(plan, grid, t)
+    t = int(np.clip(t, 0, plan.horizon))
+    _draw_step(ax, plan, grid, t, c, s, plan.positions()[t])
+    return ax
+
+
+def animate_sweep(plan: Plan, grid: GridMap, path: str | Path, *, fps: int = 10, max_frames: int = 150,
+                  dpi: int = 80) -> Path:
+    """Write a GIF of the sweep: contaminated area red, sensed light green, robots as dots.
+
+    Long plans are subsampled to at most ``max_frames`` frames (the first and last steps are kept).
+    Returns the path written.
+    """
+    from matplotlib.animation import PillowWriter
+
+    if fps < 1 or max_frames < 2:
+        raise ValueError("animate_sweep: fps must be >= 1 and max_frames >= 2")
+    pos = plan.positions()
+    n_steps = len(pos)
+    keep = set(np.unique(np.linspace(0, n_steps - 1, min(n_steps, max_frames)).round().astype(int)).tolist())
+    ax = _figure_axes(grid, size=5.0)
+    fig = ax.figure
+    artists: dict = {}
+    out = Path(path)
+    writer = PillowWriter(fps=fps)
+    with writer.saving(fig, str(out), dpi=dpi):
+        for t, c, s in iter_contamination(grid, plan.sensor, pos):
+            if t in keep:
+                _draw_step(ax, plan, grid, t, c, s, pos[t], artists)
+                writer.grab_frame()
+    return out
+
+
+def save_sweep_figure(ax: Any, path: str | Path, dpi: int = 150) -> Path:
+    """Save the figure that holds ``ax`` (no pyplot involved)."""
+    fig = ax.figure
+    fig.tight_layout()
+    fig.savefig(str(path), dpi=dpi)
+    return Path(path)
