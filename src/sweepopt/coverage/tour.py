@@ -89,7 +89,13 @@ def tour_cells(decomp: Decomposition, subcells: list[Sub], grid: GridMap | None 
     ok = inb.copy()
     ok[inb] = grid.free[walk[inb, 0], walk[inb, 1]]
     if not ok.any():
-        raise InstanceError("the tour meets no free cell")
+        # a region too small or too oddly placed for any sub-cell line to cross it (improved variant,
+        # e.g. a 2 x 2 pocket at R = 2): patrol from its free cell nearest to the walk instead of failing
+        free = np.argwhere(grid.free)
+        if len(free) == 0:
+            raise InstanceError("the tour meets no free cell")
+        d = np.abs(free - walk[0]).sum(axis=1)  # nearest to the first sub-cell centre
+        return free[int(np.argmin(d))][None, :].astype(np.int64)
     if ok.all():
         return walk
     first = int(np.argmax(ok))
