@@ -34,13 +34,22 @@ from dataclasses import dataclass, field
 import networkx as nx
 import numpy as np
 
-from ..errors import InfeasibleError, InstanceError
+from ..errors import InfeasibleError, InstanceError, NoPathError
+from ..instance import Instance
+from ..paths.astar import astar, bfs_distances
+from ..plan import Plan
 from ..progress import Progress, no_progress
+from .decompose import Decomposition, decompose
+from .tour import circumnavigate, tour_cells
 
 __all__ = [
     "TreeCover",
     "cover_from_sets",
+    "cover_plan",
     "forest_cover",
+    "forest_method",
+    "prune_sets",
+    "roots_of",
     "grow_forest",
     "improve_forest",
     "set_weights",
@@ -525,3 +534,110 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
                                    time_limit=max(0.0, time_limit - (time.perf_counter() - t0)), progress=progress)
     info = {"initial_makespan": grown, "time": time.perf_counter() - t0}
     return cover_from_sets(graph, roots, sets, method="forest", stopped=stopped, info=info)
+
+
+def prune_sets(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set]) -> list[set]:
+    """Drop vertices that another set also covers, heaviest sets first, keeping sets connected and rooted."""
+    ix = _Index(graph)
+    st = _State(ix, [None if v is None else ix.id[v] for v in roots], [{ix.id[v] for v in s} for s in sets])
+    _drop_redundant(st)
+    return [{ix.nodes[v] for v in s} for s in st.sets]
+
+
+# -- from trees to a plan ----------------------------------------------------------------------------
+def roots_of(instance: Instance, decomp: Decomposition, rooted: bool | None) -> list:
+    """Root mega-cell per robot (its start's), or ``[None] * k`` for the unrooted cover.
+
+    ``rooted=None`` means rooted exactly when the instance gives start cells.
+    """
+    k = instance.require_robots()
+    if rooted is None:
+        rooted = instance.starts is not None
+    if not rooted:
+        return [None] * k
+    if instance.starts is None:
+        raise InstanceError("a rooted tree cover needs start cells: give starts in the instance, "
+                            "or use rooted=False (each tree chooses its root)")
+    roots = []
+    for i, s in enumerate(instance.starts):
+        m = decomp.mega_of(s)
+        if m not in decomp.graph:
+            raise InfeasibleError(
+                f"start of robot {i} {list(s)} lies in mega-cell {list(m)}, which the {decomp.variant} "
+                f"decomposition does not keep (it holds obstacles): move the start or use variant 'improved'")
+        roots.append(m)
+    return roots
+
+
+def cover_plan(instance: Instance, decomp: Decomposition, cover: TreeCover, method: str, meta: dict) -> Plan:
+    """One closed circumnavigation tour per tree; robot ``i`` joins tree ``i``'s tour at the tour cell
+    nearest to its start (by moves), follows it once round and ends where it joined.
+
+    Unrooted covers with start cells give each robot the tree whose tour is nearest (an assignment
+    that minimises the total travel).  ``meta`` gains ``trees``, ``patrol`` and ``tours``.
+    """
+    grid = instance.grid
+    tours = [tour_cells(decomp, circumnavigate(t)) for t in cover.trees]
+    starts = list(instance.starts) if instance.starts is not None else None
+    order = list(range(len(tours)))
+    dist = None
+    if starts is not None:
+        dist = bfs_distances(grid, starts)  # (k, H, W)
+        if cover.roots[0] is None and len(tours) > 1:
+            from scipy.optimize import linear_sum_assignment
+
+            cost = np.array([[dist[r][c[:, 0], c[:, 1]].min() for c in tours] for r in range(len(starts))])
+            cost = np.where(np.isfinite(cost), cost, 1e9)
+            _, order = linear_sum_assignment(cost)
+            order = [int(j) for j in order]
+    paths, cycles, patrol = [], [], []
+    for r, j in enumerate(order):
+        cells = tours[j]
+        if starts is None:
+            join, travel = 0, np.asarray(cells[:1])
+        else:
+            d = dist[r][cells[:, 0], cells[:, 1]]
+            join = int(np.argmin(d))
+            if not np.isfinite(d[join]):
+                raise NoPathError(f"robot {r} at {list(starts[r])} cannot reach its tour")
+            travel = np.asarray(astar(grid, starts[r], (int(cells[join, 0]), int(cells[join, 1]))), dtype=np.int64)
+        loop = np.roll(cells, -join, axis=0)
+        paths.append(np.vstack([travel[:-1], loop, loop[:1]]))
+        cycles.append(cells.tolist())
+        patrol.append([r, join])
+    # one cycle per robot, in robot order
+    meta = dict(meta)
+    meta["trees"] = [cover.edge_lists()[j] for j in order]
+    meta["tree_nodes"] = [[list(v) for v in sorted(cover.trees[j].nodes)] for j in order]
+    meta["patrol"] = {"cycles": cycles, "robots": patrol}
+    return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=grid.shape,
+                map_source=grid.source, method=method, meta=meta)
+
+
+def forest_method(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
+                  variant: str | None = None, prefer: str | None = None, seed: int | None = None,
+                  rounds: int = 200, time_limit: float = 10.0) -> Plan:
+    """Coverage method ``"forest"``: greedy rooted forest and local search, one closed tour per robot.
+
+    ``rooted`` (default: when the instance gives starts) roots tree ``i`` at robot ``i``'s start
+    mega-cell.  ``meta["makespan_mcpp"]`` is the heaviest tree's node weight (MIP-MCPP unit).
+    """
+    variant = variant or instance.variant
+    prefer = prefer or instance.prefer
+    seed = instance.seed if seed is None else seed
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    decomp = decompose(instance.grid, instance.sensor, variant, prefer, seed)
+    timings["decompose"] = time.perf_counter() - t
+    roots = roots_of(instance, decomp, rooted)
+    t = time.perf_counter()
+    cover = forest_cover(decomp.graph, roots, seed=seed, rounds=rounds, time_limit=time_limit, progress=progress)
+    timings["trees"] = time.perf_counter() - t
+    k = len(roots)
+    meta = {
+        "variant": variant, "prefer": prefer, "seed": seed, "rooted": roots[0] is not None,
+        "bounds": {"trivial": sum(float(d.get("weight", 1.0)) for _, d in decomp.graph.nodes(data=True)) / k},
+        "initial_makespan": cover.info.get("initial_makespan"), "stopped": cover.stopped,
+        "tree_weights": list(cover.weights), "makespan_mcpp": cover.makespan, "timings": timings,
+    }
+    return cover_plan(instance, decomp, cover, "forest", meta)

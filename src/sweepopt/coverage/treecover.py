@@ -1,0 +1,444 @@
+"""Min-max rooted tree cover as a MILP (single-commodity flow per tree), solved with HiGHS.
+
+Given the mega-cell graph ``G = (V, E)`` with node weights ``w`` and ``k`` robots with root mega-cells
+``r_1..r_k``, choose ``k`` trees, tree ``i`` holding ``r_i``, that together cover ``V`` (a vertex may be
+in several trees) and minimise the heaviest tree.  ``objective="makespan"`` weighs a tree by the sum
+of its node weights, which on whole mega-cells is exactly the closed circumnavigation tour's cost
+divided by ``4 (2R + 1)`` (the MIP-MCPP unit; unweighted: the number of mega-cells); ``"tau"`` weighs
+it by the sum of its edge costs (mean of the two node weights), the objective of Tang & Ma (RA-L 2023).
+The unrooted variant lets each tree choose its root.  The full model is documented in
+``models/treecover.md``; build, solve and decode are three steps:
+
+* :func:`build_treecover` -> :class:`TreeCoverModel` (a :class:`~sweepopt.solve.LinearModel` plus the
+  column maps, :meth:`TreeCoverModel.encode` for a warm start and :meth:`TreeCoverModel.decode`);
+* :func:`solve_treecover`: local-search incumbent, model, LP relaxation bound, MIP with warm start,
+  time limit and gap, decoded trees and the honest :class:`~sweepopt.solve.SolveResult`;
+* :func:`milp_cover`: the coverage method ``"milp"`` (instance in, unchecked plan out).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import networkx as nx
+import numpy as np
+
+from ..errors import InfeasibleError, InstanceError
+from ..instance import Instance
+from ..plan import Plan
+from ..progress import Progress, no_progress
+from ..solve import LinearModel, SolveResult, solve
+from .decompose import decompose
+from .forest import TreeCover, check_request, cover_from_sets, cover_plan, forest_cover, prune_sets, roots_of
+
+__all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover", "solve_treecover",
+           "milp_cover", "trivial_bound"]
+
+OBJECTIVES = ("makespan", "tau")
+_TOL = 1e-6
+
+
+def _is_integral(values: np.ndarray) -> bool:
+    return bool(np.all(np.abs(values - np.round(values)) < 1e-9))
+
+
+def trivial_bound(graph: nx.Graph, k: int, objective: str = "makespan") -> float:
+    """``W / k`` (total node weight over robots; unweighted ``n / k``); for ``tau``: ``(n / k - 1) * c_min``."""
+    w = sum(float(graph.nodes[v].get("weight", 1.0)) for v in graph)
+    if objective == "tau":
+        cmin = min((float(d.get("cost", 1.0)) for *_, d in graph.edges(data=True)), default=0.0)
+        return max(0.0, (graph.number_of_nodes() / k - 1) * cmin)
+    return w / k
+
+
+@dataclass(eq=False)
+class TreeCoverModel:
+    """The MILP of one tree-cover request and the maps from its columns back to trees.
+
+    Column blocks per tree ``i``: ``y[i]`` (n vertex columns), ``z[i]`` (2|E| arc columns, arc ``a``
+    from ``tail[a]`` to ``head[a]``), ``f[i]`` (arc flows); unrooted also ``q[i]`` (root choice),
+    ``s[i]`` (supply at the root) and ``Q[i]`` (running sum of ``q``); ``T`` the objective column.
+    """
+
+    model: LinearModel
+    nodes: list
+    tail: np.ndarray
+    head: np.ndarray
+    roots: tuple
+    objective: str
+    y: list[np.ndarray]
+    z: list[np.ndarray]
+    f: list[np.ndarray]
+    T: int
+    q: list[np.ndarray] = field(default_factory=list)
+    s: list[np.ndarray] = field(default_factory=list)
+    Q: list[np.ndarray] = field(default_factory=list)
+    weights: np.ndarray | None = None
+    costs: np.ndarray | None = None
+    upper: float | None = None
+    info: dict = field(default_factory=dict)
+
+    @property
+    def k(self) -> int:
+        return len(self.y)
+
+    @property
+    def unrooted(self) -> bool:
+        return bool(self.q)
+
+    def encode(self, sets: Sequence[set], graph: nx.Graph) -> np.ndarray:
+        """A column vector for connected vertex sets (each holding its root): the warm start.
+
+        Arborescences come from a minimum spanning tree of each set (edge ``cost`` for ``tau``,
+        else ``weight``), oriented away from the root; flows are subtree sizes.
+        """
+        x = np.zeros(self.model.num_cols)
+        idx = {v: j for j, v in enumerate(self.nodes)}
+        arc = {(int(t), int(h)): a for a, (t, h) in enumerate(zip(self.tail, self.head))}
+        worst = 0.0
+        for i, s in enumerate(sets):
+            root = self.roots[i] if not self.unrooted else min(s)
+            sub = graph.subgraph(s)
+            tree = nx.minimum_spanning_tree(sub, weight="cost" if self.objective == "tau" else "weight")
+            tree.add_nodes_from(s)
+            for v in s:
+                x[self.y[i][idx[v]]] = 1.0
+            size = {}
+            order = list(nx.dfs_postorder_nodes(tree, root))
+            parent = {root: None}
+            for u, v in nx.bfs_edges(tree, root):
+                parent[v] = u
+            for v in order:
+                size[v] = 1 + sum(size[c] for c in tree.adj[v] if parent.get(c) == v)
+            for v, p in parent.items():
+                if p is None:
+                    continue
+                a = arc[(idx[p], idx[v])]
+                x[self.z[i][a]] = 1.0
+                x[self.f[i][a]] = float(size[v])
+            if self.unrooted:
+                r = idx[root]
+                x[self.q[i][r]] = 1.0
+                x[self.s[i][r]] = float(len(s))
+                x[self.Q[i]] = (np.arange(len(self.nodes)) >= r).astype(float)
+            if self.objective == "tau":
+                worst = max(worst, float(sum(self.costs[arc[(idx[p], idx[v])]] for v, p in parent.items()
+                                             if p is not None)))
+            else:
+                worst = max(worst, float(sum(self.weights[idx[v]] for v in s)))
+        x[self.T] = worst
+        return x
+
+    def decode(self, values: np.ndarray) -> list[set]:
+        """Vertex sets of the trees in a solution vector."""
+        return [{self.nodes[j] for j in np.flatnonzero(values[self.y[i]] > 0.5)} for i in range(self.k)]
+
+
+def _vertex_cap(weights: np.ndarray, root_w: float, upper: float | None) -> int:
+    """Most vertices a tree of weight <= upper can hold (the root and the lightest others)."""
+    n = len(weights)
+    if upper is None or not math.isfinite(upper):
+        return n
+    srt = np.sort(weights)
+    total = np.cumsum(srt) - srt[0] + root_w  # root plus the lightest j-1 others (approximately)
+    return int(max(1, min(n, np.searchsorted(total, upper + _TOL, side="right"))))
+
+
+def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
+                    upper: float | None = None, dominators: bool = True) -> TreeCoverModel:
+    """Build the tree-cover MILP (see ``models/treecover.md``).
+
+    Parameters
+    ----------
+    graph : networkx.Graph
+        Nodes with ``weight`` (default 1); edges with ``cost`` (default: mean of the node weights).
+    roots : sequence
+        Root node per robot, or all ``None`` (unrooted: each tree chooses its root).
+    objective : {"makespan", "tau"}
+        Sum of node weights, or sum of edge costs, of the heaviest tree.
+    upper : float, optional
+        A known cover's objective (the warm start's): trees are limited to it, which tightens the
+        flow capacities and removes vertices too far from a root.
+    dominators : bool
+        Add ``y[i, v] <= y[i, d]`` for every cut vertex ``d`` that separates ``r_i`` from ``v``.
+
+    >>> g = nx.path_graph([(0, j) for j in range(4)])
+    >>> m = build_treecover(g, [(0, 0), (0, 3)])
+    >>> m.model.num_cols, m.k
+    (33, 2)
+    """
+    if objective not in OBJECTIVES:
+        raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    check_request(graph, roots)
+    nodes = sorted(graph.nodes)
+    n = len(nodes)
+    idx = {v: j for j, v in enumerate(nodes)}
+    w = np.array([float(graph.nodes[v].get("weight", 1.0)) for v in nodes])
+    edges = sorted((min(idx[u], idx[v]), max(idx[u], idx[v])) for u, v in graph.edges)
+    ecost = []
+    for a, b in edges:
+        d = graph.edges[nodes[a], nodes[b]]
+        ecost.append(float(d.get("cost", 0.5 * (w[a] + w[b]))))
+    E = len(edges)
+    tail = np.array([a for a, b in edges] + [b for a, b in edges], dtype=np.int64)
+    head = np.array([b for a, b in edges] + [a for a, b in edges], dtype=np.int64)
+    cost = np.array(ecost + ecost)
+    m2 = 2 * E
+    k = len(roots)
+    unrooted = roots[0] is None
+    name = "treecover_unrooted" if unrooted else "treecover"
+    M = LinearModel(name)
+    weights_int = _is_integral(w) if objective == "makespan" else _is_integral(cost)
+    T = M.add_var("T", lb=0.0, ub=math.inf if upper is None else upper + _TOL, integer=weights_int, cost=1.0)
+    if weights_int and upper is not None:
+        M.set_bounds([T], ub=math.floor(upper + _TOL))
+    adj_in = [[] for _ in range(n)]
+    adj_out = [[] for _ in range(n)]
+    for a in range(m2):
+        adj_in[head[a]].append(a)
+        adj_out[tail[a]].append(a)
+    g_idx = nx.Graph()
+    g_idx.add_nodes_from(range(n))
+    for e, (a, b) in enumerate(edges):
+        # "c": the edge's share of a path's weight (makespan: mean node weight; tau: the edge cost)
+        g_idx.add_edge(a, b, c=0.5 * (w[a] + w[b]) if objective == "makespan" else ecost[e])
+    nearest = np.full(n, math.inf)
+    ys, zs, fs, qs, ss, Qs = [], [], [], [], [], []
+    info: dict = {"fixed_zero": 0, "dominator_rows": 0}
+    lower = trivial_bound(graph, k, objective)
+    for i in range(k):
+        y = M.add_vars(f"y{i}", [nodes[j] for j in range(n)], ub=1.0, integer=True)
+        z = M.add_vars(f"z{i}", [(nodes[tail[a]], nodes[head[a]]) for a in range(m2)], ub=1.0, integer=True)
+        yub = np.ones(n)
+        if unrooted:
+            cap_v = _vertex_cap(w, float(w.min()), upper if objective == "makespan" else None)
+            fcap = np.full(m2, float(max(cap_v - 1, 0)))
+        else:
+            r = idx[roots[i]]
+            hop = nx.single_source_shortest_path_length(g_idx, r)
+            cap_v = _vertex_cap(w, float(w[r]), upper if objective == "makespan" else None)
+            dist = nx.single_source_dijkstra_path_length(g_idx, r, weight="c")
+            far = np.array([dist.get(j, math.inf) for j in range(n)])
+            if objective == "makespan":  # a path's node weights: its edge form plus half of both ends
+                far = far + 0.5 * (w[r] + w)
+            nearest = np.minimum(nearest, far)
+            if upper is not None:
+                yub[far > upper + _TOL] = 0.0
+            hops = np.array([hop.get(j, n) for j in range(n)], dtype=float)
+            fcap = np.maximum(cap_v - hops[head], 0.0)
+        M.set_bounds(y, ub=yub)
+        info["fixed_zero"] += int((yub == 0).sum())
+        zub = yub[head] * yub[tail] * (fcap > 0)
+        if not unrooted:
+            zub[head == idx[roots[i]]] = 0.0
+            M.set_bounds([y[idx[roots[i]]]], lb=1.0)
+        M.set_bounds(z, ub=zub)
+        f = M.add_vars(f"f{i}", [(nodes[tail[a]], nodes[head[a]]) for a in range(m2)], ub=fcap * (zub > 0))
+        ys.append(y)
+        zs.append(z)
+        fs.append(f)
+        rows, cols, vals, lb, ub = [], [], [], [], []
+
+        def row(entries, lo, hi):
+            rr = len(lb)
+            for c, v in entries:
+                rows.append(rr)
+                cols.append(c)
+                vals.append(v)
+            lb.append(lo)
+            ub.append(hi)
+
+        if unrooted:
+            q = M.add_vars(f"q{i}", [nodes[j] for j in range(n)], ub=1.0, integer=True)
+            s_ = M.add_vars(f"s{i}", [nodes[j] for j in range(n)], ub=float(cap_v))
+            Q = M.add_vars(f"Q{i}", [nodes[j] for j in range(n)], ub=1.0)
+            qs.append(q)
+            ss.append(s_)
+            Qs.append(Q)
+            row([(int(c), 1.0) for c in q], 1.0, 1.0)  # one root
+            for j in range(n):
+                # in-degree: y - q (the root has none)
+                row([(int(z[a]), 1.0) for a in adj_in[j]] + [(int(y[j]), -1.0), (int(q[j]), 1.0)], 0.0, 0.0)
+                # flow: in - out + supply = y
+                row([(int(f[a]), 1.0) for a in adj_in[j]] + [(int(f[a]), -1.0) for a in adj_out[j]]
+                    + [(int(s_[j]), 1.0), (int(y[j]), -1.0)], 0.0, 0.0)
+                row([(int(s_[j]), 1.0), (int(q[j]), -float(cap_v))], -math.inf, 0.0)
+                row([(int(q[j]), 1.0), (int(y[j]), -1.0)], -math.inf, 0.0)
+                # Q[j] = sum_{u <= j} q[u]; y[j] <= Q[j]: the root is the tree's smallest vertex
+                row([(int(Q[j]), 1.0), (int(q[j]), -1.0)] + ([(int(Q[j - 1]), -1.0)] if j else []), 0.0, 0.0)
+                row([(int(y[j]), 1.0), (int(Q[j]), -1.0)], -math.inf, 0.0)
+        else:
+            r = idx[roots[i]]
+            for j in range(n):
+                if j == r:
+                    continue
+                row([(int(z[a]), 1.0) for a in adj_in[j]] + [(int(y[j]), -1.0)], 0.0, 0.0)
+                row([(int(f[a]), 1.0) for a in adj_in[j]] + [(int(f[a]), -1.0) for a in adj_out[j]]
+                    + [(int(y[j]), -1.0)], 0.0, 0.0)
+            if dominators:
+                dom = nx.immediate_dominators(g_idx.to_directed(), r)
+                for j, d in dom.items():
+                    if j != r and d != r and yub[j] > 0:
+                        row([(int(y[j]), 1.0), (int(y[d]), -1.0)], -math.inf, 0.0)
+                        info["dominator_rows"] += 1
+        for e, (a, b) in enumerate(edges):
+            for end in (a, b):
+                row([(int(z[e]), 1.0), (int(z[e + E]), 1.0), (int(y[end]), -1.0)], -math.inf, 0.0)
+        for a in range(m2):
+            if zub[a] > 0:
+                row([(int(f[a]), 1.0), (int(z[a]), -float(fcap[a]))], -math.inf, 0.0)
+                row([(int(f[a]), 1.0), (int(z[a]), -1.0)], 0.0, math.inf)
+        if objective == "makespan":
+            row([(int(y[j]), float(w[j])) for j in range(n)] + [(T, -1.0)], -math.inf, 0.0)
+        else:
+            row([(int(z[a]), float(cost[a])) for a in range(m2)] + [(T, -1.0)], -math.inf, 0.0)
+        M.add_rows_coo(rows, cols, vals, lb, ub, prefix=f"t{i}")
+        if unrooted and i > 0:
+            # trees ordered by their root's index: Q[i-1] >= Q[i]
+            M.add_rows_coo(
+                np.repeat(np.arange(n), 2), np.ravel(np.column_stack([Qs[i - 1], Qs[i]])),
+                np.tile([1.0, -1.0], n), np.zeros(n), np.full(n, math.inf), prefix=f"order{i}")
+    # cover: every vertex in some tree
+    cover_rows = np.repeat(np.arange(n), k)
+    cover_cols = np.ravel(np.column_stack(ys))
+    M.add_rows_coo(cover_rows, cover_cols, np.ones(n * k), np.ones(n), np.full(n, math.inf), prefix="cover",
+                   index=[nodes[j] for j in range(n)])
+    # valid lower bounds on T: total weight / k, and the farthest vertex from every root
+    if objective == "makespan":
+        M.add_row(([c for y in ys for c in y], np.tile(w, k)), lb=float(w.sum()), name="total_weight")
+    if not unrooted and np.all(np.isfinite(nearest)):
+        lower = max(lower, float(nearest.max()))
+    M.set_bounds([T], lb=lower)
+    info.update(columns=M.num_cols, rows=M.num_rows, n=n, edges=E, k=k)
+    return TreeCoverModel(model=M, nodes=nodes, tail=tail, head=head, roots=tuple(roots), objective=objective,
+                          y=ys, z=zs, f=fs, T=T, q=qs, s=ss, Q=Qs, weights=w, costs=cost, upper=upper, info=info)
+
+
+@dataclass(frozen=True, eq=False)
+class TreeCoverResult:
+    """Outcome of :func:`solve_treecover`: the best cover found and how good it is proven to be.
+
+    ``cover`` is the MILP's cover when it has one at least as good as the local search's, else the
+    local search's (``source`` says which).  ``solver`` is HiGHS's result (status, objective, bound,
+    gap, time, nodes); ``bounds`` holds the LP relaxation and the trivial bound.
+    """
+
+    cover: TreeCover | None
+    solver: SolveResult
+    bounds: dict
+    source: str
+    heuristic: TreeCover | None = None
+    timings: dict = field(default_factory=dict)
+    model_info: dict = field(default_factory=dict)
+
+
+def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
+                    time_limit: float | None = 60.0, gap: float | None = 1e-4, seed: int | None = 0,
+                    ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
+                    lp_bound: bool = True, threads: int | None = None,
+                    progress: Progress = no_progress) -> TreeCoverResult:
+    """Local search, then the MILP warm-started from it; never raises for an infeasible request.
+
+    An infeasible request (a component of the graph with no root) gives ``solver.status ==
+    "infeasible"`` and ``cover=None``, with the reason in ``solver.message``.
+
+    >>> g = nx.grid_2d_graph(2, 3)
+    >>> res = solve_treecover(g, [(0, 0), (1, 2)], time_limit=10)
+    >>> res.solver.status, res.cover.makespan, res.bounds["trivial"]
+    ('optimal', 3.0, 3.0)
+    """
+    timings: dict[str, float] = {}
+    try:
+        check_request(graph, roots)
+    except InfeasibleError as e:
+        return TreeCoverResult(None, SolveResult("infeasible", backend="highs", model="treecover", message=str(e)),
+                               {"lp": None, "trivial": None}, "none")
+    if objective not in OBJECTIVES:
+        raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    k = len(roots)
+    t = time.perf_counter()
+    ls_cap = ls_time if ls_time is not None else (min(10.0, 0.2 * time_limit) if time_limit else 10.0)
+    heur = forest_cover(graph, roots, seed=seed, rounds=ls_rounds, time_limit=max(ls_cap, 0.05), progress=progress)
+    timings["local_search"] = time.perf_counter() - t
+    t = time.perf_counter()
+    upper = heur.makespan if objective == "makespan" and warm_start else None
+    tcm = build_treecover(graph, roots, objective=objective, upper=upper)
+    x0 = tcm.encode(heur.sets, graph) if warm_start else None
+    if objective == "tau" and warm_start:
+        tcm.model.set_bounds([tcm.T], ub=float(x0[tcm.T]) + _TOL)
+    timings["build"] = time.perf_counter() - t
+    bounds = {"trivial": trivial_bound(graph, k, objective), "lp": None}
+    if lp_bound:
+        t = time.perf_counter()
+        lp = solve(tcm.model.relax(), time_limit=time_limit)
+        bounds["lp"] = lp.objective if lp.status == "optimal" else None
+        timings["lp"] = time.perf_counter() - t
+    progress("milp", 0, 1)
+    t = time.perf_counter()
+    res = solve(tcm.model, time_limit=time_limit, gap=gap, threads=threads, seed=seed, initial=x0)
+    timings["milp"] = time.perf_counter() - t
+    progress("milp", 1, 1)
+    source = "local-search"
+    best = heur
+    heur_obj = float(x0[tcm.T]) if x0 is not None else math.inf
+    if res.values is not None:
+        sets = tcm.decode(res.values)
+        if all(sets) and (res.objective is None or res.objective <= heur_obj + _TOL or not warm_start):
+            sets = prune_sets(graph, roots, sets)
+            if tcm.unrooted:
+                roots_used = [None] * k
+            else:
+                roots_used = list(roots)
+            best = cover_from_sets(graph, roots_used, sets, method="milp")
+            source = "milp"
+    return TreeCoverResult(best, res, bounds, source, heur, timings, tcm.info)
+
+
+# -- the coverage method ---------------------------------------------------------------------------------
+def milp_cover(instance: Instance, *, progress: Progress = no_progress, time_limit: float | None = None,
+               gap: float | None = None, rooted: bool | None = None, objective: str = "makespan",
+               variant: str | None = None, prefer: str | None = None, seed: int | None = None,
+               ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
+               threads: int | None = None) -> Plan:
+    """Coverage method ``"milp"``: min-max tree cover of the mega-cell graph, one closed tour per robot.
+
+    ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
+    ``i``'s start; unrooted trees are handed to the robots in order and each robot starts on its tour.
+    Time limit and gap default to the instance's ``[solver]`` options.  The plan's ``meta["solver"]``
+    is HiGHS's result, ``meta["bounds"]`` the LP and trivial bounds (MIP-MCPP unit: a tree's node
+    weights; the checker's steps are ``4 (2R + 1)`` times that on whole mega-cells).
+
+    Raises
+    ------
+    InfeasibleError
+        When the request has no cover (a component of the graph without a robot).
+    """
+    variant = variant or instance.variant
+    prefer = prefer or instance.prefer
+    seed = instance.seed if seed is None else seed
+    time_limit = instance.time_limit if time_limit is None else time_limit
+    gap = instance.gap if gap is None else gap
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    decomp = decompose(instance.grid, instance.sensor, variant, prefer, seed)
+    timings["decompose"] = time.perf_counter() - t
+    roots = roots_of(instance, decomp, rooted)
+    t = time.perf_counter()
+    res = solve_treecover(decomp.graph, roots, objective=objective, time_limit=time_limit, gap=gap, seed=seed,
+                          ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start, threads=threads,
+                          progress=progress)
+    if res.cover is None:
+        raise InfeasibleError(res.solver.message)
+    timings["trees"] = time.perf_counter() - t
+    timings.update({f"trees_{key}": v for key, v in res.timings.items()})
+    cover = res.cover
+    meta: dict = {
+        "variant": variant, "prefer": prefer, "seed": seed, "objective": objective, "rooted": roots[0] is not None,
+        "solver": res.solver.to_dict(), "bounds": dict(res.bounds), "source": res.source, "model": res.model_info,
+        "local_search_makespan": res.heuristic.makespan if res.heuristic is not None else None,
+        "tree_weights": list(cover.weights), "makespan_mcpp": cover.makespan, "timings": timings,
+    }
+    return cover_plan(instance, decomp, cover, "milp", meta)
