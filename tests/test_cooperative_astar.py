@@ -172,3 +172,50 @@ def test_progress_and_sum_of_costs():
     d = bfs_distances(g, [(3, 0), (0, 3)])
     assert sum_of_costs(paths) == int(d[0][0, 0] + d[1][3, 3])
     assert sum_of_costs([np.array([[0, 0], [0, 1], [0, 1]])]) == 1
+
+
+@st.composite
+def synced_teams(draw):
+    g, starts, goals = draw(teams())
+    free = [tuple(c) for c in np.argwhere(g.free).tolist()]
+    rng = np.random.default_rng(draw(st.integers(0, 2**31 - 1)))
+    n_lines = draw(st.integers(1, 3))
+    routes = [[] for _ in starts]
+    for k in range(n_lines):
+        cells = rng.permutation(len(free))
+        for i in range(len(starts)):
+            if rng.random() < 0.7:
+                routes[i].append((free[cells[i]], 10 * k + 1))
+            if rng.random() < 0.2:
+                routes[i].append((free[rng.integers(len(free))], None))
+    for i, gl in enumerate(goals):
+        routes[i].append((gl, None))
+    return g, starts, goals, routes
+
+
+@given(synced_teams())
+def test_sync_lines_hold_on_random_teams(case):
+    g, starts, goals, routes = case
+    try:
+        paths = cooperative_astar(g, starts, routes)
+    except NoPathError as e:
+        assert "robot" in str(e) and "leg" in str(e)
+        return
+    assert_sound(g, paths, starts, goals)
+    pos = stacked(paths)
+    # every sync line has a step at which all its robots stand on their sync points together,
+    # and each robot meets its stops in route order
+    release = {}
+    for k in sorted({s for r in routes for _, s in r if s is not None}):
+        members = [(i, c) for i, r in enumerate(routes) for c, s in r if s == k]
+        together = [t for t in range(len(pos)) if all(tuple(pos[t, i]) == c for i, c in members)]
+        assert together, f"sync line {k} never gathers"
+        release[k] = together
+    for i, r in enumerate(routes):
+        t = 0
+        for c, s in r:
+            hits = [u for u in range(t, len(pos)) if tuple(pos[u, i]) == c]
+            if s is not None:
+                hits = [u for u in hits if u in release[s]]
+            assert hits, f"robot {i} misses stop {c}"
+            t = hits[0]

@@ -32,6 +32,7 @@ import numpy.typing as npt
 
 from ..errors import InstanceError
 from ..grid import GridMap
+from ..instance import DIRECTIONS  # the four sweep directions, named once; top-to-bottom is the default
 from ..sensor import Sensor, footprints
 
 __all__ = [
@@ -47,8 +48,6 @@ __all__ = [
     "broken_lines",
 ]
 
-DIRECTIONS: tuple[str, ...] = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
-"""The four sweep directions; ``top-to-bottom`` is the default."""
 
 
 def check_direction(direction: str) -> str:
