@@ -27,6 +27,12 @@ __all__ = ["cover", "METHODS", "Decomposition", "decompose", "circumnavigate", "
 METHODS: Registry[Callable[..., Plan]] = Registry("coverage method")
 METHODS.add("heuristic", heuristic_cover)
 
+from .forest import forest_method  # noqa: E402  (min-max tree covers: local search and MILP)
+from .treecover import milp_cover  # noqa: E402
+
+METHODS.add("forest", forest_method)
+METHODS.add("milp", milp_cover)
+
 
 def _check_options(name: str, fn: Callable[..., Plan], opts: dict[str, Any]) -> None:
     params = inspect.signature(fn).parameters
