@@ -7,6 +7,7 @@ and the robots are shared in proportion to the tours' lengths (at least one each
 
 from __future__ import annotations
 
+import heapq
 import time
 from dataclasses import dataclass, field
 
@@ -112,36 +113,23 @@ def stc_tour(instance: Instance, **kw) -> Tour:
 def allocate(n: int, sizes: list[float], caps: list[int]) -> list[int]:
     """Share ``n`` robots over regions in proportion to ``sizes``: at least one each, at most ``caps``.
 
-    Largest remainder; requires ``n >= len(sizes)``.
+    One robot each, then every further robot goes to the region with the largest size per robot (ties to
+    the earlier region) that is below its cap: this minimises the largest ``size / robots``.  Robots that
+    no region has room for are left out (the sum is then below ``n``).  Requires ``n >= len(sizes)``.
 
     >>> allocate(5, [30, 10, 10], [100, 100, 100])
     [3, 1, 1]
     """
-    k = len(sizes)
-    out = [1] * k
-    left = n - k
-    total = float(sum(sizes))
-    if left > 0 and total > 0:
-        share = [left * s / total for s in sizes]
-        base = [int(np.floor(x)) for x in share]
-        out = [o + b for o, b in zip(out, base)]
-        rem = left - sum(base)
-        order = sorted(range(k), key=lambda i: -(share[i] - base[i]))
-        for i in order[:rem]:
-            out[i] += 1
-    # respect caps, pushing the excess to regions with room
-    excess = 0
-    for i in range(k):
-        if out[i] > caps[i]:
-            excess += out[i] - caps[i]
-            out[i] = caps[i]
-    for i in sorted(range(k), key=lambda i: -sizes[i]):
-        if excess == 0:
+    out = [1] * len(sizes)
+    heap = [(-float(s), i) for i, s in enumerate(sizes) if caps[i] > 1]
+    heapq.heapify(heap)
+    for _ in range(n - len(sizes)):
+        if not heap:
             break
-        room = caps[i] - out[i]
-        take = min(room, excess)
-        out[i] += take
-        excess -= take
+        _, i = heapq.heappop(heap)
+        out[i] += 1
+        if out[i] < caps[i]:
+            heapq.heappush(heap, (-float(sizes[i]) / out[i], i))
     return out
 
 
