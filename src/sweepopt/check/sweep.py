@@ -77,7 +77,8 @@ def _where(cells: np.ndarray, shape: tuple[int, int], direction: str, limit: int
     uniq = sorted(set(int(k) for k in lines))
     for k in uniq[:limit]:
         g = int(cells[lines == k][0, 0 if axis == "row" else 1])
-        parts.append(f"line {k} ({axis} {g}) {other} {_span(sorted(set(int(a) for a in along[lines == k])))}")
+        at = sorted(set(int(a) for a in along[lines == k]))
+        parts.append(f"line {k} ({axis} {g}) {other if len(at) > 1 else other[:-1]} {_span(at)}")
     if len(uniq) > limit:
         parts.append(f"and {len(uniq) - limit} more lines")
     return "; ".join(parts)
@@ -109,7 +110,7 @@ def _event_record(ev: Recontamination, grid: GridMap, plan: Plan, pos: np.ndarra
     rows = list(ev.rows)
     msg = (f"between steps {ev.step - 1} and {ev.step} the line broke at {_where(ev.breach, shape, direction)} "
            f"({who}); {len(ev.cells)} cleared cell{'s' if len(ev.cells) != 1 else ''} contaminated again "
-           f"on rows {_span(rows)}")
+           f"on row{'s' if len(rows) > 1 else ''} {_span(rows)}")
     viol = Violation("recontamination", ev.step, ev.robots, tuple((int(r), int(c)) for r, c in ev.cells[:MAX_LISTED]),
                      tuple(rows), msg)
     return record, broken, viol
