@@ -226,10 +226,14 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
             paths[r] = p
             patrol_robots[r] = [ci, int(cuts[j])]
     idle = [r for r in range(n) if paths[r] is None]
-    for r in idle:  # robots with nothing to cover (their region is too narrow for a mega-cell)
-        paths[r] = np.asarray([starts[r]] if starts is not None else [_any_free(grid)], dtype=np.int64)
+    # robots with nothing to cover (their region is too narrow for a mega-cell, or more robots than
+    # tour cells) wait at their start, or without starts at distinct free cells that no one starts on
+    spare = _spare_cells(grid, {tuple(map(int, p[0])) for p in paths if p is not None}, len(idle))
+    for r in idle:
+        paths[r] = np.asarray([starts[r]] if starts is not None else [next(spare)], dtype=np.int64)
     timings["split"] = time.perf_counter() - t
-    patrol = {"cycles": cycles, "robots": [pr for pr in patrol_robots if pr is not None]} if not idle else None
+    # the patrol of the robots that cover (an idle robot senses only its own cell, every step)
+    patrol = {"cycles": cycles, "robots": [pr for pr in patrol_robots if pr is not None]} if cycles else None
     meta = {
         "timings": timings,
         "trees": trees,
@@ -246,6 +250,8 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
                 map_source=grid.source, method="heuristic", meta=meta)
 
 
-def _any_free(grid: GridMap) -> Cell:
-    r, c = np.argwhere(grid.free)[0]
-    return (int(r), int(c))
+def _spare_cells(grid: GridMap, taken: set[Cell], k: int):
+    """Free cells not in ``taken``, in row-major order (then taken ones, if the map is that full)."""
+    free = [(int(r), int(c)) for r, c in np.argwhere(grid.free)]
+    rest = [c for c in free if c not in taken] + [c for c in free if c in taken]
+    return iter((rest * (k // max(len(rest), 1) + 1))[: max(k, 1)])
