@@ -1,0 +1,234 @@
+"""The ``cover`` and ``check`` subcommands through ``sweepopt.cli.main``: exit codes, output, one-line errors."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from sweepopt import __version__, read_plan
+from sweepopt.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT = str(ROOT / "instances" / "default.toml")
+OPEN4 = str(ROOT / "instances" / "open-4x4.toml")
+DATA = Path(__file__).parent / "data"
+
+
+def run(capsys, *argv: str) -> tuple[int, str, str]:
+    """Run the CLI; argparse's own exits (help, version, usage errors) count as return codes too."""
+    try:
+        rc = main([str(a) for a in argv])
+    except SystemExit as e:
+        rc = e.code if isinstance(e.code, int) else 1
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def assert_one_line_error(rc: int, err: str, *fragments: str) -> None:
+    assert rc == 2
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    for f in fragments:
+        assert f in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def default_plan(tmp_path_factory) -> dict:
+    """``sweepopt cover instances/default.toml --out p.json --plot p.png``, run once."""
+    import contextlib
+    import io
+
+    d = tmp_path_factory.mktemp("cli")
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        rc = main(["cover", DEFAULT, "--out", str(d / "p.json"), "--plot", str(d / "p.png")])
+    return {"rc": rc, "out": out.getvalue(), "err": err.getvalue(), "dir": d}
+
+
+# -- the README's commands -------------------------------------------------------------------------
+def test_cover_default_writes_plan_and_figure(default_plan):
+    assert default_plan["rc"] == 0
+    d = default_plan["dir"]
+    assert (d / "p.json").exists() and (d / "p.png").stat().st_size > 1000
+    out = default_plan["out"]
+    assert "default: 20 robots, R = 1, method heuristic" in out
+    assert "checker: PASSED" in out and "coverage:" in out and "makespan:" in out
+    assert "timings: decompose" in out and "wrote: " in out
+    assert "Traceback" not in default_plan["err"]
+    plan = read_plan(d / "p.json")
+    assert plan.n_robots == 20 and plan.report["valid"] is True
+
+
+def test_check_the_written_plan(capsys, default_plan):
+    rc, out, err = run(capsys, "check", default_plan["dir"] / "p.json")
+    assert rc == 0 and err == ""
+    assert "coverage plan, 20 robots, method heuristic" in out
+    assert "checker: PASSED" in out and "matches_stored_report: True" in out
+
+
+def test_check_json_is_one_parseable_object(capsys, default_plan):
+    rc, out, _ = run(capsys, "check", default_plan["dir"] / "p.json", "--json")
+    assert rc == 0
+    assert len(out.strip().splitlines()) == 1
+    d = json.loads(out)
+    assert d["valid"] is True and d["kind"] == "coverage" and d["matches_stored_report"] is True
+    assert d == {**read_plan(default_plan["dir"] / "p.json").report, "matches_stored_report": True}
+
+
+def test_cover_json_is_one_parseable_object(capsys, tmp_path):
+    rc, out, err = run(capsys, "cover", OPEN4, "--json", "--out", tmp_path / "p.json")
+    assert rc == 0 and "Traceback" not in err
+    assert len(out.strip().splitlines()) == 1
+    d = json.loads(out)
+    assert d["instance"] == "open-4x4" and d["method"] == "heuristic" and d["robots"] == 1 and d["range"] == 0
+    assert d["report"]["valid"] is True and d["report"]["coverage"] == 1.0 and d["report"]["makespan"] == 15
+    assert set(d["timings"]) == {"decompose", "tree", "tour", "split", "check"}
+    assert d["written"] == [str(tmp_path / "p.json")]
+
+
+def test_cover_a_map_file_directly_with_options(capsys, tmp_path):
+    rc, out, _ = run(capsys, "cover", DATA / "rooms.txt", "--robots", "2", "--range", "1", "--variant", "improved",
+                     "--prefer", "horizontal", "--seed", "3", "--out", tmp_path / "p.json", "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["robots"] == 2 and d["range"] == 1 and d["report"]["valid"]
+    plan = read_plan(tmp_path / "p.json")
+    assert plan.meta["prefer"] == "horizontal" and plan.meta["seed"] == 3
+    assert plan.sensor.range == 1 and plan.map_source == str(DATA / "rooms.txt")
+
+
+def test_cover_regions_largest_on_a_split_map(capsys, tmp_path):
+    m = tmp_path / "split.txt"
+    m.write_text("....#..\n....#..\n")
+    rc, _, err = run(capsys, "cover", m, "--robots", "1", "--range", "0")
+    assert_one_line_error(rc, err, "sweepopt cover: error:", "--regions largest")
+    rc, out, _ = run(capsys, "cover", m, "--robots", "1", "--range", "0", "--regions", "largest", "--json")
+    assert rc == 0 and json.loads(out)["report"]["coverage"] == pytest.approx(8 / 12)
+
+
+def test_check_reports_an_invalid_plan_with_exit_1(capsys, tmp_path):
+    m = tmp_path / "m.txt"
+    m.write_text("...\n...\n")
+    p = tmp_path / "bad.json"
+    p.write_text(json.dumps({"format": "sweepopt.plan/1", "kind": "coverage",
+                             "map": {"source": str(m), "height": 2, "width": 3},
+                             "sensor": {"range": 0, "shape": "square", "occlusion": True},
+                             "paths": [[[0, 0], [1, 2]]]}))
+    rc, out, err = run(capsys, "check", p)
+    assert rc == 1 and "checker: FAILED" in out and "jump at step 0" in out and err == ""
+    rc, out, _ = run(capsys, "check", p, "--json")
+    d = json.loads(out)
+    assert rc == 1 and d["valid"] is False and d["violations"][0]["kind"] == "jump"
+
+
+def test_check_against_another_map(capsys, tmp_path):
+    p = tmp_path / "p.json"
+    assert run(capsys, "cover", OPEN4, "--out", p, "--json")[0] == 0
+    rc, _, _ = run(capsys, "check", p, "--map", OPEN4)
+    assert rc == 0
+    rc, _, err = run(capsys, "check", p, "--map", DATA / "rooms.txt")
+    assert_one_line_error(rc, err, "plan is for a 4x4 map, the map given is 4x11")
+
+
+def test_version(capsys):
+    rc, out, _ = run(capsys, "--version")
+    assert rc == 0 and out.strip() == f"sweepopt {__version__}"
+
+
+@pytest.mark.parametrize("argv", [["--help"], ["cover", "--help"], ["check", "--help"]])
+def test_help(capsys, argv):
+    rc, out, _ = run(capsys, *argv)
+    assert rc == 0 and out.startswith("usage: sweepopt")
+    if "cover" in argv:
+        assert "--robots" in out and "--variant" in out and "--regions" in out and "--json" in out
+    if "check" in argv:
+        assert "--map" in out and "--json" in out
+
+
+def test_no_command_prints_help_and_exits_2(capsys):
+    rc, out, err = run(capsys)
+    assert rc == 2 and "usage: sweepopt" in err and out == ""
+
+
+# -- one-line errors -------------------------------------------------------------------------------
+def test_corrupted_plan_file(capsys, tmp_path):
+    p = tmp_path / "p.json"
+    p.write_text('{"format": "sweepopt.plan/1", "kind": "cover')
+    rc, out, err = run(capsys, "check", p)
+    assert_one_line_error(rc, err, "sweepopt check: error:", str(p), "not JSON")
+    assert out == ""
+
+
+def test_plan_file_with_a_missing_field(capsys, tmp_path):
+    p = tmp_path / "p.json"
+    p.write_text('{"format": "sweepopt.plan/1", "kind": "coverage"}')
+    rc, _, err = run(capsys, "check", p)
+    assert_one_line_error(rc, err, "missing field")
+
+
+def test_missing_plan_file(capsys, tmp_path):
+    rc, _, err = run(capsys, "check", tmp_path / "none.json")
+    assert_one_line_error(rc, err, "plan file not found")
+
+
+def test_unknown_method_lists_valid_methods(capsys):
+    rc, out, err = run(capsys, "cover", OPEN4, "--method", "magic")
+    assert_one_line_error(rc, err, "unknown coverage method 'magic'", "valid:", "heuristic")
+    assert out == ""
+
+
+def test_negative_range(capsys):
+    rc, _, err = run(capsys, "cover", OPEN4, "--range", "-1")
+    assert_one_line_error(rc, err, "sensor.range must be >= 0, got -1")
+
+
+def test_zero_robots(capsys):
+    rc, _, err = run(capsys, "cover", OPEN4, "--robots", "0")
+    assert_one_line_error(rc, err, "robots must be at least 1, got 0")
+
+
+def test_no_team_size_for_a_bare_map(capsys):
+    rc, _, err = run(capsys, "cover", DATA / "rooms.txt")
+    assert_one_line_error(rc, err, "--robots N")
+
+
+def test_unknown_variant_choice(capsys):
+    rc, _, err = run(capsys, "cover", OPEN4, "--variant", "fancy")
+    assert_one_line_error(rc, err, "invalid choice: 'fancy'", "--help")
+
+
+def test_non_integer_robots(capsys):
+    rc, _, err = run(capsys, "cover", OPEN4, "--robots", "many")
+    assert_one_line_error(rc, err, "invalid int value")
+
+
+def test_missing_instance_file(capsys, tmp_path):
+    rc, _, err = run(capsys, "cover", tmp_path / "gone.toml")
+    assert_one_line_error(rc, err, "gone.toml: file not found")
+
+
+@pytest.mark.parametrize("name, fragment", [
+    ("ragged.txt", "ragged map"),
+    ("badchar.txt", "unknown character 'x' at row 1, column 1"),
+    ("allwall.txt", "has no free cell"),
+    ("noheader.map", "no 'map' line"),
+])
+def test_bad_maps(capsys, name, fragment):
+    rc, _, err = run(capsys, "cover", DATA / name, "--robots", "1")
+    assert_one_line_error(rc, err, "sweepopt cover: error:", fragment)
+
+
+def test_start_on_an_obstacle_in_an_instance_file(capsys, tmp_path):
+    (tmp_path / "m.txt").write_text("..#\n...\n")
+    (tmp_path / "i.toml").write_text('map = "m.txt"\nrobots = 1\nstarts = [[0, 2]]\n')
+    rc, _, err = run(capsys, "cover", tmp_path / "i.toml")
+    assert_one_line_error(rc, err, "i.toml", "starts[0] = [0, 2] is on an obstacle")
+
+
+def test_bad_toml(capsys, tmp_path):
+    (tmp_path / "i.toml").write_text("robots = [\n")
+    rc, _, err = run(capsys, "cover", tmp_path / "i.toml")
+    assert_one_line_error(rc, err, "not valid TOML")
