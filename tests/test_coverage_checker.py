@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
+from collections import Counter
+
 import numpy as np
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sweepopt import GridMap, Instance, Plan, PlanFormatError, Report, Sensor, check, cover
+from sweepopt import GridMap, Instance, Plan, PlanFormatError, Report, Sensor, check, cover, footprints
 from sweepopt.check import revisit_intervals
 
 from .strategies import grids
@@ -183,6 +186,45 @@ def test_breaking_one_step_of_a_valid_plan_is_reported(grid, radius, n, data):
     r = check(plan_of(paths, grid=grid, radius=radius), grid)
     assert not r.valid
     assert any(v.kind == how and v.time == t and v.robots == (robot,) for v in r.violations), r.violations
+
+
+def brute_force_figures(grid: GridMap, plan: Plan) -> dict:
+    """Coverage, conflicts, swaps and steady-state worst revisit, replayed step by step in plain Python."""
+    fp = footprints(grid, plan.sensor)
+    sensed = lambda c: {int(k) for k in fp.footprint((int(c[0]), int(c[1])))}
+    covered = set().union(*(sensed(c) for p in plan.paths for c in p))
+    pos = [[tuple(map(int, c)) for c in row] for row in plan.positions()]
+    vertex = sum(1 for row in pos for cnt in Counter(row).values() if cnt > 1)
+    n = plan.n_robots
+    swaps = sum(1 for a, b in zip(pos, pos[1:]) for i in range(n) for j in range(i + 1, n)
+                if a[i] == b[j] and a[j] == b[i] and a[i] != a[j])
+    out = {"covered_cells": len(covered), "conflicts": vertex, "swaps": swaps}
+    patrol = plan.meta.get("patrol")
+    if patrol:
+        cycles = patrol["cycles"]
+        lengths = [len(cycles[k]) for k, _ in patrol["robots"]]
+        period = math.lcm(*lengths)
+        if period <= 4 * max(lengths):  # the checker is exact there
+            seen: dict[int, list[int]] = {}
+            for t in range(period, 3 * period):
+                for k, off in patrol["robots"]:
+                    for q in sensed(cycles[k][(off + t) % len(cycles[k])]):
+                        seen.setdefault(q, []).append(t)
+            out["worst_revisit"] = max(int(np.diff(sorted(set(ts))).max(initial=0)) for ts in seen.values())
+    return out
+
+
+@given(grids(max_side=12, max_density=0.35, connected=False), st.integers(0, 2), st.sampled_from(["square", "disc"]),
+       st.integers(1, 4), st.integers(0, 99))
+def test_checker_figures_match_a_step_by_step_replay(grid, radius, shape, n, seed):
+    inst = Instance(grid=grid, sensor=Sensor(radius, shape), robots=n, seed=seed)
+    plan = cover(inst, regions="largest")
+    report = plan.report
+    for key, value in brute_force_figures(grid, plan).items():
+        assert report[key] == value, key
+    assert report["coverage"] == report["covered_cells"] / grid.n_free
+    if report["coverage"] == 1.0:  # the lower bound holds for every complete plan
+        assert report["makespan"] >= report["lower_bound"]
 
 
 # -- errors ----------------------------------------------------------------------------------------
