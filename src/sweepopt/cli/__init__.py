@@ -62,6 +62,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SweepoptError as e:
         print(f"sweepopt {args.command}: error: {e}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into a command that stopped reading (e.g. head)
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt:
         print(f"sweepopt {args.command}: interrupted", file=sys.stderr)
         return 130
