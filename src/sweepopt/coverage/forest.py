@@ -53,6 +53,7 @@ __all__ = [
     "grow_forest",
     "improve_forest",
     "set_weights",
+    "split_sets",
 ]
 
 Node = Hashable
@@ -451,6 +452,58 @@ def _kick(st: _State, rng: np.random.Generator, strength: int) -> None:
         st.add(b, v)
 
 
+def split_sets(graph: nx.Graph, roots: Sequence[Node | None], *, tree: nx.Graph | None = None) -> list[set] | None:
+    """The paper's tour split as a tree cover: cut the circumnavigation of one spanning tree into ``k``
+    runs of equal sub-cell count; run ``j`` covers the mega-cells it visits (connected in the tree).
+
+    Rooted: run ``j`` goes to the robot an assignment picks (least total added weight), and the set
+    gains the cheapest path from that robot's root.  ``None`` when the graph is not connected (the
+    split needs one tour).  Nodes must be mega-cells ``(I, J)``.
+
+    A run usually visits a mega-cell on its way out and another run on the way back, so the sets
+    overlap (the split covers half mega-cells, a tree cover whole ones):
+
+    >>> g = nx.grid_2d_graph(2, 2)
+    >>> [sorted(s) for s in split_sets(g, [(0, 0), (1, 0)])]
+    [[(0, 0), (0, 1), (1, 1)], [(0, 0), (0, 1), (1, 0), (1, 1)]]
+    """
+    if not nx.is_connected(graph):
+        return None
+    from scipy.optimize import linear_sum_assignment
+
+    tree = tree if tree is not None else nx.minimum_spanning_tree(graph, weight="weight", algorithm="prim")
+    subs = circumnavigate(tree)
+    k = len(roots)
+    L = len(subs)
+    first = min(range(L), key=lambda j: subs[j])
+    subs = subs[first:] + subs[:first]
+    cuts = [round(j * L / k) for j in range(k + 1)]
+    parts = [{(a // 2, b // 2) for a, b in subs[cuts[j]:cuts[j + 1]]} for j in range(k)]
+    parts = [p if p else {(subs[min(cuts[j], L - 1)][0] // 2, subs[min(cuts[j], L - 1)][1] // 2)}
+             for j, p in enumerate(parts)]
+    if roots[0] is None:
+        return parts
+    ix = _Index(graph)
+    paths: dict[tuple[int, int], list] = {}
+    cost = np.zeros((k, k))
+    for i, r in enumerate(roots):
+        for j, part in enumerate(parts):
+            if r in part:
+                paths[(i, j)] = []
+                cost[i, j] = 0.0
+                continue
+            path = _path_to_uncovered(ix, {ix.id[r]}, np.array([0 if ix.nodes[v] in part else 1 for v in range(ix.n)]))
+            path = [ix.nodes[v] for v in (path or [])][:-1]
+            paths[(i, j)] = path
+            cost[i, j] = sum(float(graph.nodes[v].get("weight", 1.0)) for v in path)
+    base = np.array([sum(float(graph.nodes[v].get("weight", 1.0)) for v in p) for p in parts])
+    rows, cols = linear_sum_assignment((cost + base[None, :]) ** 2)
+    out: list[set] = [set() for _ in range(k)]
+    for i, j in zip(rows, cols):
+        out[i] = set(parts[j]) | set(paths[(i, j)]) | {roots[i]}
+    return out
+
+
 # -- public entry points -----------------------------------------------------------------------------
 def grow_forest(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | None = 0) -> list[set]:
     """Greedy balanced growth from the roots (``None`` roots: spread seeds); returns vertex sets.
@@ -523,17 +576,32 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
     """
     check_request(graph, roots)
     t0 = time.perf_counter()
-    sets = list(initial) if initial is not None else grow_forest(graph, roots, seed=seed)
-    if len(sets) != len(roots):
-        raise InstanceError(f"initial: {len(sets)} sets given for {len(roots)} robots")
-    unrooted = roots[0] is None
-    if unrooted:
+    if roots[0] is None:
         roots = [None] * len(roots)
-    grown = max(set_weights(graph, sets))
-    sets, stopped = improve_forest(graph, roots, sets, seed=seed, rounds=rounds,
-                                   time_limit=max(0.0, time_limit - (time.perf_counter() - t0)), progress=progress)
-    info = {"initial_makespan": grown, "time": time.perf_counter() - t0}
-    return cover_from_sets(graph, roots, sets, method="forest", stopped=stopped, info=info)
+    if initial is not None:
+        starts = {"given": [set(s) for s in initial]}
+        if len(starts["given"]) != len(roots):
+            raise InstanceError(f"initial: {len(starts['given'])} sets given for {len(roots)} robots")
+    else:
+        starts = {"greedy": grow_forest(graph, roots, seed=seed)}
+        split = split_sets(graph, roots)
+        if split is not None:
+            starts["split"] = split
+    info: dict = {"initial": {name: max(set_weights(graph, s)) for name, s in starts.items()}}
+    best, best_key, stopped = None, None, None
+    for j, (name, sets) in enumerate(starts.items()):
+        left = time_limit - (time.perf_counter() - t0)
+        share = left / (len(starts) - j)
+        sets, why = improve_forest(graph, roots, sets, seed=seed, rounds=rounds, time_limit=max(0.0, share),
+                                   progress=progress)
+        stopped = stopped or why
+        w = set_weights(graph, sets)
+        key = (round(max(w), 9), round(sum(x * x for x in w), 6))
+        if best_key is None or key < best_key:
+            best, best_key, info["start"] = sets, key, name
+    info["initial_makespan"] = min(info["initial"].values())
+    info["time"] = time.perf_counter() - t0
+    return cover_from_sets(graph, roots, best, method="forest", stopped=stopped, info=info)
 
 
 def prune_sets(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set]) -> list[set]:

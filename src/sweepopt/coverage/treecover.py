@@ -142,9 +142,9 @@ def _vertex_cap(weights: np.ndarray, root_w: float, upper: float | None) -> int:
     n = len(weights)
     if upper is None or not math.isfinite(upper):
         return n
-    srt = np.sort(weights)
-    total = np.cumsum(srt) - srt[0] + root_w  # root plus the lightest j-1 others (approximately)
-    return int(max(1, min(n, np.searchsorted(total, upper + _TOL, side="right"))))
+    # c vertices weigh at least root_w + the c - 1 lightest weights (of all vertices: a safe bound)
+    total = root_w + np.concatenate([[0.0], np.cumsum(np.sort(weights))])[:n]
+    return int(max(1, np.searchsorted(total, upper + _TOL, side="right")))
 
 
 def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
