@@ -105,8 +105,10 @@ def test_not_json(tmp_path):
     (lambda d: d.update(paths=[]), r"no robot paths"),
     (lambda d: d.update(paths=[[]]), r"path of robot 0 is empty"),
     (lambda d: d.update(paths=[[[0, 0, 0]]]), r"path of robot 0 must be a list of \[row, col\] pairs"),
-    (lambda d: d.update(paths=[[[0, 0], [0]]]), r"plan: "),
-    (lambda d: d.update(paths=[[["a", "b"]]]), r"plan: "),
+    (lambda d: d.update(paths=[[[0, 0], [0]]]), r"path of robot 0 must be a list of \[row, col\] pairs"),
+    (lambda d: d.update(paths=[[["a", "b"]]]), r"path of robot 0 must hold whole-number"),
+    (lambda d: d.update(paths=[[[0, 0]], [[0.5, 1]]]), r"path of robot 1 must hold whole-number"),
+    (lambda d: d.update(paths=[[[True, False]]]), r"path of robot 0 must hold whole-number"),
     (lambda d: d["sensor"].update(range=-1), r"sensor.range must be >= 0"),
     (lambda d: d["sensor"].update(fov=3), r"plan: "),
 ])
@@ -118,6 +120,14 @@ def test_bad_plan_documents(tmp_path, edit, match):
     with pytest.raises(PlanFormatError, match=match) as err:
         read_plan(f)
     assert str(f) in str(err.value)
+
+
+def test_integral_floats_are_cells(tmp_path):
+    d = small_plan().to_dict()
+    d["paths"] = [[[0.0, 1.0], [0.0, 2.0]]]
+    f = tmp_path / "p.json"
+    f.write_text(json.dumps(d))
+    assert read_plan(f).paths[0].tolist() == [[0, 1], [0, 2]]
 
 
 def test_plan_document_that_is_not_an_object(tmp_path):

@@ -24,6 +24,14 @@ KINDS = ("coverage", "sweep")
 
 
 def _as_path(p: Any, i: int) -> PathArray:
+    try:
+        raw = np.asarray(p)
+    except ValueError:  # ragged nesting
+        raise PlanFormatError(f"plan: path of robot {i} must be a list of [row, col] pairs") from None
+    # cells are whole numbers: refuse 0.5 or true rather than truncating them into some other cell
+    if raw.size and (raw.dtype == bool or not np.issubdtype(raw.dtype, np.number)
+                     or not np.all(np.isfinite(raw)) or not np.all(raw == np.round(raw))):
+        raise PlanFormatError(f"plan: path of robot {i} must hold whole-number [row, col] cells")
     a = np.asarray(p, dtype=np.int64)
     if a.size == 0:
         raise PlanFormatError(f"plan: path of robot {i} is empty (it needs at least its start cell)")
