@@ -472,7 +472,10 @@ def split_sets(graph: nx.Graph, roots: Sequence[Node | None], *, tree: nx.Graph 
     from scipy.optimize import linear_sum_assignment
 
     tree = tree if tree is not None else nx.minimum_spanning_tree(graph, weight="weight", algorithm="prim")
-    subs = circumnavigate(tree)
+    try:
+        subs = circumnavigate(tree)
+    except InstanceError:  # not a graph of 4-adjacent mega-cells
+        return None
     k = len(roots)
     L = len(subs)
     first = min(range(L), key=lambda j: subs[j])
