@@ -110,6 +110,10 @@ def test_starts_imply_robots_and_overriding_robots_drops_starts(tmp_path):
     ("robots = 1\n[solver]\ngap = 1.5\n", r"gap must be in \[0, 1\)"),
     ("robots = 1\nseed = 'x'\n", r"seed must be an integer"),
     ("robots = 1\ncoverage = 3\n", r"\[coverage\] must be a table"),
+    ("robots = 1\n[solver]\ntime_limit = 'fast'\n", r"time_limit must be > 0 seconds, got 'fast'"),
+    ("robots = 1\n[solver]\ngap = 'x'\n", r"gap must be in \[0, 1\), got 'x'"),
+    ("robots = 1\n[sweep]\nmax_rounds = true\n", r"max_rounds must be a whole number"),
+    ("robots = 1\nname = 3\n", r"name must be a string, got 3"),
 ])
 def test_instance_file_errors(tmp_path, body, match):
     p = write_instance(tmp_path, body)
@@ -117,6 +121,13 @@ def test_instance_file_errors(tmp_path, body, match):
         load_instance(p)
     assert str(p) in str(err.value)  # the message says which file
     assert "\n" not in str(err.value)
+
+
+def test_map_that_is_not_a_path(tmp_path):
+    p = tmp_path / "i.toml"
+    p.write_text("map = 3\nrobots = 1\n")
+    with pytest.raises(InstanceError, match=r"'map' must be the path of the map file as a string, got 3"):
+        load_instance(p)
 
 
 def test_bad_toml(tmp_path):

@@ -59,6 +59,10 @@ PREFERENCES = ("none", "horizontal", "vertical")
 DIRECTIONS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
 
 
+def _is_number(value: Any) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
 def _cells(value: Any, what: str) -> tuple[Cell, ...] | None:
     if value is None:
         return None
@@ -121,12 +125,14 @@ class Instance:
                 raise InstanceError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(choices)}")
         if not isinstance(self.seed, int) or isinstance(self.seed, bool):
             raise InstanceError(f"seed must be an integer, got {self.seed!r}")
-        if not isinstance(self.max_rounds, int) or self.max_rounds < 0:
+        if not isinstance(self.max_rounds, int) or isinstance(self.max_rounds, bool) or self.max_rounds < 0:
             raise InstanceError(f"max_rounds must be a whole number >= 0, got {self.max_rounds!r}")
-        if not (self.time_limit > 0):
+        if not _is_number(self.time_limit) or not (self.time_limit > 0):
             raise InstanceError(f"time_limit must be > 0 seconds, got {self.time_limit!r}")
-        if not (0 <= self.gap < 1):
+        if not _is_number(self.gap) or not (0 <= self.gap < 1):
             raise InstanceError(f"gap must be in [0, 1), got {self.gap!r}")
+        if not isinstance(self.name, str):
+            raise InstanceError(f"name must be a string, got {self.name!r}")
 
     def replace(self, **changes: Any) -> "Instance":
         """A copy with some fields changed; ``None`` values are ignored (not given).
@@ -173,6 +179,8 @@ def parse_instance(doc: dict, base: Path, where: str) -> Instance:
         raise InstanceError(f"{where}: unknown key(s) {', '.join(sorted(unknown))}; valid: {', '.join(sorted(_TOP))}")
     if "map" not in doc:
         raise InstanceError(f"{where}: missing 'map' (path of the map file, relative to the instance file)")
+    if not isinstance(doc["map"], str):
+        raise InstanceError(f"{where}: 'map' must be the path of the map file as a string, got {doc['map']!r}")
     grid = load_map(base / doc["map"])
     kw: dict[str, Any] = {}
     for key in ("robots", "seed", "starts", "goals"):
