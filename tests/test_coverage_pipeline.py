@@ -209,6 +209,16 @@ def test_all_regions_covers_every_region_or_says_too_few(inst):
     assert set(np.unique(lab[seen])) - {0} == set(range(1, n + 1))
 
 
+@given(grids(max_side=16, max_density=0.4, connected=False), st.integers(0, 50), st.sampled_from(["none", "horizontal"]))
+def test_improved_variant_at_range_0_visits_every_free_cell(grid, seed, prefer):
+    # at R = 0 every free cell is a sub-cell centre on the tour: enough robots for every region cover all
+    from scipy import ndimage
+
+    n_regions = ndimage.label(grid.free)[1]
+    plan = cover(Instance(grid=grid, sensor=Sensor(0), robots=n_regions + 1, seed=seed, prefer=prefer))
+    assert plan.report["valid"] and plan.report["coverage"] == 1.0
+
+
 @st.composite
 def mega_cell_maps(draw):
     """Maps made of whole free mega-cells (2s x 2s blocks) whose mega-cell graph is connected."""
