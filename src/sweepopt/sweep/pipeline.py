@@ -74,7 +74,8 @@ def _validated(instance: Instance, robots: int | None, direction: str | None, ma
         needs = " + ".join(str(z.need) for z in bound.zones)
         raise TooFewRobotsError(
             f"{n} robots are too few for a {direction} sweep at R = {radius}: {bound.axis} {bound.line} has "
-            f"{len(bound.zones)} zones needing {needs} = {bound.count} robots; use --robots {bound.count} or more")
+            f"{len(bound.zones)} zone{'s' if len(bound.zones) != 1 else ''} needing {needs} = {bound.count} robots; "
+            f"use --robots {bound.count} or more")
     for what in ("starts", "goals"):
         cells = getattr(instance, what)
         if cells is not None and len(cells) != n:
@@ -140,21 +141,22 @@ def _distinct_goals(component: np.ndarray, cells: Sequence[tuple[int, int]]) -> 
 
 
 def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, n: int,
-            component: np.ndarray) -> list[list[tuple[tuple[int, int], int | None]]]:
+            component: np.ndarray, waypoints: bool = False) -> list[list[tuple[tuple[int, int], int | None]]]:
     """Per robot: its stops (frame cell, sync id or None), in line order, goal last.
 
-    Without given goals, each robot ends on its cell of the last line.
+    Without given goals, each robot ends on its cell of the last line.  A robot that cannot have a cell
+    of its own on a line (its zone is narrower than the robots in it) would pass there as a plain
+    waypoint, on a cell where another robot waits; with ``waypoints=False`` (the default) it skips that
+    line instead, because a robot parked on its sync point holds the cell until its next phase and the
+    waypoint could then never be reached (as at the end of a dead-end corridor).
     """
     ordered = sorted(lines, key=lambda s: s.line)
     routes: list[list[tuple[tuple[int, int], int | None]]] = [[] for _ in range(n)]
-    last_sync = [max((k for k, sl in enumerate(ordered) if sl.sync[i]), default=-1) for i in range(n)]
     for sid, sl in enumerate(ordered):
         for i in range(n):
             if sl.sync[i]:
                 routes[i].append(((sl.line, sl.cols[i]), sid))
-            elif sid < last_sync[i]:
-                # a waypoint keeps a robot that does not fit on this line with the team; one that never
-                # syncs again gets none (it would only queue behind the others, as in a dead end)
+            elif waypoints:
                 routes[i].append(((sl.line, sl.cols[i]), None))
     if goals is None:
         goals = _distinct_goals(component, [(ordered[-1].line, ordered[-1].cols[i]) for i in range(n)])
@@ -164,9 +166,16 @@ def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, 
 
 
 def _plan_paths(fgrid: GridMap, starts: Sequence[tuple[int, int]], routes, progress: Progress) -> list[np.ndarray]:
+    """Cooperative A* in robot order; on failure once more in reverse order, then the error stands."""
     from ..paths.cooperative import cooperative_astar
 
-    return cooperative_astar(fgrid, list(starts), routes, progress=progress)
+    n = len(starts)
+    try:
+        return cooperative_astar(fgrid, list(starts), routes, progress=progress)
+    except NoPathError:
+        if n < 2:
+            raise
+    return cooperative_astar(fgrid, list(starts), routes, order=list(range(n - 1, -1, -1)), progress=progress)
 
 
 def _sync_records(lines: Sequence[SyncLine], routes, frame: Frame) -> list[dict]:
