@@ -232,3 +232,29 @@ def test_bad_toml(capsys, tmp_path):
     (tmp_path / "i.toml").write_text("robots = [\n")
     rc, _, err = run(capsys, "cover", tmp_path / "i.toml")
     assert_one_line_error(rc, err, "not valid TOML")
+
+
+@pytest.mark.parametrize("flag, name", [("--out", "p.json"), ("--plot", "p.png")])
+def test_output_into_a_missing_folder(capsys, tmp_path, flag, name):
+    target = tmp_path / "no" / "such" / name
+    rc, _, err = run(capsys, "cover", OPEN4, flag, target)
+    assert_one_line_error(rc, err, f"cannot write {target}: No such file or directory")
+
+
+def test_plan_path_that_is_a_folder(capsys, tmp_path):
+    rc, _, err = run(capsys, "check", tmp_path)
+    assert_one_line_error(rc, err, "cannot read the plan file")
+
+
+def test_instance_path_that_is_a_folder(capsys, tmp_path):
+    d = tmp_path / "inst.toml"
+    d.mkdir()
+    rc, _, err = run(capsys, "cover", d)
+    assert_one_line_error(rc, err, "cannot read the instance file")
+
+
+def test_instance_file_that_is_not_text(capsys, tmp_path):
+    f = tmp_path / "bin.toml"
+    f.write_bytes(b"\xff\xfe\x00")
+    rc, _, err = run(capsys, "cover", f)
+    assert_one_line_error(rc, err, "not valid TOML")

@@ -211,6 +211,10 @@ def _load_toml(path: Path) -> Instance:
         doc = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as e:
         raise InstanceError(f"{path}: not valid TOML ({e})") from None
+    except UnicodeDecodeError:
+        raise InstanceError(f"{path}: not valid TOML (not UTF-8 text)") from None
+    except OSError as e:  # a folder, no permission
+        raise InstanceError(f"{path}: cannot read the instance file ({e.strerror or e})") from None
     return parse_instance(doc, path.parent, str(path))
 
 

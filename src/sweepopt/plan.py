@@ -173,6 +173,8 @@ def read_plan(path: str | FsPath) -> Plan:
         d = json.loads(p.read_text())
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise PlanFormatError(f"{p}: not JSON ({e})") from None
+    except OSError as e:  # a folder, no permission
+        raise PlanFormatError(f"{p}: cannot read the plan file ({e.strerror or e})") from None
     try:
         return Plan.from_dict(d)
     except PlanFormatError as e:

@@ -11,6 +11,7 @@ from typing import Any, NoReturn
 import numpy as np
 
 from ..check import Report
+from ..errors import SweepoptError
 from ..instance import DIRECTIONS, PREFERENCES, VARIANTS, Instance, load_instance
 from ..plan import Plan, write_plan
 
@@ -104,12 +105,15 @@ def emit(args: argparse.Namespace, payload: dict, text: str) -> None:
 def write_outputs(args: argparse.Namespace, plan: Plan, plot: Any = None) -> list[str]:
     """Write ``--out`` and ``--plot`` (via the callable ``plot(plan, path)``); return what was written."""
     written = []
-    if getattr(args, "out", None):
-        write_plan(plan, args.out)
-        written.append(str(args.out))
-    if getattr(args, "plot", None) and plot is not None:
-        plot(plan, args.plot)
-        written.append(str(args.plot))
+    try:
+        if getattr(args, "out", None):
+            write_plan(plan, args.out)
+            written.append(str(args.out))
+        if getattr(args, "plot", None) and plot is not None:
+            plot(plan, args.plot)
+            written.append(str(args.plot))
+    except OSError as e:  # a missing folder, no permission: the user's to fix, not a traceback
+        raise SweepoptError(f"cannot write {e.filename or 'the output'}: {e.strerror or e}") from None
     return written
 
 
