@@ -258,3 +258,27 @@ def test_instance_file_that_is_not_text(capsys, tmp_path):
     f.write_bytes(b"\xff\xfe\x00")
     rc, _, err = run(capsys, "cover", f)
     assert_one_line_error(rc, err, "not valid TOML")
+
+
+def test_readme_commands_from_the_project_root(capsys, tmp_path, monkeypatch):
+    # relative paths, as a user types them: the plan names its map relative to where cover ran
+    monkeypatch.chdir(ROOT)
+    rc, _, err = run(capsys, "cover", "instances/default.toml", "--out", tmp_path / "p.json",
+                     "--plot", tmp_path / "p.png", "--quiet")
+    assert rc == 0 and "Traceback" not in err
+    assert read_plan(tmp_path / "p.json").map_source == "instances/maps/default.txt"
+    rc, out, _ = run(capsys, "check", tmp_path / "p.json")
+    assert rc == 0 and "checker: PASSED" in out
+
+
+def test_console_script_runs():
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable).with_name("sweepopt")
+    if not exe.exists():
+        pytest.skip("the sweepopt console script is not installed beside this Python")
+    res = subprocess.run([str(exe), "--version"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0 and res.stdout.strip() == f"sweepopt {__version__}"
+    res = subprocess.run([str(exe), "cover", OPEN4, "--range", "-1"], capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
