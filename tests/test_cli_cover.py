@@ -282,3 +282,15 @@ def test_console_script_runs():
     assert res.returncode == 0 and res.stdout.strip() == f"sweepopt {__version__}"
     res = subprocess.run([str(exe), "cover", OPEN4, "--range", "-1"], capture_output=True, text=True, timeout=60)
     assert res.returncode == 2 and res.stderr.count("\n") == 1 and "Traceback" not in res.stderr
+
+
+@pytest.mark.parametrize("body, fragment", [
+    ('map = "m.txt"\nrobots = 1\nspeed = 3\n', "unknown key(s) speed"),
+    ('map = "gone.map"\nrobots = 1\n', "gone.map: map file not found"),
+    ('map = "m.txt"\nrobots = 1\n[coverage]\nvariant = "fancy"\n', "unknown variant 'fancy'"),
+])
+def test_instance_file_errors_through_the_cli(capsys, tmp_path, body, fragment):
+    (tmp_path / "m.txt").write_text("...\n...\n")
+    (tmp_path / "i.toml").write_text(body)
+    rc, _, err = run(capsys, "cover", tmp_path / "i.toml")
+    assert_one_line_error(rc, err, "sweepopt cover: error:", fragment)
