@@ -6,7 +6,7 @@ from collections import deque
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sweepopt import GridMap, InstanceError, NoPathError, astar
@@ -72,6 +72,7 @@ def test_bfs_distances_known_field():
 
 
 # -- properties ------------------------------------------------------------------------------------
+@settings(max_examples=120)
 @given(grids(max_side=12, max_density=0.35, connected=False), st.integers(0, 2**16))
 def test_astar_length_equals_bfs_length(grid, seed):
     rng = np.random.default_rng(seed)

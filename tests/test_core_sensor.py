@@ -6,7 +6,7 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sweepopt import GridMap, InstanceError, Sensor, footprints
@@ -158,6 +158,7 @@ def test_footprints_match_oracle(grid, radius, shape, occlusion):
 
 
 # -- properties ------------------------------------------------------------------------------------
+@settings(max_examples=120)
 @given(grids(max_side=10, max_density=0.4, connected=False), st.integers(1, 3), st.sampled_from(["square", "disc"]))
 def test_visibility_is_symmetric(grid, radius, shape):
     free = np.argwhere(grid.free)

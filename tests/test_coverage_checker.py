@@ -7,7 +7,7 @@ from collections import Counter
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from sweepopt import GridMap, Instance, Plan, PlanFormatError, Report, Sensor, check, cover, footprints
@@ -214,6 +214,7 @@ def brute_force_figures(grid: GridMap, plan: Plan) -> dict:
     return out
 
 
+@settings(max_examples=120)
 @given(grids(max_side=12, max_density=0.35, connected=False), st.integers(0, 2), st.sampled_from(["square", "disc"]),
        st.integers(1, 4), st.integers(0, 99))
 def test_checker_figures_match_a_step_by_step_replay(grid, radius, shape, n, seed):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import networkx as nx
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import sweepopt
@@ -177,6 +177,7 @@ def instances(draw):
                     seed=draw(st.integers(0, 100)))
 
 
+@settings(max_examples=120)
 @given(instances())
 def test_every_plan_passes_the_checker(inst):
     try:
@@ -239,6 +240,7 @@ def mega_cell_maps(draw):
                     prefer=draw(st.sampled_from(["none", "horizontal", "vertical"])))
 
 
+@settings(max_examples=120)
 @given(mega_cell_maps())
 def test_basic_variant_covers_maps_of_whole_mega_cells_completely(inst):
     plan = cover(inst)
@@ -280,3 +282,15 @@ def test_no_team_size():
 def test_basic_variant_with_no_whole_mega_cell():
     with pytest.raises(InstanceError, match=r"no mega-cell of side 6 fits .* --variant improved or a smaller --range"):
         cover(open_instance(5, 5, sensor=Sensor(1), robots=1, variant="basic"))
+
+
+# -- real maps (slow) ------------------------------------------------------------------------------
+@pytest.mark.slow
+@pytest.mark.parametrize("name, radius", [("den520d", 0), ("den520d", 2), ("maze-32-32-2", 1),
+                                          ("room-64-64-8", 1), ("warehouse-10-20-10-2-1", 2), ("Berlin_1_256", 1)])
+def test_real_maps_give_valid_plans(maps_dir, name, radius):
+    inst = sweepopt.load_instance(maps_dir / f"{name}.map", robots=20, range=radius)
+    plan = cover(inst, regions="largest")
+    assert plan.report["valid"] and plan.report["coverage"] > 0.85  # warehouse at R = 2: 0.895
+    assert plan.report["makespan"] >= plan.report["lower_bound"]
+    assert plan.report == check(plan, inst.grid).to_dict()
