@@ -179,12 +179,12 @@ def instances(draw):
 
 @settings(max_examples=120)
 @given(instances())
-def test_every_plan_passes_the_checker(inst):
-    try:
-        plan = cover(inst, regions="largest")
-    except TooFewRobotsError:  # pragma: no cover - "largest" never runs short
-        raise
+def test_every_plan_passes_the_checker(tmp_path_factory, inst):
+    plan = cover(inst, regions="largest")
     assert plan.report["valid"], plan.report["violations"][:3]
+    f = tmp_path_factory.mktemp("plan") / "p.json"
+    write_plan(plan, f)
+    assert read_plan(f) == plan  # write-then-read is the identity
     assert plan.report == check(plan, inst.grid).to_dict()
     assert_legal(inst.grid, plan)
     assert plan.n_robots == inst.robots
