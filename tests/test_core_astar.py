@@ -91,6 +91,37 @@ def test_astar_length_equals_bfs_length(grid, seed):
                 astar(grid, start, goal)
 
 
+def dijkstra_cost(grid: GridMap, start, goal) -> float:
+    import heapq
+
+    dist = {start: 0.0}
+    heap = [(0.0, start)]
+    while heap:
+        d, cur = heapq.heappop(heap)
+        if cur == goal:
+            return d
+        if d > dist[cur]:
+            continue
+        for nb in grid.neighbours(cur):
+            nd = d + grid.move_cost(cur, nb)
+            if nd < dist.get(nb, float("inf")):
+                dist[nb] = nd
+                heapq.heappush(heap, (nd, nb))
+    return float("inf")
+
+
+@given(grids(max_side=10, max_density=0.3), st.integers(0, 2**16))
+def test_weighted_astar_cost_equals_dijkstra(grid, seed):
+    rng = np.random.default_rng(seed)
+    g = GridMap(grid.obstacles, weights=rng.uniform(0.5, 4.0, grid.shape))
+    free = [tuple(map(int, c)) for c in np.argwhere(g.free)]
+    start, goal = free[rng.integers(len(free))], free[rng.integers(len(free))]
+    path = astar(g, start, goal, weighted=True)
+    assert_legal(g, path, start, goal)
+    cost = sum(g.move_cost(a, b) for a, b in zip(path, path[1:]))
+    assert cost == pytest.approx(dijkstra_cost(g, start, goal))
+
+
 # -- errors ----------------------------------------------------------------------------------------
 def test_no_path_when_disconnected():
     g = GridMap(np.array([[0, 1, 0]], bool))
