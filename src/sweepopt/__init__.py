@@ -33,6 +33,7 @@ from .types import Cell
 from .coverage import cover  # noqa: E402  (coverage pipeline)
 from .sweep import sweep, min_robots  # noqa: E402  (security sweep pipeline)
 from .io import mcpp as _mcpp  # noqa: E402,F401  (registers the .istc.json / .mcpp loaders; not in io/__init__: instance.py imports io)
+from .coverage import split_milp as _split_milp  # noqa: E402,F401  (registers coverage method "split-milp")
 # -- end planners --
 
 __all__ = [

@@ -1,0 +1,569 @@
+"""Balanced path splitting as a MILP (coverage method ``"split-milp"``).
+
+The paper cuts the spanning-tree tour into N equal parts.  With given start cells that wastes time:
+a robot far from its part travels while the others wait.  This method keeps the heuristic's tour and
+chooses the N cut points *and* which robot takes which part to minimise the makespan
+
+    max over robots r of  travel(start_r -> first cell of r's part) + cost(r's part),
+
+as a MILP built with :class:`~sweepopt.solve.LinearModel` and solved by HiGHS; the model is written
+out in ``models/split.md``.  Cut points are drawn from a candidate set (every cell of a short tour; a
+stride plus the equal cuts and the cells nearest each start on a long one), then refined around the
+chosen cuts at full resolution.  The equal split is always a feasible point of the model (its cuts are
+candidates and it is the warm start), so the result is never worse than the equal split.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.optimize import linear_sum_assignment
+from scipy.sparse.csgraph import shortest_path
+
+from ..errors import InstanceError
+from ..grid import GridMap
+from ..instance import Instance
+from ..paths.astar import astar, bfs_distances, grid_graph
+from ..plan import Plan
+from ..progress import Progress, no_progress
+from ..solve import LinearModel, SolveResult, solve
+from ..types import Cell
+from . import METHODS
+from .split import equal_cuts, step_costs
+from .stc import stc_tour
+
+__all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
+
+OBJECTIVES = ("steps", "cost")
+FORMULATIONS = ("assign", "interval")
+
+
+def travel_costs(grid: GridMap, starts: list[Cell], objective: str) -> np.ndarray:
+    """``(N, H, W)`` shortest travel from each start: moves (``steps``) or weighted cost (``cost``)."""
+    if objective == "steps" or grid.weights is None:
+        return bfs_distances(grid, list(starts))
+    g = sp.coo_matrix(grid_graph(grid))
+    w = grid.weights.ravel()
+    data = 0.5 * (w[g.row] + w[g.col])
+    wg = sp.csr_matrix((data, (g.row, g.col)), shape=g.shape)
+    idx = [int(r) * grid.width + int(c) for r, c in starts]
+    d = shortest_path(wg, directed=False, indices=idx)
+    return np.asarray(d).reshape(len(starts), grid.height, grid.width)
+
+
+@dataclass(frozen=True, eq=False)
+class SplitModel:
+    """The built model with its index map (for warm starts and decoding).
+
+    ``kind`` is ``"ordered"`` (no starts: parts numbered around the cycle, robots interchangeable) or
+    ``"interval"`` (starts given: each robot owns an interval of the cycle).  ``cols`` maps the
+    variable families of ``models/split.md`` to their column arrays.
+    """
+
+    model: LinearModel
+    kind: str
+    cand: np.ndarray        # (P,) candidate cut positions on the cycle, ascending
+    cols: dict
+    T: int                  # column of the makespan
+    cm: np.ndarray          # (P,) cum[p]: cost of the moves before candidate p
+    cp: np.ndarray          # (P,) cum[p - 1] (cyclic: -m[K-1] at p = 0)
+    total: float
+    travel: np.ndarray | None  # (N, P) travel cost of robot r to candidate p
+
+
+def _cum(move: np.ndarray) -> tuple[np.ndarray, float]:
+    """``cum[k]`` = cost of moves 0..k-1 of the closed walk; and the total."""
+    return np.concatenate([[0.0], np.cumsum(move)]), float(move.sum())
+
+
+def _cumulative(m: LinearModel, x: np.ndarray, name: str, cand: np.ndarray, keys: list) -> np.ndarray:
+    """Columns ``X[i, k] = sum_{q <= k} x[i, q]`` (continuous, one recurrence row each)."""
+    n, P = x.shape
+    X = m.add_vars(name, keys, ub=1).reshape(n, P)
+    k = n * P
+    rows = np.arange(k)
+    prev = np.where(np.tile(np.arange(P), n) > 0, X.ravel() - 1, -1)
+    has = prev >= 0
+    m.add_rows_coo(np.concatenate([rows, rows, rows[has]]), np.concatenate([X.ravel(), x.ravel(), prev[has]]),
+                   np.concatenate([np.ones(k), -np.ones(k), -np.ones(int(has.sum()))]), lb=np.zeros(k),
+                   ub=np.zeros(k), prefix=f"def_{name}", index=keys)
+    return X
+
+
+def build_split_model(move: np.ndarray, cand: np.ndarray, n: int, travel: np.ndarray | None,
+                      formulation: str = "assign") -> SplitModel:
+    """Build the split MILP for a closed walk with move costs ``move`` (K,), cut candidates ``cand``
+    (ascending positions), ``n`` parts and, per robot, ``travel[r, p]`` to candidate ``p`` (or ``None``:
+    no travel, robots interchangeable).  See ``models/split.md``."""
+    K = len(move)
+    P = len(cand)
+    cum, total = _cum(move)
+    cm = cum[cand]
+    cp = np.where(cand > 0, cum[np.maximum(cand - 1, 0)], -move[K - 1])
+    last_move = np.where(cand > 0, move[np.maximum(cand - 1, 0)], move[K - 1])  # move entering p
+    keys = [(i, int(p)) for i in range(n) for p in cand]
+    m = LinearModel("split")
+    if travel is None:
+        return _build_ordered(m, move, cand, n, cm, cp, total, last_move, keys)
+    if formulation == "assign":
+        sm = _build_ordered(m, move, cand, n, cm, cp, total, last_move, keys, travel)
+        return sm
+    x = m.add_vars("x", keys, ub=1, integer=True).reshape(n, P)   # robot r's part starts at p
+    e = m.add_vars("e", keys, ub=1, integer=True).reshape(n, P)   # robot r's part ends before p
+    wrap = m.add_vars("wrap", n, ub=1, integer=True)               # robot r's part wraps past position 0
+    T = m.add_var("T", cost=1.0)
+    ones = np.ones(P)
+    for r in range(n):
+        m.add_row((x[r], ones), lb=1, ub=1, name=f"one_start_{r}")
+        m.add_row((e[r], ones), lb=1, ub=1, name=f"one_end_{r}")
+    m.add_row((wrap, np.ones(n)), lb=1, ub=1, name="one_wrap")
+    X = _cumulative(m, x, "X", cand, keys)
+    E = _cumulative(m, e, "E", cand, keys)
+    # C[r, k] = X[r, k] - E[r, k] + wrap[r]: 1 where robot r covers candidate k
+    k = n * P
+    rows = np.arange(k)
+    wr = np.repeat(wrap, P)
+    base_r = np.concatenate([rows, rows, rows])
+    base_c = np.concatenate([X.ravel(), E.ravel(), wr])
+    base_v = np.concatenate([np.ones(k), -np.ones(k), np.ones(k)])
+    m.add_rows_coo(base_r, base_c, base_v, lb=np.zeros(k), ub=np.ones(k), prefix="inside", index=keys)
+    # a robot covers its own first cell (no empty parts): C[r, k] - x[r, k] >= 0
+    m.add_rows_coo(np.concatenate([base_r, rows]), np.concatenate([base_c, x.ravel()]),
+                   np.concatenate([base_v, -np.ones(k)]), lb=np.zeros(k), ub=np.full(k, np.inf),
+                   prefix="own", index=keys)
+    # the parts tile the cycle: sum_r C[r, k] = 1 at every candidate
+    kk = np.tile(np.arange(P), n)
+    m.add_rows_coo(np.concatenate([kk, kk, kk]), base_c, base_v, lb=np.ones(P), ub=np.ones(P), prefix="tile",
+                   index=[int(p) for p in cand])
+    # T >= travel_r + cost_r,  cost_r = sum cp[q] e[r, q] - sum cm[p] x[r, p] + total wrap[r]
+    for r in range(n):
+        cols = np.concatenate([[T], e[r], x[r], [wrap[r]]])
+        vals = np.concatenate([[1.0], -cp, cm - travel[r], [-total]])
+        m.add_row((cols, vals), lb=0.0, name=f"makespan_{r}")
+    # aggregate (valid, tightens the LP): n T >= total - sum moves entering a cut + sum travel
+    m.add_row((np.concatenate([[T], x.ravel()]), np.concatenate([[float(n)], (last_move[None, :] - travel).ravel()])),
+              lb=total, name="average")
+    return SplitModel(m, "interval", cand, {"x": x, "e": e, "wrap": wrap, "X": X, "E": E}, T, cm, cp, total, travel)
+
+
+def _build_ordered(m: LinearModel, move: np.ndarray, cand: np.ndarray, n: int, cm: np.ndarray, cp: np.ndarray,
+                   total: float, last_move: np.ndarray, keys: list, travel: np.ndarray | None = None) -> SplitModel:
+    """Part j starts at u[j, .], parts numbered in cyclic order from the smallest start; with
+    ``travel``, robots are assigned to parts by a[r, j] and the makespan rows use a big-M."""
+    P = len(cand)
+    u = m.add_vars("u", keys, ub=1, integer=True).reshape(n, P)
+    T = m.add_var("T", cost=1.0)
+    ones = np.ones(P)
+    for j in range(n):
+        m.add_row((u[j], ones), lb=1, ub=1, name=f"one_start_{j}")
+    U = _cumulative(m, u, "U", cand, keys)
+    if n > 1:  # part j+1 starts after part j: U[j+1, p] <= U[j, p-1]
+        k = (n - 1) * P
+        rows = np.arange(k)
+        nxt = U[1:].ravel()
+        cur = np.where(np.tile(np.arange(P), n - 1) > 0, U[:-1].ravel() - 1, -1)
+        has = cur >= 0
+        m.add_rows_coo(np.concatenate([rows, rows[has]]), np.concatenate([nxt, cur[has]]),
+                       np.concatenate([np.ones(k), -np.ones(int(has.sum()))]), lb=np.full(k, -np.inf),
+                       ub=np.zeros(k), prefix="order", index=keys[: (n - 1) * P])
+    def cost_terms(j: int) -> tuple[np.ndarray, np.ndarray, float]:
+        """cost_j = cp[start of j+1] - cm[start of j] (+ total for the last part): (cols, coefs, const)."""
+        if n == 1:
+            return u[0], cp - cm, total
+        return np.concatenate([u[(j + 1) % n], u[j]]), np.concatenate([cp, -cm]), total if j == n - 1 else 0.0
+
+    if travel is None:
+        for j in range(n):  # T >= cost_j
+            cols, vals, const = cost_terms(j)
+            m.add_row((np.concatenate([[T], cols]), np.concatenate([[1.0], -vals])), lb=const, name=f"makespan_{j}")
+        m.add_row((np.concatenate([[T], u.ravel()]), np.concatenate([[float(n)], np.tile(last_move, n)])),
+                  lb=total, name="average")
+        return SplitModel(m, "ordered", cand, {"u": u, "U": U}, T, cm, cp, total, None)
+    a = m.add_vars("a", [(r, j) for r in range(n) for j in range(n)], ub=1, integer=True).reshape(n, n)
+    ones_n = np.ones(n)
+    for r in range(n):
+        m.add_row((a[r], ones_n), lb=1, ub=1, name=f"robot_{r}")
+    for j in range(n):
+        m.add_row((a[:, j], ones_n), lb=1, ub=1, name=f"part_{j}")
+    for r in range(n):
+        M = float(travel[r].max() + total)
+        for j in range(n):  # T >= travel_r(start of j) + cost_j - M (1 - a[r, j])
+            cols, vals, const = cost_terms(j)
+            vals = vals.copy()
+            vals[-P:] += travel[r]  # the u[j] block is last (n > 1) or the only one (n = 1)
+            m.add_row((np.concatenate([[T], cols, [a[r, j]]]), np.concatenate([[1.0], -vals, [-M]])),
+                      lb=const - M, name=f"makespan_{r}_{j}")
+    dmin = travel.min(axis=0)
+    m.add_row((np.concatenate([[T], u.ravel()]), np.concatenate([[float(n)], np.tile(last_move - dmin, n)])),
+              lb=total, name="average")
+    return SplitModel(m, "assign", cand, {"u": u, "U": U, "a": a}, T, cm, cp, total, travel)
+
+
+def _part_costs(sm: SplitModel, cuts_idx: np.ndarray) -> np.ndarray:
+    """Model cost of each part between sorted candidate indices (part j from cuts_idx[j])."""
+    n = len(cuts_idx)
+    return np.array([sm.cp[cuts_idx[(j + 1) % n]] - sm.cm[cuts_idx[j]] + (sm.total if j == n - 1 else 0.0)
+                     for j in range(n)])
+
+
+def _makespan_of(sm: SplitModel, cuts_idx: np.ndarray, assign: np.ndarray | None) -> float:
+    """Model makespan of sorted candidate indices ``cuts_idx`` (one per part) and ``assign[r] = j``."""
+    costs = _part_costs(sm, cuts_idx)
+    if sm.travel is None:
+        return float(costs.max())
+    return float(max(sm.travel[r, cuts_idx[j]] + costs[j] for r, j in enumerate(assign)))
+
+
+def _initial(sm: SplitModel, cuts_idx: np.ndarray, assign: np.ndarray | None) -> np.ndarray:
+    """The column vector of a split (a feasible warm start)."""
+    x0 = np.zeros(sm.model.num_cols)
+    n = len(cuts_idx)
+    if sm.kind in ("ordered", "assign"):
+        u, U = sm.cols["u"], sm.cols["U"]
+        for j, p in enumerate(cuts_idx):
+            x0[u[j, p]] = 1
+            x0[U[j, p:]] = 1
+        if sm.kind == "assign":
+            for r, j in enumerate(assign):
+                x0[sm.cols["a"][r, j]] = 1
+    else:
+        x, e, wrap, X, E = (sm.cols[k] for k in ("x", "e", "wrap", "X", "E"))
+        for r, j in enumerate(assign):
+            p, q = cuts_idx[j], cuts_idx[(j + 1) % n]
+            x0[x[r, p]] = 1
+            x0[X[r, p:]] = 1
+            x0[e[r, q]] = 1
+            x0[E[r, q:]] = 1
+            if q <= p:
+                x0[wrap[r]] = 1
+    x0[sm.T] = _makespan_of(sm, cuts_idx, assign)
+    return x0
+
+
+def _decode(sm: SplitModel, values: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """Sorted candidate indices of the cuts and, with starts, robot -> part index."""
+    if sm.kind == "ordered":
+        return np.round(values[sm.cols["u"]]).argmax(axis=1), None
+    if sm.kind == "assign":
+        return np.round(values[sm.cols["u"]]).argmax(axis=1), np.round(values[sm.cols["a"]]).argmax(axis=1)
+    first = np.round(values[sm.cols["x"]]).argmax(axis=1)  # per robot
+    order = np.argsort(first, kind="stable")
+    cuts_idx = first[order]
+    assign = np.empty(len(first), dtype=np.int64)
+    assign[order] = np.arange(len(first))
+    return cuts_idx, assign
+
+
+def _bottleneck_assign(travel_at_cuts: np.ndarray, costs: np.ndarray) -> np.ndarray:
+    """Robot -> part minimising the largest ``travel + cost`` (thresholded assignment, then sum as tie-break)."""
+    total = travel_at_cuts + costs[None, :]
+    n = total.shape[0]
+    best = None
+    for thr in np.unique(total):
+        feas = np.where(total <= thr, total, 1e12)
+        r, c = linear_sum_assignment(feas)
+        if feas[r, c].max() < 1e12:
+            best = c
+            break
+    if best is None:  # pragma: no cover - a full assignment always exists
+        best = np.arange(n)
+    return np.asarray(best)
+
+
+def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | None, *,
+                objective: str = "steps", time_limit: float | None = 60.0, gap: float | None = None,
+                candidates: int = 240, refine: int = 2, formulation: str = "assign",
+                progress: Progress = no_progress) -> dict[str, Any]:
+    """Choose ``n`` cut points on the closed walk ``cycle`` and a robot for each part.
+
+    Returns a dict with ``cuts`` (sorted cycle positions, one per part), ``assign`` (robot -> part
+    index), ``makespan`` (model value), ``equal`` (the equal split's cuts, assignment and makespan),
+    ``result`` (the last :class:`SolveResult`), ``rounds`` (per-round figures) and ``global_bound``
+    (a lower bound valid for every choice of cuts, not only the candidates).
+    """
+    K = len(cycle)
+    if n > K:
+        raise InstanceError(f"robots: {n} robots for a tour of {K} cells; use at most {K} robots")
+    if objective not in OBJECTIVES:
+        raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
+    if not isinstance(candidates, int) or candidates < 2:
+        raise InstanceError(f"candidates must be a whole number >= 2, got {candidates!r}")
+    if formulation not in FORMULATIONS:
+        raise InstanceError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {formulation!r}")
+    if not isinstance(refine, int) or refine < 0:
+        raise InstanceError(f"refine must be a whole number >= 0, got {refine!r}")
+    move = step_costs(grid, cycle) if objective == "cost" else np.ones(K)
+    d_all = None
+    if starts is not None:
+        d = travel_costs(grid, starts, objective)
+        d_all = d[:, cycle[:, 0], cycle[:, 1]]  # (N, K)
+        if not np.all(np.isfinite(d_all)):
+            bad = int(np.flatnonzero(~np.isfinite(d_all).all(axis=1))[0])
+            raise InstanceError(f"starts[{bad}] = {list(starts[bad])} cannot reach the tour (another region)")
+    # the equal split, as the paper does it, with the best bottleneck assignment of robots
+    eq_cuts = equal_cuts(grid, cycle, n) if objective == "cost" else equal_cuts(GridMap(grid.obstacles), cycle, n)
+    stride = max(1, math.ceil(K / candidates))
+    base = set(range(0, K, stride)) | set(int(c) for c in eq_cuts)
+    if d_all is not None:
+        base |= {int(np.argmin(d_all[r])) for r in range(n)}
+    t_end = None if time_limit is None else time.perf_counter() + time_limit
+    cum, total = _cum(move)
+    best_cuts = np.asarray(eq_cuts, dtype=np.int64)
+    best_assign = None
+    if d_all is not None:
+        best_assign = _bottleneck_assign(d_all[:, best_cuts], _costs_full(move, best_cuts))
+    eq_makespan = _evaluate(move, d_all, best_cuts, best_assign)
+    eq_assign = best_assign
+    greedy = greedy_split(move, d_all, n, orders=None if d_all is None else [np.argsort(d_all.argmin(axis=1))])
+    if greedy is not None and greedy[2] < eq_makespan - 1e-9:
+        best_cuts, best_assign = greedy[0], greedy[1]
+        base |= set(int(c) for c in best_cuts)
+    greedy_makespan = None if greedy is None else greedy[2]
+    cand = np.array(sorted(base))
+    rounds = []
+    result: SolveResult | None = None
+    for rnd in range(refine + 1):
+        travel = None if d_all is None else d_all[:, cand]
+        sm = build_split_model(move, cand, n, travel, formulation)
+        pos = {int(p): i for i, p in enumerate(cand)}
+        cidx = np.array([pos[int(c)] for c in best_cuts])
+        start_val = _makespan_of(sm, cidx, best_assign)
+        remaining = None if t_end is None else max(t_end - time.perf_counter(), 0.05)
+        x0 = _initial(sm, cidx, best_assign)
+        result = solve(sm.model, time_limit=remaining, gap=gap, initial=x0)
+        rounds.append({"candidates": int(len(cand)), "status": result.status, "objective": result.objective,
+                       "bound": result.bound, "time": result.time, "columns": sm.model.num_cols,
+                       "rows": sm.model.num_rows})
+        progress("split", rnd + 1, refine + 1)
+        if result.has_solution and result.objective is not None and result.objective <= start_val + 1e-9:
+            ci, asg = _decode(sm, result.values)
+            best_cuts = cand[ci]
+            best_assign = asg
+        if stride == 1 or (t_end is not None and time.perf_counter() >= t_end):
+            break
+        # refine: every cell within one stride of a chosen cut, plus the coarse grid
+        near = {int(c + o) % K for c in best_cuts for o in range(-stride, stride + 1)}
+        new = np.array(sorted(base | near | set(int(c) for c in best_cuts)))
+        if len(new) == len(cand) and np.array_equal(new, cand):
+            break
+        cand = new
+    sm_cuts = np.asarray(best_cuts, dtype=np.int64)
+    order = np.argsort(sm_cuts, kind="stable")
+    sm_cuts = sm_cuts[order]
+    assign = None if best_assign is None else np.argsort(order)[np.asarray(best_assign)]
+    # makespan of the final choice, recomputed on all positions
+    final = _evaluate(move, d_all, sm_cuts, assign)
+    full = stride == 1
+    lb = math.ceil((total - (n * move.max() if objective == "cost" else n)) / n - 1e-9) if objective == "steps" \
+        else (total - n * move.max()) / n
+    if d_all is not None:
+        lb = max(lb, float(d_all.min(axis=1).max()))
+    if full and result is not None and result.bound is not None:
+        lb = max(lb, result.bound)
+    lb = float(max(lb, 0.0))
+    summary = _summary(result, rounds, final, lb, full, improved=final < eq_makespan - 1e-9)
+    return {"cuts": sm_cuts, "assign": assign, "makespan": final, "equal": {"cuts": np.asarray(eq_cuts),
+            "makespan": float(eq_makespan), "assign": eq_assign}, "greedy_makespan": greedy_makespan, "result": summary, "last_run": result, "rounds": rounds,
+            "global_bound": lb, "full_candidates": full, "stride": stride}
+
+
+def _summary(last: SolveResult | None, rounds: list[dict], makespan: float, lb: float, full: bool,
+             improved: bool) -> SolveResult:
+    """One honest result for the whole split: ``optimal`` only when the last model held every cut
+    point and HiGHS proved it; otherwise ``feasible`` with a bound valid for all cut points."""
+    t = float(sum(r["time"] for r in rounds))
+    if last is None:  # pragma: no cover - at least one round runs
+        return SolveResult("error", message="no MILP round ran", backend="highs", model="split")
+    notes = [f"{len(rounds)} round(s), last: {last.status}", last.message]
+    if full and last.status == "optimal" and last.objective is not None and abs(last.objective - makespan) < 1e-6:
+        return SolveResult("optimal", objective=makespan, bound=last.bound, time=t, nodes=last.nodes,
+                           backend="highs", model="split", message="; ".join(notes))
+    if last.status == "error" and not improved:
+        notes.append("the equal split is kept")
+        return SolveResult("error", objective=makespan, time=t, backend="highs", model="split",
+                           message="; ".join(notes))
+    if not full:
+        notes.append("cut points thinned to candidates: the bound is the all-cut-points bound")
+    if not last.has_solution:
+        notes.append("no MILP incumbent: the equal split (warm start) is kept")
+    bound = last.bound if (full and last.bound is not None) else lb
+    bound = max(bound, lb)
+    return SolveResult("feasible", objective=makespan, bound=min(bound, makespan), time=t, nodes=last.nodes,
+                       backend="highs", model="split", limit=last.limit, message="; ".join(notes))
+
+
+def _costs_full(move: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    """Cost of each part between sorted cycle positions ``cuts`` (part j starts at cuts[j])."""
+    K = len(move)
+    cum, total = _cum(move)
+    n = len(cuts)
+    out = np.empty(n)
+    for j in range(n):
+        p, q = int(cuts[j]), int(cuts[(j + 1) % n])
+        if n == 1:
+            out[j] = total - move[(p - 1) % K]
+            continue
+        end = q - 1 if q > 0 else K - 1
+        out[j] = cum[end] - cum[p] if end >= p else total - cum[p] + cum[end]
+    return out
+
+
+def greedy_split(move: np.ndarray, d_all: np.ndarray | None, n: int,
+                 orders: list[np.ndarray] | None = None) -> tuple[np.ndarray, np.ndarray | None, float] | None:
+    """Best split for a fixed cyclic order of the robots, over every first cut, by bisection on the
+    makespan: each part is extended as far as the budget allows (vectorised over first cuts).
+
+    Returns ``(cuts, assign, makespan)`` (cuts sorted; ``assign[r]`` = part index) or ``None``.
+    Without starts, ``orders`` is ignored (robots are interchangeable).
+    """
+    K = len(move)
+    cum2 = np.concatenate([[0.0], np.cumsum(np.concatenate([move, move]))])  # moves 0..2K-1
+    total = float(move.sum())
+    if orders is None:
+        orders = [np.arange(n)]
+    best = None
+    for order in orders:
+        dd = np.zeros((n, K)) if d_all is None else d_all[order]
+
+        def sweep(T: float) -> tuple[np.ndarray, np.ndarray]:
+            """For budget T and every first cut p0: the cut positions and whether the cycle is covered."""
+            p = np.arange(K)
+            cuts = np.empty((n, K), dtype=np.int64)
+            ok = np.ones(K, dtype=bool)
+            for j in range(n):
+                cuts[j] = p
+                budget = T - dd[j, p % K]
+                ok &= budget >= 0
+                # last cell e with cum2[e] - cum2[p] <= budget (cells p..e, moves p..e-1)
+                e = np.searchsorted(cum2, cum2[p] + budget + 1e-9, side="right") - 1
+                e = np.maximum(e, p)
+                p = np.minimum(e + 1, np.arange(K) + K - (n - 1 - j))  # leave a cell for each later part
+            ok &= p >= np.arange(K) + K
+            return cuts, ok
+
+        lo, hi = 0.0, total + float(dd.max())
+        if not sweep(hi)[1].any():  # pragma: no cover - a single robot can always take the lot
+            continue
+        steps = np.all(move == 1)
+        for _ in range(60):
+            if hi - lo <= (0.5 if steps else 1e-6 * max(hi, 1.0)):
+                break
+            mid = np.floor((lo + hi) / 2) if steps else (lo + hi) / 2
+            if sweep(mid)[1].any():
+                hi = mid
+            else:
+                lo = mid
+        cuts, ok = sweep(hi)
+        p0 = int(np.flatnonzero(ok)[0])
+        pos = cuts[:, p0] % K
+        srt = np.argsort(pos, kind="stable")
+        sorted_cuts = pos[srt]
+        if len(np.unique(sorted_cuts)) < n:
+            continue
+        assign = None
+        if d_all is not None:
+            part_of_slot = np.empty(n, dtype=np.int64)
+            part_of_slot[srt] = np.arange(n)
+            assign = np.empty(n, dtype=np.int64)
+            assign[order] = part_of_slot
+        val = _evaluate(move, d_all, sorted_cuts, assign)
+        if best is None or val < best[2]:
+            best = (sorted_cuts, assign, val)
+    return best
+
+
+def _evaluate(move: np.ndarray, d_all: np.ndarray | None, cuts: np.ndarray, assign: np.ndarray | None) -> float:
+    """Makespan (model unit) of sorted cycle positions ``cuts`` and ``assign[r] = part``."""
+    K = len(move)
+    cum, total = _cum(move)
+    n = len(cuts)
+    costs = []
+    for j in range(n):
+        p, q = int(cuts[j]), int(cuts[(j + 1) % n])
+        end = q - 1 if q > 0 else K - 1
+        c = cum[end] - cum[p] if end >= p else total - cum[p] + cum[end]
+        if n == 1:
+            c = total - move[(p - 1) % K]
+        costs.append(float(c))
+    if d_all is None:
+        return max(costs)
+    return max(float(d_all[r, cuts[j]]) + costs[j] for r, j in enumerate(assign))
+
+
+def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, time_limit: float | None = None,
+                     gap: float | None = None, objective: str | None = None, candidates: int = 240,
+                     refine: int = 2, formulation: str = "assign", variant: str | None = None, prefer: str | None = None,
+                     seed: int | None = None) -> Plan:
+    """Coverage method ``"split-milp"``: the heuristic's tour, cut by the balanced-split MILP.
+
+    ``objective`` is ``"cost"`` (weighted makespan) on weighted maps and ``"steps"`` otherwise, unless
+    given.  ``time_limit`` and ``gap`` default to the instance's.  Returns an unchecked plan with
+    ``meta["solver"]`` (the last HiGHS run), ``meta["split"]`` (equal-split figures beside the MILP's)
+    and ``meta["patrol"]`` (the shared cycle and each robot's offset on it).
+    """
+    n = instance.require_robots()
+    time_limit = instance.time_limit if time_limit is None else time_limit
+    gap = instance.gap if gap is None else gap
+    if objective is None:
+        objective = "cost" if instance.grid.weighted else "steps"
+    timings: dict[str, float] = {}
+    t = time.perf_counter()
+    tour = stc_tour(instance, variant=variant, prefer=prefer, seed=seed)
+    timings["tour"] = time.perf_counter() - t
+    t = time.perf_counter()
+    grid = tour.grid
+    cycle = np.asarray(tour.cells, dtype=np.int64)
+    starts = list(instance.starts) if instance.starts is not None else None
+    out = split_cycle(grid, cycle, n, starts, objective=objective, time_limit=time_limit, gap=gap,
+                      candidates=candidates, refine=refine, formulation=formulation, progress=progress)
+    timings["split"] = time.perf_counter() - t
+    cuts, assign = out["cuts"], out["assign"]
+    K = len(cycle)
+    parts = [cycle[c: (cuts[j + 1] if j + 1 < n else K)] for j, c in enumerate(cuts)]
+    if n == 1 or cuts[0] != 0:  # the last part wraps around the end of the walk
+        parts[-1] = np.vstack([cycle[cuts[-1]:], cycle[: cuts[0]]])
+    paths = []
+    offsets = []
+    for r in range(n):
+        j = r if assign is None else int(assign[r])
+        part = parts[j]
+        offsets.append([0, int(cuts[j])])
+        if starts is None:
+            paths.append(part.copy())
+            continue
+        first = (int(part[0, 0]), int(part[0, 1]))
+        travel = astar(grid, starts[r], first, weighted=objective == "cost")
+        paths.append(np.vstack([np.asarray(travel[:-1], dtype=np.int64).reshape(-1, 2), part]))
+    res: SolveResult = out["result"]
+    meta = {
+        "timings": timings,
+        "trees": [[[list(u), list(v)] for u, v in tour.tree.edges]],
+        "patrol": {"cycles": [cycle.tolist()], "robots": offsets},
+        "solver": res.to_dict() if res is not None else None,
+        "split": {
+            "objective": objective,
+            "makespan": out["makespan"],
+            "equal_makespan": out["equal"]["makespan"],
+            "equal_cuts": out["equal"]["cuts"].tolist(),
+            "greedy_makespan": out["greedy_makespan"],
+            "cuts": [int(c) for c in cuts],
+            "tour_cells": K,
+            "stride": out["stride"],
+            "bound_scope": "all cut points" if out["full_candidates"] else "candidate cut points only",
+            "global_bound": out["global_bound"],
+            "rounds": out["rounds"],
+        },
+        "variant": variant or instance.variant,
+        "prefer": prefer or instance.prefer,
+        "seed": instance.seed if seed is None else seed,
+    }
+    return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=instance.grid.shape,
+                map_source=instance.grid.source, method="split-milp", meta=meta)
+
+
+METHODS.add("split-milp", split_milp_cover)
