@@ -140,6 +140,12 @@ class Footprints:
         pos = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
         h, w = self.grid.shape
         obs = self.grid.obstacles
+        obs_flat = obs.ravel()
+        occlude = self.sensor.occlusion and self.sensor.range > 0
+        # ray cells as flat offsets: they lie in the box spanned by p and q, so p + offset is on the
+        # map whenever p and q are, and is only looked up for such pairs (memory O(pairs x L))
+        ray_flat = self.rays[..., 0] * w + self.rays[..., 1]  # (K, L)
+        chunk = max(64, min(chunk, 4_000_000 // max(1, ray_flat.size)))
         owners, targets = [], []
         for s in range(0, len(pos), chunk):
             p = pos[s : s + chunk]
@@ -148,12 +154,11 @@ class Footprints:
             tr = np.clip(t[..., 0], 0, h - 1)
             tc = np.clip(t[..., 1], 0, w - 1)
             ok = inb & ~obs[tr, tc]
-            if self.sensor.occlusion and self.sensor.range > 0:
-                ray = p[:, None, None, :] + self.rays[None, :, :, :]  # (n, K, L, 2)
-                rr = np.clip(ray[..., 0], 0, h - 1)
-                rc = np.clip(ray[..., 1], 0, w - 1)
-                ok &= ~obs[rr, rc].any(axis=2)
             i, k = np.nonzero(ok)
+            if occlude and len(i):
+                p_flat = p[i, 0] * w + p[i, 1]
+                seen = ~obs_flat[p_flat[:, None] + ray_flat[k]].any(axis=1)
+                i, k = i[seen], k[seen]
             owners.append(i + s)
             targets.append(tr[i, k] * w + tc[i, k])
         if not owners:
