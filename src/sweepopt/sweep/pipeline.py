@@ -23,13 +23,17 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from ..check import check
-from ..errors import InfeasibleError, InstanceError, NoPathError, TooFewRobotsError
+from ..check.contamination import Contamination, Recontamination, simulate
+from ..errors import InfeasibleError, InstanceError, NoPathError, TooFewRobotsError, UnknownOptionError
 from ..grid import GridMap
 from ..instance import Instance
 from ..plan import Plan
+from ..paths.astar import astar
 from ..progress import Progress, no_progress
+from ..sensor import footprints
 from .frame import Frame, check_direction
 from .repair import line_positions
 from .setup import SweepSetup, make_setup
@@ -37,15 +41,34 @@ from .zones import MinRobots, min_robots, row_zones
 
 __all__ = ["sweep", "SyncLine"]
 
+MAX_EVENTS = 400
+"""Recontamination events examined per repair round."""
+
 
 @dataclass(frozen=True)
 class SyncLine:
-    """One line of stops in the frame: per robot a column and whether it syncs there (else waypoint)."""
+    """One set of stops in the frame: per robot a cell and whether it syncs there (else waypoint).
+
+    A *line* has every cell on frame row ``line``.  A *stage* (``kind="stage"``, added by repair) sits
+    between two lines: some robots still hold their cells of the line behind while the others have
+    reached the line ahead, so that the two rows hand the cut over in two steps.  ``key`` orders the
+    stops along the sweep.
+    """
 
     line: int
-    cols: tuple[int, ...]
+    cells: tuple[tuple[int, int], ...]
     sync: tuple[bool, ...]
     round: int = 0
+    key: float | None = None
+    kind: str = "line"
+
+    @classmethod
+    def on_row(cls, line: int, cols: Sequence[int], sync: Sequence[bool], round: int = 0) -> "SyncLine":
+        return cls(int(line), tuple((int(line), int(c)) for c in cols), tuple(bool(x) for x in sync), round)
+
+    @property
+    def order(self) -> float:
+        return float(self.line) if self.key is None else float(self.key)
 
 
 # -- validation -------------------------------------------------------------------------------------
@@ -86,12 +109,21 @@ def _validated(instance: Instance, robots: int | None, direction: str | None, ma
 
 # -- initial sync lines -----------------------------------------------------------------------------
 
-def _zone_signature(row: np.ndarray, radius: int) -> tuple:
-    return tuple((z.start, z.end) for z in row_zones(row, radius))
+def _zone_signature(row: np.ndarray, radius: int, lines_at: str) -> tuple:
+    zones = row_zones(row, radius)
+    if lines_at == "needs":
+        return tuple(z.need for z in zones)
+    return tuple((z.start, z.end) for z in zones)
+
+
+LINES_AT = ("zones", "needs")
+"""Where the first plan puts sync lines besides every ``spacing`` lines: wherever a zone's ends move
+(``zones``), or only where the zones' needs change (``needs``: fewer lines, for large maps)."""
 
 
 def initial_lines(component: np.ndarray, radius: int, starts: Sequence[tuple[int, int]],
-                  spacing: int, goals_hint: Sequence[tuple[int, int]] | None = None) -> list[SyncLine]:
+                  spacing: int, goals_hint: Sequence[tuple[int, int]] | None = None,
+                  lines_at: str = "zones") -> list[SyncLine]:
     """Sync lines of the first plan: first and last lines, every ``spacing`` lines and zone changes."""
     rows = np.flatnonzero(component.any(axis=1))
     first, last = int(rows[0]), int(rows[-1])
@@ -99,7 +131,7 @@ def initial_lines(component: np.ndarray, radius: int, starts: Sequence[tuple[int
     chosen.update(range(first, last + 1, max(1, spacing)))
     prev = None
     for r in range(first, last + 1):
-        sig = _zone_signature(component[r], radius)
+        sig = _zone_signature(component[r], radius, lines_at)
         if sig != prev and prev is not None:
             chosen.add(r)
             if r - 1 >= first:
@@ -114,7 +146,7 @@ def initial_lines(component: np.ndarray, radius: int, starts: Sequence[tuple[int
         if r == last and goals_hint is not None:
             hint = [float(c) for _, c in goals_hint]
         pos = line_positions(component[r], radius, hint, line=r)
-        out.append(SyncLine(r, pos.cols, pos.sync))
+        out.append(SyncLine.on_row(r, pos.cols, pos.sync))
         current = [float(c) for c in pos.cols]
     return out
 
@@ -150,16 +182,16 @@ def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, 
     line instead, because a robot parked on its sync point holds the cell until its next phase and the
     waypoint could then never be reached (as at the end of a dead-end corridor).
     """
-    ordered = sorted(lines, key=lambda s: s.line)
+    ordered = sorted(lines, key=lambda s: s.order)
     routes: list[list[tuple[tuple[int, int], int | None]]] = [[] for _ in range(n)]
     for sid, sl in enumerate(ordered):
         for i in range(n):
             if sl.sync[i]:
-                routes[i].append(((sl.line, sl.cols[i]), sid))
+                routes[i].append((sl.cells[i], sid))
             elif waypoints:
-                routes[i].append(((sl.line, sl.cols[i]), None))
+                routes[i].append((sl.cells[i], None))
     if goals is None:
-        goals = _distinct_goals(component, [(ordered[-1].line, ordered[-1].cols[i]) for i in range(n)])
+        goals = _distinct_goals(component, list(ordered[-1].cells))
     for i in range(n):
         routes[i].append(((int(goals[i][0]), int(goals[i][1])), None))
     return routes
@@ -180,20 +212,22 @@ def _plan_paths(fgrid: GridMap, starts: Sequence[tuple[int, int]], routes, progr
 
 def _sync_records(lines: Sequence[SyncLine], routes, frame: Frame) -> list[dict]:
     """``plan.sync``: per line, its sync points and its waypoints as used in ``routes`` (map cells)."""
-    ordered = sorted(lines, key=lambda s: s.line)
+    ordered = sorted(lines, key=lambda s: s.order)
     used = [{cell for cell, _ in route[:-1]} for route in routes]
     out: list[dict] = []
     for sl in ordered:
         cells = {"sync": [], "waypoint": []}
-        for i, (c, s) in enumerate(zip(sl.cols, sl.sync)):
+        for i, (c, s) in enumerate(zip(sl.cells, sl.sync)):
             if s:
-                cells["sync"].append(frame.to_map_cell((sl.line, c)))
-            elif (sl.line, c) in used[i]:
-                cells["waypoint"].append(frame.to_map_cell((sl.line, c)))
+                cells["sync"].append(frame.to_map_cell(c))
+            elif c in used[i]:
+                cells["waypoint"].append(frame.to_map_cell(c))
         for kind in ("sync", "waypoint"):
             if cells[kind]:
-                out.append({"kind": kind, "line": sl.line, "cells": [list(c) for c in cells[kind]],
-                            "round": sl.round})
+                rec = {"kind": kind, "line": sl.line, "cells": [list(c) for c in cells[kind]], "round": sl.round}
+                if sl.kind == "stage":
+                    rec["stage"] = True
+                out.append(rec)
     return out
 
 
@@ -219,40 +253,151 @@ def _lateral_at(fpos: np.ndarray, line: int, step: int | None) -> list[float]:
     return out
 
 
-def _candidate_lines(report: dict, fpos: np.ndarray, frame: Frame, component: np.ndarray) -> list[int]:
-    """Frame lines worth a sync line, best first, from the first recontamination (or what is left)."""
-    first = report.get("first_recontamination")
-    cands: list[int] = []
-    if first:
-        step = int(first["step"])
-        robot_lines = fpos[min(step - 1, len(fpos) - 1), :, 0]
-        breach = list(first.get("breach_lines") or [])
-        cells = list(first.get("lines") or [])
-        mid = float(np.median(breach or cells or robot_lines.tolist()))
-        cands += sorted(set(breach), key=lambda k: (abs(k - mid), k))
-        cands += sorted(set(cells), key=lambda k: (abs(k - mid), k))
-        lo, hi = int(robot_lines.min()), int(robot_lines.max())
-        cands += sorted(range(lo, hi + 1), key=lambda k: (abs(k - mid), k))
-    left = report.get("contaminated_cells") or []
-    if left:
-        lines = frame.to_frame_cells(np.asarray(left, dtype=np.int64).reshape(-1, 2))[:, 0]
-        cands += sorted(set(int(k) for k in lines))
-    seen: set[int] = set()
-    out = []
-    for k in cands:
-        k = int(k)
-        if k in seen or not (0 <= k < component.shape[0]) or not component[k].any():
+def _release_times(fpos: np.ndarray, ordered: Sequence[SyncLine]) -> list[int | None]:
+    """Per stop set, the first step (after the previous one's) at which its syncing robots are all on it."""
+    out: list[int | None] = []
+    t = 0
+    for sl in ordered:
+        idx = [i for i, s in enumerate(sl.sync) if s]
+        if not idx:
+            out.append(None)
             continue
-        seen.add(k)
-        out.append(k)
+        cells = np.asarray([sl.cells[i] for i in idx], dtype=np.int64)
+        at = np.all(fpos[t:, idx, :] == cells[None], axis=(1, 2))
+        hit = np.flatnonzero(at)
+        if not len(hit):
+            out.append(None)
+            continue
+        t += int(hit[0])
+        out.append(t)
+    return out
+
+
+def _harmful_event(cont: Contamination, fpos: np.ndarray) -> Recontamination | None:
+    """The first recontamination behind the line (else the first that lasts to the end, else the first).
+
+    Cells just ahead of the line that flicker out of sight and back are recontaminations too, but the
+    line sweeps them again; a breach behind the line floods the cleared area and stays.
+    """
+    for ev in cont.events:
+        t = min(ev.step, len(fpos) - 1)
+        rear = int(min(fpos[t - 1, :, 0].min(), fpos[t, :, 0].min()))
+        if (ev.cells[:, 0] < rear).any():
+            return ev
+    final = cont.final
+    for ev in cont.events:
+        if final[ev.cells[:, 0], ev.cells[:, 1]].any():
+            return ev
+    return cont.events[0] if cont.events else None
+
+
+_CROSS = ndimage.generate_binary_structure(2, 1)
+
+
+def _spread_step(free: np.ndarray, c: np.ndarray, s0: np.ndarray, s1: np.ndarray) -> np.ndarray:
+    """One step of the contamination rule (DESIGN.md), used only to order a handover; the checker judges."""
+    passable = free & ~(s0 & s1)
+    lab, n = ndimage.label(passable, structure=_CROSS)
+    keep = np.zeros(n + 1, dtype=bool)
+    keep[lab[c]] = True
+    keep[0] = False
+    return keep[lab] & ~s1
+
+
+def _handover(fgrid: GridMap, sensor, c_start: np.ndarray, pa: SyncLine, pb: SyncLine, movers: list[int],
+              rnd: int) -> list[SyncLine]:
+    """Stages that move the robots from ``pa`` to ``pb`` one at a time, in a greedy safe order.
+
+    At each stage every robot still to move is tried alone along a shortest path (the others stand
+    still); the one whose move lets least contamination in behind the team moves next.
+    """
+    fp = footprints(fgrid, sensor)
+    free = np.asarray(fgrid.free)
+    cells = list(pa.cells)
+    c = c_start.copy()
+    remaining = list(movers)
+    out: list[SyncLine] = []
+    while len(remaining) > 1:
+        best = None
+        for i in remaining:
+            others = {cells[j] for j in range(len(cells)) if j != i}
+            try:
+                path = astar(fgrid, cells[i], pb.cells[i], blocked=others)
+            except NoPathError:
+                continue
+            cc = c
+            s_prev = fp.mask(cells)
+            rear = min(min(r for r, _ in cells), pb.cells[i][0])
+            bad = 0
+            for cell in path[1:]:
+                trial = cells[:i] + [cell] + cells[i + 1:]
+                s_next = fp.mask(trial)
+                nc = _spread_step(free, cc, s_prev, s_next)
+                new = nc & ~cc
+                bad += 1000 * int(new[:rear].sum()) + int(new.sum())
+                cc, s_prev = nc, s_next
+            if best is None or bad < best[0]:
+                best = (bad, i, cc)
+            if bad == 0:
+                break
+        if best is None:
+            break
+        _, i, c = best
+        cells[i] = pb.cells[i]
+        remaining.remove(i)
+        out.append(tuple(cells))
+    m = len(out)
+    return [SyncLine(pa.line, st, pb.sync, rnd, key=pa.order + (pb.order - pa.order) * (k + 1) / (m + 1),
+                     kind="stage") for k, st in enumerate(out)]
+
+
+def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[SyncLine], fpos: np.ndarray,
+             component: np.ndarray, radius: int, rnd: int, fgrid: GridMap, sensor) -> list[list[SyncLine]]:
+    """Candidate repairs (each a list of stop sets to add) that should close the breach of ``ev``."""
+    ordered = sorted(lines, key=lambda s: s.order)
+    n = fpos.shape[1]
+    out: list[SyncLine] = []
+    synced_rows = {sl.line for sl in lines if sl.kind == "line"}
+    if ev is None:  # nothing recontaminated, yet cells are left: sync on the first row that holds some
+        rows = sorted(set(np.nonzero(final & component)[0].tolist()) - synced_rows)
+        for k in rows[:2]:
+            pos = line_positions(component[k], radius, _lateral_at(fpos, k, None), line=k)
+            out.append([SyncLine.on_row(k, pos.cols, pos.sync, rnd)])
+        return out
+    t = ev.step
+    taus = _release_times(fpos, ordered)
+    a = max((j for j, tau in enumerate(taus) if tau is not None and tau <= t - 1), default=-1)
+    b = a + 1
+    if b >= len(ordered):
+        return out
+    lo = ordered[a].line if a >= 0 else -1
+    hi = ordered[b].line
+    # 1. a new line between the two the team was travelling between
+    between = [k for k in range(lo + 1, hi) if k not in synced_rows and component[k].any()]
+    if between:
+        rows = ev.breach[:, 0] if len(ev.breach) else ev.cells[:, 0]
+        mid = float(np.median(rows))
+        for k in sorted(between, key=lambda k: (abs(k - mid), k))[:2]:
+            pos = line_positions(component[k], radius, _lateral_at(fpos, k, t), line=k)
+            out.append([SyncLine.on_row(k, pos.cols, pos.sync, rnd)])
+    if a < 0:
+        return out
+    # 2. a handover: the robots leave the line behind one at a time, in an order that keeps the cut
+    pa, pb = ordered[a], ordered[b]
+    movers = [i for i in range(n) if pa.cells[i] != pb.cells[i] and pa.sync[i] and pb.sync[i]]
+    if len(movers) > 1 and taus[a] is not None:
+        c_start = simulate(fgrid, sensor, fpos[: taus[a] + 1], max_events=0).final
+        stages = _handover(fgrid, sensor, c_start, pa, pb, movers, rnd)
+        if stages:
+            out.append(stages)
     return out
 
 
 # -- the pipeline ------------------------------------------------------------------------------------
 
 def sweep(instance: Instance, *, robots: int | None = None, direction: str | None = None,
-          max_rounds: int | None = None, spacing: int | None = None,
-          progress: Progress | None = None) -> Plan:
+          max_rounds: int | None = None, spacing: int | None = None, lines_at: str = "zones",
+          time_limit: float | None = None, progress: Progress | None = None) -> Plan:
     """Plan a security sweep of ``instance`` with the paper's heuristic, checked and repaired.
 
     Parameters
@@ -270,6 +415,12 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         Repair rounds at most (default: the instance's ``max_rounds``).
     spacing : int, optional
         Lines between the initial sync lines (default ``R``).
+    lines_at : str
+        Where else the first plan syncs: ``zones`` (wherever a zone's ends move, the default) or
+        ``needs`` (only where the zones' needs change: fewer lines, faster on large maps).
+    time_limit : float, optional
+        Seconds after which no further repair round starts (default: no limit); the plan then
+        comes back as it is, checked, with ``meta["stopped"] = "time"``.
     progress : callable, optional
         ``progress(stage, done, total)``.
 
@@ -299,12 +450,17 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
     spacing = radius if spacing is None else int(spacing)
     if spacing < 1:
         raise InstanceError(f"spacing must be >= 1 line, got {spacing}")
+    if lines_at not in LINES_AT:
+        raise UnknownOptionError(f"unknown lines_at {lines_at!r}; valid: {', '.join(LINES_AT)}")
+    if time_limit is not None and not time_limit > 0:
+        raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
     frame = Frame(direction, grid.shape)
     fgrid = frame.grid(grid)
     starts = None if instance.starts is None else [frame.to_frame_cell(c) for c in instance.starts]
     goals = None if instance.goals is None else [frame.to_frame_cell(c) for c in instance.goals]
     setup: SweepSetup = make_setup(fgrid, n, starts, goals)
-    lines = initial_lines(setup.component, radius, setup.starts, spacing, goals_hint=setup.goals)
+    lines = initial_lines(setup.component, radius, setup.starts, spacing, goals_hint=setup.goals,
+                          lines_at=lines_at)
     final_goals = goals  # given goals are visited after the last line; else the robots end on it
     timings = {"setup": time.perf_counter() - t0, "plan": 0.0, "check": 0.0}
 
@@ -324,46 +480,53 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
 
     plan, report, fpos = build(lines)
     history: list[dict] = []
-    tried: set[int] = set()
+    tried: set[tuple] = set()
     rnd = 0
+    stopped = None
     while not report["secure"] and rnd < rounds_max:
+        if time_limit is not None and time.perf_counter() - t0 > time_limit:
+            stopped = "time"
+            break
         progress("sweep repair", rnd, rounds_max)
-        synced = {sl.line for sl in lines}
-        cands = [k for k in _candidate_lines(report, fpos, frame, setup.component) if k not in synced | tried]
+        t1 = time.perf_counter()
+        cont = simulate(fgrid, sensor, fpos, max_events=MAX_EVENTS)
+        ev = _harmful_event(cont, fpos)
+        timings["check"] += time.perf_counter() - t1
+        cands = [c for c in _repairs(ev, cont.final, lines, fpos, setup.component, radius, rnd + 1, fgrid, sensor)
+                 if tuple((x.order, x.cells) for x in c) not in tried]
         if not cands:
             break
         rnd += 1
-        first = report.get("first_recontamination") or {}
-        step = first.get("step")
-        done = False
-        for k in cands[:4]:
-            tried.add(k)
-            current = _lateral_at(fpos, k, step)
-            pos = line_positions(setup.component[k], radius, current, line=k)
-            new_line = SyncLine(k, pos.cols, pos.sync, round=rnd)
+        accepted = None
+        for cand in cands[:3]:
+            tried.add(tuple((x.order, x.cells) for x in cand))
             try:
-                cand_plan, cand_report, cand_fpos = build(lines + [new_line])
+                attempt = build(lines + cand)
             except NoPathError:
                 continue
-            lines = lines + [new_line]
-            history.append({
-                "round": rnd,
-                "line": k,
-                frame.axis: frame.map_line(k),
-                "sync_points": int(sum(pos.sync)),
-                "waypoints": int(n - sum(pos.sync)),
-                "recontaminations_left": cand_report.get("recontaminations"),
-                "contaminated_end": cand_report.get("contaminated_end"),
-                "secure": bool(cand_report["secure"]),
-            })
-            plan, report, fpos = cand_plan, cand_report, cand_fpos
-            done = True
+            accepted = (cand, attempt)
             break
-        if not done:
-            history.append({"round": rnd, "line": None, "sync_points": 0, "waypoints": 0,
+        if accepted is None:
+            history.append({"round": rnd, "kind": None, "line": None, "sync_points": 0, "waypoints": 0,
                             "recontaminations_left": report.get("recontaminations"),
                             "contaminated_end": report.get("contaminated_end"), "secure": False,
-                            "note": "no candidate line could be routed"})
+                            "note": "no repair could be routed"})
+            continue
+        cand, (plan, report, fpos) = accepted
+        lines = lines + cand
+        history.append({
+            "round": rnd,
+            "kind": cand[0].kind if len(cand) == 1 else "handover",
+            "line": cand[0].line,
+            frame.axis: frame.map_line(cand[0].line),
+            "step": None if ev is None else int(ev.step),
+            "stages": len(cand),
+            "sync_points": int(sum(sum(x.sync) for x in cand)),
+            "waypoints": 0,
+            "recontaminations_left": report.get("recontaminations"),
+            "contaminated_end": report.get("contaminated_end"),
+            "secure": bool(report["secure"]),
+        })
     progress("sweep repair", rounds_max, rounds_max)
     timings["total"] = time.perf_counter() - t0
     meta = {
@@ -372,8 +535,11 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         "min_robots": bound.count,
         "min_robots_line": {"axis": bound.axis, "index": bound.line},
         "spacing": spacing,
+        "lines_at": lines_at,
         "sync_lines": len(lines),
         "rounds": history,
+        "stopped": stopped if stopped else ("secure" if report["secure"] else
+                                            "rounds" if rnd >= rounds_max else "no repair left"),
         "unreachable_cells": setup.unreachable,
         "timings": {k: round(v, 4) for k, v in timings.items()},
     }
