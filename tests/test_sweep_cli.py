@@ -1,0 +1,81 @@
+"""``sweepopt min-robots`` and ``sweepopt sweep``: output and exit codes (0 secure, 1 not, 2 bad input)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from sweepopt import read_plan
+from sweepopt.cli import main
+
+from .conftest import INSTANCES
+
+MAPS = INSTANCES / "maps"
+TEE = str(MAPS / "sweep-tee.txt")
+ROOM = str(MAPS / "sweep-room-two-doors.txt")
+
+
+def test_min_robots_prints_count_line_and_zones(capsys):
+    assert main(["min-robots", TEE, "--range", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "5 robots at R = 1 for a top-to-bottom sweep" in out
+    assert "set by row 1: 1 zone (cols) 1-15 (width 15, needs 5)" in out
+
+
+def test_min_robots_json_and_direction(capsys):
+    assert main(["min-robots", ROOM, "--range", "1", "--direction", "left-to-right", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["axis"] == "column" and d["direction"] == "left-to-right"
+    assert d["count"] == max(d["counts"])
+    assert sum(z["need"] for z in d["zones"]) == d["count"]
+
+
+def test_sweep_secure_exits_0_and_writes_outputs(tmp_path, capsys):
+    out, png, gif = tmp_path / "s.json", tmp_path / "s.png", tmp_path / "s.gif"
+    code = main(["sweep", TEE, "--range", "1", "--out", str(out), "--plot", str(png), "--animate", str(gif)])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "SECURE sweep top-to-bottom, R = 1" in text
+    assert "robots: 5 (row-scan bound 5)" in text
+    assert "repair rounds:" in text and "mission time:" in text and "waiting:" in text
+    assert out.exists() and png.stat().st_size > 0 and gif.read_bytes()[:3] == b"GIF"
+    plan = read_plan(out)
+    assert plan.kind == "sweep" and plan.report["valid"]
+    # the one checker agrees from the file alone
+    assert main(["check", str(out), "--map", TEE]) == 0
+
+
+def test_sweep_json_payload(capsys):
+    assert main(["sweep", ROOM, "--range", "1", "--robots", "6", "--direction", "bottom-to-top", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["robots"] == 6 and d["min_robots"] == 5 and d["direction"] == "bottom-to-top"
+    assert d["report"]["secure"] is True and isinstance(d["rounds"], list)
+
+
+def test_sweep_not_secure_exits_1(tmp_path, capsys):
+    pocket = tmp_path / "pocket.txt"
+    pocket.write_text("......#.\n......#.\n......##\n........\n")
+    assert main(["sweep", str(pocket), "--range", "1", "--max-rounds", "1"]) == 1
+    out = capsys.readouterr().out
+    assert "NOT SECURE" in out and "unreachable free cells" in out
+
+
+def test_sweep_bad_input_exits_2_with_one_line(capsys):
+    assert main(["sweep", TEE, "--range", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "R = 0 a moving robot never blocks" in err
+    assert main(["sweep", TEE, "--range", "1", "--robots", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "too few" in err and "row 1" in err and "--robots 5" in err
+    assert main(["sweep", str(MAPS / "missing.txt")]) == 2
+    assert "not found" in capsys.readouterr().err
+
+
+def test_unknown_direction_is_a_usage_error():
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", TEE, "--direction", "diagonal"])
+    assert e.value.code == 2
+    with pytest.raises(SystemExit) as e:
+        main(["min-robots", TEE, "--direction", "up"])
+    assert e.value.code == 2

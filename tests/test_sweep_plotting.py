@@ -1,0 +1,66 @@
+"""Sweep figures: return the axes, draw what they promise, write files, leave no pyplot state."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from sweepopt import load_instance, sweep
+from sweepopt.plotting.sweep import SYNC, animate_sweep, plot_sweep, plot_sweep_step, save_sweep_figure
+
+from .conftest import INSTANCES
+
+
+@pytest.fixture(scope="module")
+def swept():
+    inst = load_instance(INSTANCES / "maps" / "sweep-tee.txt", range=1)
+    return inst.grid, sweep(inst)
+
+
+def test_plot_sweep_draws_paths_and_sync_points_without_pyplot_state(swept, tmp_path):
+    grid, plan = swept
+    before = plt.get_fignums()
+    ax = plot_sweep(plan, grid)
+    assert plt.get_fignums() == before
+    colours = [line.get_color() for line in ax.get_lines()]
+    assert SYNC in colours
+    # one path line per robot, plus start and goal markers
+    assert len(ax.get_lines()) >= 3 * plan.n_robots
+    assert "secure" in ax.get_title()
+    out = save_sweep_figure(ax, tmp_path / "s.png")
+    assert out.stat().st_size > 0
+
+
+def test_plot_sweep_uses_the_given_axes(swept):
+    grid, plan = swept
+    ax = Figure().add_subplot()
+    assert plot_sweep(plan, grid, ax=ax) is ax
+    assert plot_sweep_step(plan, grid, 0, ax=Figure().add_subplot()) is not None
+
+
+def test_plot_sweep_step_shows_contamination_shrinking(swept):
+    grid, plan = swept
+    first = plot_sweep_step(plan, grid, 0)
+    last = plot_sweep_step(plan, grid, plan.horizon)
+    red = (0.93, 0.25, 0.22)
+
+    def n_red(ax):
+        img = ax.get_images()[0].get_array()
+        return int(np.all(np.isclose(img, red), axis=2).sum())
+
+    assert n_red(first) > 0 and n_red(last) == 0
+    assert "step 0" in first.get_title()
+
+
+def test_animate_sweep_writes_a_gif_with_at_most_max_frames(swept, tmp_path):
+    from PIL import Image
+
+    grid, plan = swept
+    path = animate_sweep(plan, grid, tmp_path / "s.gif", fps=5, max_frames=6)
+    with Image.open(path) as im:
+        assert im.format == "GIF"
+        assert 2 <= im.n_frames <= 6
+    with pytest.raises(ValueError, match="fps"):
+        animate_sweep(plan, grid, tmp_path / "x.gif", fps=0)
