@@ -325,9 +325,21 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
         base |= set(int(c) for c in best_cuts)
     greedy_makespan = None if greedy is None else greedy[2]
     cand = np.array(sorted(base))
+    # a bound valid for every choice of cuts: the largest part has at least the average cost of a
+    # part (minus the moves between parts), and every robot must first reach the tour
+    if objective == "steps":
+        lb0 = float(math.ceil(K / n) - 1)
+    else:
+        lb0 = float((total - n * move.max()) / n)
+    if d_all is not None:
+        lb0 = max(lb0, float(d_all.min(axis=1).max()))
+    lb0 = max(lb0, 0.0)
+    best_val = _evaluate(move, d_all, best_cuts, best_assign)
     rounds = []
     result: SolveResult | None = None
     for rnd in range(refine + 1):
+        if best_val <= lb0 + 1e-9:
+            break  # the incumbent meets the bound: nothing to solve
         travel = None if d_all is None else d_all[:, cand]
         sm = build_split_model(move, cand, n, travel, formulation)
         pos = {int(p): i for i, p in enumerate(cand)}
@@ -344,6 +356,7 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
             ci, asg = _decode(sm, result.values)
             best_cuts = cand[ci]
             best_assign = asg
+            best_val = _evaluate(move, d_all, np.sort(best_cuts), None if asg is None else asg)
         if stride == 1 or (t_end is not None and time.perf_counter() >= t_end):
             break
         # refine: every cell within one stride of a chosen cut, plus the coarse grid
@@ -359,13 +372,9 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     # makespan of the final choice, recomputed on all positions
     final = _evaluate(move, d_all, sm_cuts, assign)
     full = stride == 1
-    lb = math.ceil((total - (n * move.max() if objective == "cost" else n)) / n - 1e-9) if objective == "steps" \
-        else (total - n * move.max()) / n
-    if d_all is not None:
-        lb = max(lb, float(d_all.min(axis=1).max()))
-    if full and result is not None and result.bound is not None:
-        lb = max(lb, result.bound)
-    lb = float(max(lb, 0.0))
+    lb = lb0
+    if full and result is not None and result.bound is not None and result.status in ("optimal", "feasible"):
+        lb = max(lb, float(result.bound))
     summary = _summary(result, rounds, final, lb, full, improved=final < eq_makespan - 1e-9)
     return {"cuts": sm_cuts, "assign": assign, "makespan": final, "equal": {"cuts": np.asarray(eq_cuts),
             "makespan": float(eq_makespan), "assign": eq_assign}, "greedy_makespan": greedy_makespan, "result": summary, "last_run": result, "rounds": rounds,
@@ -377,7 +386,12 @@ def _summary(last: SolveResult | None, rounds: list[dict], makespan: float, lb: 
     """One honest result for the whole split: ``optimal`` only when the last model held every cut
     point and HiGHS proved it; otherwise ``feasible`` with a bound valid for all cut points."""
     t = float(sum(r["time"] for r in rounds))
-    if last is None:  # pragma: no cover - at least one round runs
+    if makespan <= lb + 1e-9:
+        how = f"after {len(rounds)} MILP round(s)" if rounds else "without a MILP round"
+        return SolveResult("optimal", objective=makespan, bound=min(lb, makespan), time=t,
+                           nodes=None if last is None else last.nodes, backend="highs", model="split",
+                           message=f"the split meets a lower bound valid for every cut ({how})")
+    if last is None:  # pragma: no cover - a round runs unless the bound is met
         return SolveResult("error", message="no MILP round ran", backend="highs", model="split")
     notes = [f"{len(rounds)} round(s), last: {last.status}", last.message]
     if full and last.status == "optimal" and last.objective is not None and abs(last.objective - makespan) < 1e-6:
