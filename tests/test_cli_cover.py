@@ -294,3 +294,15 @@ def test_instance_file_errors_through_the_cli(capsys, tmp_path, body, fragment):
     (tmp_path / "i.toml").write_text(body)
     rc, _, err = run(capsys, "cover", tmp_path / "i.toml")
     assert_one_line_error(rc, err, "sweepopt cover: error:", fragment)
+
+
+def test_check_notes_a_stored_report_that_differs(capsys, tmp_path):
+    p = tmp_path / "p.json"
+    assert run(capsys, "cover", OPEN4, "--out", p, "--json")[0] == 0
+    d = json.loads(p.read_text())
+    d["report"]["makespan"] = 3  # someone edited the figures
+    p.write_text(json.dumps(d))
+    rc, out, _ = run(capsys, "check", p)
+    assert rc == 0 and "matches_stored_report: False" in out and "differs from this check" in out
+    rc, out, _ = run(capsys, "check", p, "--json")
+    assert json.loads(out)["matches_stored_report"] is False and json.loads(out)["makespan"] == 15
