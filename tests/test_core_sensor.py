@@ -62,6 +62,7 @@ def test_occlusion_behind_a_wall():
     # touches its corner (1.5, 1.5); the one to (2, 1) meets only free cells (1, 0) and (1, 1)
     assert (2, 3) not in got and (2, 2) not in got
     assert (2, 1) in got and (2, 0) in got
+    assert got == {(0, 0), (0, 1), (1, 0), (1, 1), (2, 0), (2, 1)}  # (2, 4) is behind (1, 2) too
     assert sensed(g, Sensor(4, occlusion=False), (0, 0)) == {c for c in box(0, 2, 0, 4) if not g.obstacles[c]}
 
 
