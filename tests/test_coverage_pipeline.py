@@ -94,6 +94,17 @@ def test_disconnected_map_shares_robots_per_region():
         assert len({c < 8 for c in p[:, 1]}) == 1
 
 
+def test_robots_with_starts_cover_the_region_they_start_in():
+    obs = np.zeros((4, 13), bool)
+    obs[:, 8] = True
+    inst = Instance(grid=GridMap(obs), sensor=Sensor(0), robots=3, starts=((3, 12), (0, 0), (3, 7)))
+    plan = cover(inst)
+    assert plan.report["valid"] and plan.report["coverage"] == 1.0
+    assert [tuple(p[0]) for p in plan.paths] == [(3, 12), (0, 0), (3, 7)]
+    assert all(c > 8 for c in plan.paths[0][:, 1]) and all((plan.paths[i][:, 1] < 8).all() for i in (1, 2))
+    assert [r["robots"] for r in plan.meta["regions"]] == [2, 1]
+
+
 def test_too_few_robots_for_the_regions():
     obs = np.zeros((4, 13), bool)
     obs[:, 8] = True
