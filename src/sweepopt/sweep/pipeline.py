@@ -18,6 +18,7 @@ never called secure.
 
 from __future__ import annotations
 
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -43,6 +44,9 @@ __all__ = ["sweep", "SyncLine"]
 
 MAX_EVENTS = 400
 """Recontamination events examined per repair round."""
+
+MAX_DROPPED = 8
+"""Initial sync lines that may be dropped when cooperative A* cannot route through them."""
 
 
 @dataclass(frozen=True)
@@ -152,6 +156,15 @@ def initial_lines(component: np.ndarray, radius: int, starts: Sequence[tuple[int
 
 
 # -- routes and planning -----------------------------------------------------------------------------
+
+def _failed_sync(error: NoPathError, lines: Sequence[SyncLine]) -> int | None:
+    """Index (in sweep order) of the sync line a cooperative A* failure names, if it is not the first."""
+    m = re.search(r"\(sync point (\d+)\)", str(error))
+    if not m:
+        return None
+    k = int(m.group(1))
+    return k if 0 < k < len(lines) else None
+
 
 def _distinct_goals(component: np.ndarray, cells: Sequence[tuple[int, int]]) -> list[tuple[int, int]]:
     """``cells`` made distinct: a repeated cell moves to the nearest unused cell of ``component``."""
@@ -321,6 +334,8 @@ def _handover(fgrid: GridMap, sensor, c_start: np.ndarray, pa: SyncLine, pb: Syn
         best = None
         for i in remaining:
             others = {cells[j] for j in range(len(cells)) if j != i}
+            if pb.cells[i] in others:  # its cell ahead is still taken: it moves after that robot
+                continue
             try:
                 path = astar(fgrid, cells[i], pb.cells[i], blocked=others)
             except NoPathError:
@@ -347,7 +362,10 @@ def _handover(fgrid: GridMap, sensor, c_start: np.ndarray, pa: SyncLine, pb: Syn
         remaining.remove(i)
         out.append(tuple(cells))
     m = len(out)
-    return [SyncLine(pa.line, st, pb.sync, rnd, key=pa.order + (pb.order - pa.order) * (k + 1) / (m + 1),
+    # robots that stay put wait in every stage; one that does not sync on both lines has no stop here
+    sync = tuple(i in movers or bool(pa.sync[i] and pb.sync[i] and pa.cells[i] == pb.cells[i])
+                 for i in range(len(cells)))
+    return [SyncLine(pa.line, st, sync, rnd, key=pa.order + (pb.order - pa.order) * (k + 1) / (m + 1),
                      kind="stage") for k, st in enumerate(out)]
 
 
@@ -478,7 +496,18 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         timings["check"] += time.perf_counter() - t2
         return plan, report, _frame_positions(fpaths)
 
-    plan, report, fpos = build(lines)
+    dropped: list[int] = []
+    for _attempt in range(MAX_DROPPED + 1):
+        try:
+            plan, report, fpos = build(lines)
+            break
+        except NoPathError as e:
+            # a sync line that parks robots across another's only way: drop it and plan again
+            k = _failed_sync(e, lines)
+            if k is None or _attempt == MAX_DROPPED:
+                raise
+            dropped.append(sorted(lines, key=lambda x: x.order)[k].line)
+            lines = [x for j, x in enumerate(sorted(lines, key=lambda x: x.order)) if j != k]
     history: list[dict] = []
     tried: set[tuple] = set()
     rnd = 0
@@ -502,7 +531,7 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
             tried.add(tuple((x.order, x.cells) for x in cand))
             try:
                 attempt = build(lines + cand)
-            except NoPathError:
+            except (NoPathError, InstanceError):  # cannot be routed (or clashes): try the next repair
                 continue
             accepted = (cand, attempt)
             break
@@ -538,6 +567,7 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         "lines_at": lines_at,
         "sync_lines": len(lines),
         "rounds": history,
+        "dropped_lines": dropped,
         "stopped": stopped if stopped else ("secure" if report["secure"] else
                                             "rounds" if rnd >= rounds_max else "no repair left"),
         "unreachable_cells": setup.unreachable,
