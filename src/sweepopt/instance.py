@@ -33,11 +33,14 @@ Any file that is not ``.toml`` is loaded as a bare map (or through a format regi
 
 from __future__ import annotations
 
+import numbers
 import tomllib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from .errors import InstanceError
 from .grid import GridMap
@@ -60,7 +63,7 @@ DIRECTIONS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool)
+    return isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_))
 
 
 def _cells(value: Any, what: str) -> tuple[Cell, ...] | None:
