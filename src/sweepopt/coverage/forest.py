@@ -13,9 +13,11 @@ chosen at the end.
 * :func:`grow_forest` grows the sets from the roots, lightest first: a set takes its best uncovered
   neighbour, or, when none is left next to it, the cheapest path to the nearest uncovered vertex
   (through other sets: overlap, as in MFC-like covers).
-* :func:`improve_forest` is a descent on ``(max W, sum W^2)``: drop a vertex another set also covers,
-  move a boundary vertex to a lighter neighbouring set (``W_B + w_v < W_A``), and ejection chains
-  that pass one vertex along a path of sets from the heaviest set to a light one; then seeded
+* :func:`improve_forest` is a descent on ``(max W, sum W, sum W^2)``: drop a vertex another set also covers,
+  move a boundary vertex to a lighter neighbouring set (``W_B + w_v < W_A``), ejection chains that
+  pass one vertex along a path of sets from the heaviest set to a light one, and branch moves that
+  hand a cut vertex of the heaviest set with everything hanging from it to a set it touches (this
+  resolves overlaps where both sets need the shared vertex); then seeded
   perturbations, each followed by the descent, keeping the best cover.  Every move keeps each set
   connected (a vertex leaves a set only when it is not an articulation point of it) and its root.
 
@@ -54,6 +56,7 @@ __all__ = [
     "improve_forest",
     "set_weights",
     "split_sets",
+    "voronoi_sets",
 ]
 
 Node = Hashable
@@ -301,9 +304,9 @@ class _State:
             self.count[list(s)] += 1
         self.art = [_articulation(ix.adj, s) for s in self.sets]
 
-    def key(self) -> tuple[float, float]:
-        m = max(self.W)
-        return (round(m, 9), round(sum(x * x for x in self.W), 6))
+    def key(self) -> tuple[float, float, float]:
+        """What the search lowers, in this order: the heaviest set, the total weight (overlap), ``sum W^2``."""
+        return (round(max(self.W), 9), round(sum(self.W), 9), round(sum(x * x for x in self.W), 6))
 
     def removable(self, i: int, v: int) -> bool:
         s = self.sets[i]
@@ -423,6 +426,85 @@ def _chain(st: _State) -> bool:
     return False
 
 
+def _branch(st: _State, i: int, v: int) -> set[int]:
+    """``v`` with the parts of set ``i`` that hang from it (cut off from the root, or from the heaviest
+    remaining part when unrooted) when ``v`` is removed."""
+    s = st.sets[i]
+    rest = s - {v}
+    adj = st.ix.adj
+    parts = []
+    seen: set[int] = set()
+    for a in rest:
+        if a in seen:
+            continue
+        comp = {a}
+        stack = [a]
+        seen.add(a)
+        while stack:
+            x = stack.pop()
+            for u in adj[x]:
+                if u in rest and u not in seen:
+                    seen.add(u)
+                    comp.add(u)
+                    stack.append(u)
+        parts.append(comp)
+    root = st.roots[i]
+    if root is not None:
+        keep = next(p for p in parts if root in p)
+    else:
+        keep = max(parts, key=lambda p: (float(st.ix.w[list(p)].sum()), -min(p)))
+    return s - keep
+
+
+def _branch_move(st: _State) -> bool:
+    """Hand a branch (a cut vertex and what hangs from it) to a set it touches: from the heaviest set
+    when that lowers it (or keeps it and removes overlap), from any set when it removes an overlap at
+    the cut vertex without raising the heaviest set."""
+    k = len(st.sets)
+    h = max(range(k), key=lambda i: st.W[i])
+    top = st.W[h]
+    best = None
+    for a in sorted(range(k), key=lambda i: -st.W[i]):
+        if len(st.sets[a]) < 2:
+            continue
+        for v in sorted(st.art[a]):
+            if v == st.roots[a] or (a != h and st.count[v] < 2):
+                continue
+            br = _branch(st, a, v)
+            if len(br) == len(st.sets[a]):
+                continue
+            w_br = float(st.ix.w[list(br)].sum())
+            touch = {b for x in br for u in st.ix.adj[x] for b in range(k) if b != a and u in st.sets[b]}
+            for b in touch:
+                gain_b = float(st.ix.w[list(br - st.sets[b])].sum())
+                new_a, new_b = st.W[a] - w_br, st.W[b] + gain_b
+                less_overlap = gain_b < w_br - _EPS
+                if a == h:
+                    ok = max(new_a, new_b) < top - _EPS or (max(new_a, new_b) <= top + _EPS and less_overlap)
+                else:
+                    ok = less_overlap and new_b <= top + _EPS
+                if ok:
+                    cand = (max(new_a, new_b) if a == h else top, gain_b - w_br, a, v, b)
+                    if best is None or cand < best[:5]:
+                        best = (*cand, br)
+        if best is not None and best[2] == h:
+            break
+    if best is None:
+        return False
+    _, _, a, v, b, br = best
+    for x in br:
+        st.sets[a].discard(x)
+        st.count[x] -= 1
+        if x not in st.sets[b]:
+            st.sets[b].add(x)
+            st.count[x] += 1
+    st.W[a] = float(st.ix.w[list(st.sets[a])].sum())
+    st.W[b] = float(st.ix.w[list(st.sets[b])].sum())
+    st.art[a] = _articulation(st.ix.adj, st.sets[a])
+    st.art[b] = _articulation(st.ix.adj, st.sets[b])
+    return True
+
+
 def _descend(st: _State, rng: np.random.Generator, deadline: float) -> None:
     order = rng.permutation(len(st.sets))
     while time.perf_counter() < deadline:
@@ -431,6 +513,8 @@ def _descend(st: _State, rng: np.random.Generator, deadline: float) -> None:
         if _best_move(st, order):
             continue
         if _chain(st):
+            continue
+        if _branch_move(st):
             continue
         break
 
@@ -450,6 +534,90 @@ def _kick(st: _State, rng: np.random.Generator, strength: int) -> None:
         b = targets[int(rng.integers(len(targets)))]
         st.remove(a, v)
         st.add(b, v)
+
+
+def voronoi_sets(graph: nx.Graph, roots: Sequence[Node], *, iters: int = 400) -> list[set] | None:
+    """Balanced additively weighted Voronoi partition: vertex ``v`` goes to the robot minimising
+    ``d_i(v) + b_i`` (ties to the lower index), with ``d_i`` the node-weighted distance from root ``i``
+    and biases ``b_i`` adjusted until the regions weigh about the same (the idea of DARP).
+
+    Every region is connected and holds its root (a shortest-path predecessor of a vertex of region
+    ``i`` is in region ``i`` too), and regions do not overlap.  ``None`` for unrooted requests or
+    shared roots.
+
+    >>> g = nx.grid_2d_graph(3, 6)
+    >>> [len(s) for s in voronoi_sets(g, [(0, 0), (2, 5)])]
+    [9, 9]
+    """
+    if roots[0] is None or len(set(roots)) != len(roots):
+        return None
+    ix = _Index(graph)
+    k = len(roots)
+    g = nx.Graph()
+    g.add_nodes_from(range(ix.n))
+    g.add_edges_from((v, u, {"c": 0.5 * (ix.w[v] + ix.w[u])}) for v in range(ix.n) for u in ix.adj[v] if u > v)
+    D = np.full((k, ix.n), np.inf)
+    for i, r in enumerate(roots):
+        for v, d in nx.single_source_dijkstra_path_length(g, ix.id[r], weight="c").items():
+            D[i, v] = d
+    if not np.all(np.isfinite(D.min(axis=0))):
+        return None
+    reach = np.isfinite(D)
+    big = float(D[reach].max()) + 1.0
+    D = np.where(reach, D, 10 * big * k)
+    target = float(ix.w.sum()) / k
+    b = np.zeros(k)
+    best, best_max = None, math.inf
+    step = np.full(k, big / (2 * k))
+    last = np.zeros(k)
+    rid = np.array([ix.id[r] for r in roots])
+    for _ in range(iters):
+        owner = np.argmin(D + b[:, None], axis=0)
+        W = np.bincount(owner, weights=ix.w, minlength=k)
+        own = owner[rid] == np.arange(k)
+        if own.all() and W.max() < best_max - _EPS:
+            best, best_max = owner.copy(), float(W.max())
+        if own.all() and W.max() - W.min() <= float(ix.w.max()) + _EPS:
+            break
+        e = np.sign(W - target)
+        e[~own] = -1.0  # a robot that lost its own root must win it back
+        flip = e * last < 0
+        step = np.where(flip, 0.5 * step, np.where(e != 0, 1.2 * step, step))
+        b += step * e
+        last = e
+    if best is None:
+        return None
+    return _repair_partition(ix, [int(v) for v in rid], best)
+
+
+def _repair_partition(ix: _Index, roots: list[int], owner: np.ndarray) -> list[set]:
+    """Keep each region's component of its root; hand every other vertex to a neighbouring region
+    (rounding can break the Voronoi ties that guarantee connected regions)."""
+    k = len(roots)
+    owner = owner.copy()
+    while True:
+        good = np.zeros(ix.n, dtype=bool)
+        for i, r in enumerate(roots):
+            stack, good[r] = [r], True
+            while stack:
+                x = stack.pop()
+                for u in ix.adj[x]:
+                    if not good[u] and owner[u] == i:
+                        good[u] = True
+                        stack.append(u)
+        bad = np.flatnonzero(~good)
+        if bad.size == 0:
+            break
+        moved = False
+        for v in bad:
+            for u in ix.adj[v]:
+                if good[u]:
+                    owner[v] = owner[u]
+                    good[v] = moved = True
+                    break
+        if not moved:  # pragma: no cover - every vertex is connected to some root
+            break
+    return [{ix.nodes[v] for v in np.flatnonzero(owner == i)} for i in range(k)]
 
 
 def split_sets(graph: nx.Graph, roots: Sequence[Node | None], *, tree: nx.Graph | None = None) -> list[set] | None:
@@ -587,9 +755,10 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
             raise InstanceError(f"initial: {len(starts['given'])} sets given for {len(roots)} robots")
     else:
         starts = {"greedy": grow_forest(graph, roots, seed=seed)}
-        split = split_sets(graph, roots)
-        if split is not None:
-            starts["split"] = split
+        for name, fn in (("voronoi", voronoi_sets), ("split", split_sets)):
+            sets = fn(graph, roots)
+            if sets is not None:
+                starts[name] = sets
     info: dict = {"initial": {name: max(set_weights(graph, s)) for name, s in starts.items()}}
     best, best_key, stopped = None, None, None
     for j, (name, sets) in enumerate(starts.items()):
@@ -599,7 +768,7 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
                                    progress=progress)
         stopped = stopped or why
         w = set_weights(graph, sets)
-        key = (round(max(w), 9), round(sum(x * x for x in w), 6))
+        key = (round(max(w), 9), round(sum(w), 9), round(sum(x * x for x in w), 6))
         if best_key is None or key < best_key:
             best, best_key, info["start"] = sets, key, name
     info["initial_makespan"] = min(info["initial"].values())
