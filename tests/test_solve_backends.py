@@ -225,3 +225,37 @@ def test_result_to_dict_drops_values():
     d = solve(m).to_dict()
     assert "values" not in d and d["status"] == "optimal" and math.isclose(d["objective"], -23)
     assert SolveResult(**d).status == "optimal"
+
+
+def market_split() -> LinearModel:
+    """Equality knapsacks (Cornuejols-Dawande): no incumbent comes quickly without heuristics."""
+    rng = np.random.default_rng(1)
+    A = rng.integers(0, 100, (3, 30))
+    m = LinearModel("market_split")
+    m.add_vars("x", 30, ub=1, integer=True)
+    b = A.sum(axis=1) // 2
+    m.add_rows(A, lb=b, ub=b, prefix="split")
+    return m
+
+
+def test_time_limit_without_incumbent_is_no_solution():
+    r = solve(market_split(), time_limit=0.01, options={"mip_heuristic_effort": 0.0})
+    assert r.status == "no-solution" and r.limit == "time"
+    assert r.objective is None and r.values is None and not r.has_solution
+
+
+def test_node_limit_is_labelled():
+    r = solve(market_split(), options={"mip_max_nodes": 1, "mip_heuristic_effort": 0.0})
+    assert r.status == "no-solution" and r.limit == "solutions"
+
+
+def test_unbounded_mip_is_a_status():
+    m = LinearModel("unbounded_mip")
+    m.add_var("x", integer=True, cost=-1.0)
+    assert solve(m).status == "unbounded"
+
+
+def test_bad_raw_option_is_an_instance_error():
+    m, _ = knapsack()
+    with pytest.raises(InstanceError, match="no_such_option"):
+        solve(m, options={"no_such_option": 1})

@@ -42,7 +42,7 @@ STATUS_MAP: dict[str, tuple[str, str | None]] = {
     "kTimeLimit": ("no-solution", "time"),
     "kIterationLimit": ("no-solution", "iterations"),
     "kUnknown": ("error", None),
-    "kSolutionLimit": ("no-solution", "solutions"),
+    "kSolutionLimit": ("no-solution", "solutions"),  # HiGHS's node, leaf and improving-solution limits
     "kInterrupt": ("no-solution", "interrupt"),
     "kMemoryLimit": ("no-solution", "memory"),
     "kHighsInterrupt": ("no-solution", "interrupt"),
