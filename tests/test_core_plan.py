@@ -150,3 +150,18 @@ def test_registry_lists_valid_keys_on_unknown_key():
         reg.check("c")
     with pytest.raises(ValueError, match="registered twice"):
         reg.add("a", 3)
+
+
+def test_plan_file_finds_its_map_from_another_working_directory(tmp_path, monkeypatch):
+    import sweepopt
+
+    root = __import__("pathlib").Path(__file__).resolve().parents[1]
+    monkeypatch.chdir(root)
+    inst = sweepopt.load_instance("instances/open-4x4.toml")
+    plan = sweepopt.cover(inst)
+    out = tmp_path / "sub" / "plan.json"
+    out.parent.mkdir()
+    sweepopt.write_plan(plan, out)
+    monkeypatch.chdir(tmp_path)  # the stored source "instances/maps/open-4x4.txt" is not found from here
+    again = sweepopt.read_plan(out)
+    assert sweepopt.check(again).valid

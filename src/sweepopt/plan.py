@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path as FsPath
 from typing import Any
@@ -159,13 +160,28 @@ def _json_default(o: Any) -> Any:
 
 
 def write_plan(plan: Plan, path: str | FsPath) -> None:
-    """Write ``plan`` as ``sweepopt.plan/1`` JSON."""
-    text = json.dumps(plan.to_dict(), default=_json_default, separators=(",", ":"))
+    """Write ``plan`` as ``sweepopt.plan/1`` JSON.
+
+    Besides ``map.source`` (as given), the file records ``map.from_plan``: the map's path relative to the
+    plan file's folder, so that the plan can be checked from any working directory.
+    """
+    d = plan.to_dict()
+    src = plan.map_source
+    if src and FsPath(src).exists():
+        try:
+            d["map"]["from_plan"] = os.path.relpath(FsPath(src).resolve(), FsPath(path).resolve().parent)
+        except ValueError:  # another drive (Windows)
+            pass
+    text = json.dumps(d, default=_json_default, separators=(",", ":"))
     FsPath(path).write_text(text + "\n")
 
 
 def read_plan(path: str | FsPath) -> Plan:
-    """Read a ``sweepopt.plan/1`` JSON file."""
+    """Read a ``sweepopt.plan/1`` JSON file.
+
+    When ``map.source`` does not exist from the working directory, the map is looked for through
+    ``map.from_plan`` (relative to the plan file), as written by :func:`write_plan`.
+    """
     p = FsPath(path)
     if not p.exists():
         raise PlanFormatError(f"{p}: plan file not found")
@@ -176,6 +192,12 @@ def read_plan(path: str | FsPath) -> Plan:
     except OSError as e:  # a folder, no permission
         raise PlanFormatError(f"{p}: cannot read the plan file ({e.strerror or e})") from None
     try:
-        return Plan.from_dict(d)
+        plan = Plan.from_dict(d)
     except PlanFormatError as e:
         raise PlanFormatError(f"{p}: {e}") from None
+    rel = d["map"].get("from_plan") if isinstance(d.get("map"), dict) else None
+    if plan.map_source and not FsPath(plan.map_source).exists() and rel:
+        cand = p.resolve().parent / rel
+        if cand.exists():
+            plan = replace(plan, map_source=os.path.relpath(cand))
+    return plan
