@@ -204,7 +204,8 @@ def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, 
             elif waypoints:
                 routes[i].append((sl.cells[i], None))
     if goals is None:
-        goals = _distinct_goals(component, list(ordered[-1].cells))
+        last_full = [x for x in ordered if x.kind != "partial"][-1]
+        goals = _distinct_goals(component, list(last_full.cells))
     for i in range(n):
         routes[i].append(((int(goals[i][0]), int(goals[i][1])), None))
     return routes
@@ -286,22 +287,24 @@ def _release_times(fpos: np.ndarray, ordered: Sequence[SyncLine]) -> list[int | 
     return out
 
 
-def _harmful_event(cont: Contamination, fpos: np.ndarray) -> Recontamination | None:
+def _harmful_event(cont: Contamination, fpos: np.ndarray, formed: int = 0) -> Recontamination | None:
     """The first recontamination behind the line (else the first that lasts to the end, else the first).
 
     Cells just ahead of the line that flicker out of sight and back are recontaminations too, but the
-    line sweeps them again; a breach behind the line floods the cleared area and stays.
+    line sweeps them again; a breach behind the line floods the cleared area and stays.  Events before
+    step ``formed`` (the team reaching its first line) clear nothing yet and are skipped.
     """
-    for ev in cont.events:
+    events = [ev for ev in cont.events if ev.step > formed] or list(cont.events)
+    for ev in events:
         t = min(ev.step, len(fpos) - 1)
         rear = int(min(fpos[t - 1, :, 0].min(), fpos[t, :, 0].min()))
         if (ev.cells[:, 0] < rear).any():
             return ev
     final = cont.final
-    for ev in cont.events:
+    for ev in events:
         if final[ev.cells[:, 0], ev.cells[:, 1]].any():
             return ev
-    return cont.events[0] if cont.events else None
+    return events[0] if events else None
 
 
 _CROSS = ndimage.generate_binary_structure(2, 1)
@@ -376,12 +379,8 @@ def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[Sync
     n = fpos.shape[1]
     out: list[SyncLine] = []
     synced_rows = {sl.line for sl in lines if sl.kind == "line"}
-    if ev is None:  # nothing recontaminated, yet cells are left: sync on the first row that holds some
-        rows = sorted(set(np.nonzero(final & component)[0].tolist()) - synced_rows)
-        for k in rows[:2]:
-            pos = line_positions(component[k], radius, _lateral_at(fpos, k, None), line=k)
-            out.append([SyncLine.on_row(k, pos.cols, pos.sync, rnd)])
-        return out
+    if ev is None:  # nothing recontaminated, yet cells are left
+        return _leftover_lines(final, component, fpos, radius, rnd)
     t = ev.step
     taus = _release_times(fpos, ordered)
     a = max((j for j, tau in enumerate(taus) if tau is not None and tau <= t - 1), default=-1)
@@ -408,6 +407,28 @@ def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[Sync
         stages = _handover(fgrid, sensor, c_start, pa, pb, movers, rnd)
         if stages:
             out.append(stages)
+    return out + _leftover_lines(final, component, fpos, radius, rnd)
+
+
+def _leftover_lines(final: np.ndarray, component: np.ndarray, fpos: np.ndarray, radius: int,
+                    rnd: int) -> list[list[SyncLine]]:
+    """Partial lines through cells left contaminated: only the robots of zones holding such cells stop.
+
+    The rest of the team keeps its plan, so a pocket no line reached (the end of a corridor seen
+    around a corner, a nook behind an obstacle) is visited without parking the whole team across it.
+    """
+    out: list[list[SyncLine]] = []
+    rows = sorted(set(np.nonzero(final & component)[0].tolist()))
+    for k in rows[:2]:
+        pos = line_positions(component[k], radius, _lateral_at(fpos, k, None), line=k)
+        left = np.flatnonzero(final[k] & component[k])
+        keep = []
+        for c, s_ in zip(pos.cols, pos.sync):
+            zone = next((z for z in pos.zones if z.start <= c <= z.end), None)
+            keep.append(bool(s_ and zone is not None and ((left >= zone.start) & (left <= zone.end)).any()))
+        if any(keep):
+            out.append([SyncLine(k, tuple((k, int(c)) for c in pos.cols), tuple(keep), rnd, key=k + 0.25,
+                                 kind="partial")])
     return out
 
 
@@ -519,7 +540,8 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         progress("sweep repair", rnd, rounds_max)
         t1 = time.perf_counter()
         cont = simulate(fgrid, sensor, fpos, max_events=MAX_EVENTS)
-        ev = _harmful_event(cont, fpos)
+        taus = _release_times(fpos, sorted(lines, key=lambda x: x.order))
+        ev = _harmful_event(cont, fpos, formed=taus[0] or 0)
         timings["check"] += time.perf_counter() - t1
         cands = [c for c in _repairs(ev, cont.final, lines, fpos, setup.component, radius, rnd + 1, fgrid, sensor)
                  if tuple((x.order, x.cells) for x in c) not in tried]
