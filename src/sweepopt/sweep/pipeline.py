@@ -65,6 +65,7 @@ class SyncLine:
     round: int = 0
     key: float | None = None
     kind: str = "line"
+    via: tuple[tuple[tuple[int, int], ...], ...] | None = None  # per robot: waypoints before its stop
 
     @classmethod
     def on_row(cls, line: int, cols: Sequence[int], sync: Sequence[bool], round: int = 0) -> "SyncLine":
@@ -199,6 +200,8 @@ def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, 
     routes: list[list[tuple[tuple[int, int], int | None]]] = [[] for _ in range(n)]
     for sid, sl in enumerate(ordered):
         for i in range(n):
+            if sl.via is not None and sl.via[i]:
+                routes[i].extend((c, None) for c in sl.via[i])
             if sl.sync[i]:
                 routes[i].append((sl.cells[i], sid))
             elif waypoints:
@@ -227,7 +230,7 @@ def _plan_paths(fgrid: GridMap, starts: Sequence[tuple[int, int]], routes, progr
 def _sync_records(lines: Sequence[SyncLine], routes, frame: Frame) -> list[dict]:
     """``plan.sync``: per line, its sync points and its waypoints as used in ``routes`` (map cells)."""
     ordered = sorted(lines, key=lambda s: s.order)
-    used = [{cell for cell, _ in route[:-1]} for route in routes]
+    used = [{cell for cell, k in route[:-1] if k is None} for route in routes]
     out: list[dict] = []
     for sl in ordered:
         cells = {"sync": [], "waypoint": []}
@@ -236,6 +239,8 @@ def _sync_records(lines: Sequence[SyncLine], routes, frame: Frame) -> list[dict]
                 cells["sync"].append(frame.to_map_cell(c))
             elif c in used[i]:
                 cells["waypoint"].append(frame.to_map_cell(c))
+            if sl.via is not None:
+                cells["waypoint"].extend(frame.to_map_cell(v) for v in sl.via[i])
         for kind in ("sync", "waypoint"):
             if cells[kind]:
                 rec = {"kind": kind, "line": sl.line, "cells": [list(c) for c in cells[kind]], "round": sl.round}
@@ -355,21 +360,35 @@ def _handover(fgrid: GridMap, sensor, c_start: np.ndarray, pa: SyncLine, pb: Syn
                 bad += 1000 * int(new[:rear].sum()) + int(new.sum())
                 cc, s_prev = nc, s_next
             if best is None or bad < best[0]:
-                best = (bad, i, cc)
+                best = (bad, i, cc, path)
             if bad == 0:
                 break
         if best is None:
             break
-        _, i, c = best
+        _, i, c, path = best
         cells[i] = pb.cells[i]
         remaining.remove(i)
-        out.append(tuple(cells))
+        out.append((tuple(cells), i, _corners(path)))
     m = len(out)
     # robots that stay put wait in every stage; one that does not sync on both lines has no stop here
     sync = tuple(i in movers or bool(pa.sync[i] and pb.sync[i] and pa.cells[i] == pb.cells[i])
                  for i in range(len(cells)))
-    return [SyncLine(pa.line, st, sync, rnd, key=pa.order + (pb.order - pa.order) * (k + 1) / (m + 1),
-                     kind="stage") for k, st in enumerate(out)]
+    stages = []
+    for k, (st, i, corners) in enumerate(out):
+        via = tuple(corners if j == i else () for j in range(len(cells)))
+        stages.append(SyncLine(pa.line, st, sync, rnd, key=pa.order + (pb.order - pa.order) * (k + 1) / (m + 1),
+                               kind="stage", via=via))
+    return stages
+
+
+def _corners(path: Sequence[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
+    """The cells of ``path`` (ends excluded) where it turns: waypoints that pin the route it was judged on."""
+    out = []
+    for k in range(1, len(path) - 1):
+        (r0, c0), (r1, c1), (r2, c2) = path[k - 1], path[k], path[k + 1]
+        if (r1 - r0, c1 - c0) != (r2 - r1, c2 - c1):
+            out.append((int(r1), int(c1)))
+    return tuple(out)
 
 
 def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[SyncLine], fpos: np.ndarray,
