@@ -338,30 +338,29 @@ def _handover(fgrid: GridMap, sensor, c_start: np.ndarray, pa: SyncLine, pb: Syn
     c = c_start.copy()
     remaining = list(movers)
     out: list[SyncLine] = []
-    while len(remaining) > 1:
+    while remaining:
         best = None
         for i in remaining:
             others = {cells[j] for j in range(len(cells)) if j != i}
             if pb.cells[i] in others:  # its cell ahead is still taken: it moves after that robot
                 continue
-            try:
-                path = astar(fgrid, cells[i], pb.cells[i], blocked=others)
-            except NoPathError:
-                continue
-            cc = c
-            s_prev = fp.mask(cells)
-            rear = min(min(r for r, _ in cells), pb.cells[i][0])
-            bad = 0
-            for cell in path[1:]:
-                trial = cells[:i] + [cell] + cells[i + 1:]
-                s_next = fp.mask(trial)
-                nc = _spread_step(free, cc, s_prev, s_next)
-                new = nc & ~cc
-                bad += 1000 * int(new[:rear].sum()) + int(new.sum())
-                cc, s_prev = nc, s_next
-            if best is None or bad < best[0]:
-                best = (bad, i, cc, path)
-            if bad == 0:
+            for path in _candidate_paths(fgrid, cells[i], pb.cells[i], others):
+                cc = c
+                s_prev = fp.mask(cells)
+                rear = min(min(r for r, _ in cells), pb.cells[i][0])
+                bad = 0
+                for cell in path[1:]:
+                    trial = cells[:i] + [cell] + cells[i + 1:]
+                    s_next = fp.mask(trial)
+                    nc = _spread_step(free, cc, s_prev, s_next)
+                    new = nc & ~cc
+                    bad += 1000 * int(new[:rear].sum()) + int(new.sum())
+                    cc, s_prev = nc, s_next
+                if best is None or (bad, len(path)) < (best[0], len(best[3])):
+                    best = (bad, i, cc, path)
+                if bad == 0:
+                    break
+            if best is not None and best[0] == 0:
                 break
         if best is None:
             break
@@ -374,11 +373,34 @@ def _handover(fgrid: GridMap, sensor, c_start: np.ndarray, pa: SyncLine, pb: Syn
     sync = tuple(i in movers or bool(pa.sync[i] and pb.sync[i] and pa.cells[i] == pb.cells[i])
                  for i in range(len(cells)))
     stages = []
+    if out and out[-1][0] == pb.cells and not out[-1][2]:
+        out = out[:-1]  # the last mover goes straight: the line ahead is its stage
+    m = len(out)
     for k, (st, i, corners) in enumerate(out):
         via = tuple(corners if j == i else () for j in range(len(cells)))
         stages.append(SyncLine(pa.line, st, sync, rnd, key=pa.order + (pb.order - pa.order) * (k + 1) / (m + 1),
                                kind="stage", via=via))
     return stages
+
+
+def _candidate_paths(fgrid: GridMap, start: tuple[int, int], goal: tuple[int, int],
+                     blocked: set[tuple[int, int]]) -> list[list[tuple[int, int]]]:
+    """A shortest path, and the shortest ones that begin with each other first step (others blocked)."""
+    out = []
+    try:
+        out.append(astar(fgrid, start, goal, blocked=blocked))
+    except NoPathError:
+        return out
+    for nb in fgrid.neighbours(start):
+        if nb in blocked or (len(out[0]) > 1 and nb == out[0][1]):
+            continue
+        try:
+            tail = astar(fgrid, nb, goal, blocked=blocked | {start})
+        except NoPathError:
+            continue
+        if len(tail) <= len(out[0]) + 2:
+            out.append([start] + tail)
+    return out
 
 
 def _corners(path: Sequence[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
@@ -421,7 +443,7 @@ def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[Sync
     # 2. a handover: the robots leave the line behind one at a time, in an order that keeps the cut
     pa, pb = ordered[a], ordered[b]
     movers = [i for i in range(n) if pa.cells[i] != pb.cells[i] and pa.sync[i] and pb.sync[i]]
-    if len(movers) > 1 and taus[a] is not None:
+    if movers and taus[a] is not None:
         c_start = simulate(fgrid, sensor, fpos[: taus[a] + 1], max_events=0).final
         stages = _handover(fgrid, sensor, c_start, pa, pb, movers, rnd)
         if stages:
