@@ -259,3 +259,9 @@ def test_bad_raw_option_is_an_instance_error():
     m, _ = knapsack()
     with pytest.raises(InstanceError, match="no_such_option"):
         solve(m, options={"no_such_option": 1})
+
+
+def test_threads_can_change_between_solves():
+    m, _ = knapsack()
+    for threads in (1, 2, None, 1):
+        assert solve(m, threads=threads).status == "optimal"

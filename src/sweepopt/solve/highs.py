@@ -193,6 +193,10 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
                          options=options)
     if initial is not None:
         notes.append(_warm_start(h, model, initial))
+    if threads is not None:
+        # HiGHS keeps one global thread pool: a different 'threads' refuses to run (status kNotset)
+        # unless the pool is rebuilt
+        highspy.Highs.resetGlobalScheduler(True)
     h.run()
     name = h.getModelStatus().name
     if name == "kUnboundedOrInfeasible":
