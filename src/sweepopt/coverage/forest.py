@@ -17,7 +17,9 @@ chosen at the end.
   move a boundary vertex to a lighter neighbouring set (``W_B + w_v < W_A``), ejection chains that
   pass one vertex along a path of sets from the heaviest set to a light one, and branch moves that
   hand a cut vertex of the heaviest set with everything hanging from it to a set it touches (this
-  resolves overlaps where both sets need the shared vertex); then seeded
+  resolves overlaps where both sets need the shared vertex), and steals: a lighter set takes a branch
+  of the heaviest set through a cheapest connecting path, overlapping others on the way (robots
+  boxed in by their neighbours reach free regions this way); then seeded
   perturbations, each followed by the descent, keeping the best cover.  Every move keeps each set
   connected (a vertex leaves a set only when it is not an articulation point of it) and its root.
 
@@ -505,6 +507,80 @@ def _branch_move(st: _State) -> bool:
     return True
 
 
+def _dijkstra_from(ix: _Index, s: set[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Cheapest cost (weights of the vertices outside ``s`` on the way, the end included) from ``s``."""
+    dist = np.full(ix.n, np.inf)
+    prev = np.full(ix.n, -1, dtype=np.int64)
+    heap = []
+    for v in s:
+        dist[v] = 0.0
+        heap.append((0.0, v))
+    heapq.heapify(heap)
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        for x in ix.adj[u]:
+            nd = d + (0.0 if x in s else float(ix.w[x]))
+            if nd < dist[x] - 1e-12:
+                dist[x] = nd
+                prev[x] = u
+                heapq.heappush(heap, (nd, x))
+    return dist, prev
+
+
+def _steal(st: _State) -> bool:
+    """A lighter set takes a branch of the heaviest set, reaching it through a cheapest path (which may
+    run through other sets: overlap), when that lowers the heaviest weight."""
+    k = len(st.sets)
+    h = max(range(k), key=lambda i: st.W[i])
+    top = st.W[h]
+    sh = st.sets[h]
+    if len(sh) < 2:
+        return False
+    branches: dict[frozenset, float] = {}
+    for v in sorted(sh):
+        if v == st.roots[h]:
+            continue
+        br = frozenset(_branch(st, h, v)) if v in st.art[h] else frozenset([v])
+        if len(br) < len(sh) and br not in branches:
+            branches[br] = float(st.ix.w[list(br)].sum())
+    best = None
+    for b in sorted(range(k), key=lambda i: st.W[i]):
+        if b == h or st.W[b] >= top - _EPS:
+            continue
+        dist, prev = _dijkstra_from(st.ix, st.sets[b])
+        for br, w_br in branches.items():
+            xs = list(br)
+            j = xs[int(np.argmin(dist[xs]))]
+            added = float(dist[j]) + float(st.ix.w[[x for x in xs if x != j and x not in st.sets[b]]].sum())
+            new_max = max(top - w_br, st.W[b] + added)
+            if new_max < top - _EPS:
+                cand = (new_max, added, b, min(br))
+                if best is None or cand < best[:4]:
+                    best = (*cand, br, j, prev)
+    if best is None:
+        return False
+    _, _, b, _, br, j, prev = best
+    path = []
+    x = int(prev[j])
+    while x >= 0 and x not in st.sets[b]:
+        path.append(x)
+        x = int(prev[x])
+    for x in br:
+        sh.discard(x)
+        st.count[x] -= 1
+    for x in set(br) | set(path):
+        if x not in st.sets[b]:
+            st.sets[b].add(x)
+            st.count[x] += 1
+    st.W[h] = float(st.ix.w[list(sh)].sum())
+    st.W[b] = float(st.ix.w[list(st.sets[b])].sum())
+    st.art[h] = _articulation(st.ix.adj, sh)
+    st.art[b] = _articulation(st.ix.adj, st.sets[b])
+    return True
+
+
 def _descend(st: _State, rng: np.random.Generator, deadline: float) -> None:
     order = rng.permutation(len(st.sets))
     while time.perf_counter() < deadline:
@@ -515,6 +591,8 @@ def _descend(st: _State, rng: np.random.Generator, deadline: float) -> None:
         if _chain(st):
             continue
         if _branch_move(st):
+            continue
+        if _steal(st):
             continue
         break
 
