@@ -265,3 +265,15 @@ def test_threads_can_change_between_solves():
     m, _ = knapsack()
     for threads in (1, 2, None, 1):
         assert solve(m, threads=threads).status == "optimal"
+
+
+def test_cvxpy_backend_time_limit_is_labelled():
+    import cvxpy as cp
+
+    rng = np.random.default_rng(3)
+    n, k = 120, 6
+    W = rng.integers(20, 60, (k, n))
+    x = cp.Variable(n, boolean=True)
+    prob = cp.Problem(cp.Minimize(-rng.integers(50, 100, n) @ x), [W @ x <= W.sum(axis=1) // 2])
+    r = solve(prob, backend="cvxpy", time_limit=0.01, threads=1)
+    assert r.status in ("feasible", "no-solution") and r.limit == "time"

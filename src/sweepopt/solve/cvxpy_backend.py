@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from typing import Any
 
 from ..errors import SolverError
@@ -58,11 +59,16 @@ def solve_cvxpy(problem: Any, *, time_limit: float | None = None, gap: float | N
         opts["mip_rel_gap"] = float(gap)
     if threads is not None:
         opts["threads"] = int(threads)
+        import highspy
+
+        highspy.Highs.resetGlobalScheduler(True)  # see solve_highs: one global pool per thread count
     if seed is not None:
         opts["random_seed"] = int(seed)
     t0 = time.perf_counter()
     try:
-        problem.solve(solver=cp.HIGHS, verbose=bool(output), warm_start=bool(initial), **opts)
+        with warnings.catch_warnings():  # a limited run is labelled in the result, not warned about
+            warnings.filterwarnings("ignore", message="Solution may be inaccurate")
+            problem.solve(solver=cp.HIGHS, verbose=bool(output), warm_start=bool(initial), **opts)
     except cp.error.SolverError as e:
         return SolveResult("error", time=time.perf_counter() - t0, backend="cvxpy", message=f"cvxpy: {e}")
     elapsed = time.perf_counter() - t0
@@ -71,8 +77,8 @@ def solve_cvxpy(problem: Any, *, time_limit: float | None = None, gap: float | N
     raw = _raw_status(problem)
     limit = _LIMITS.get(raw) if raw else ("time" if problem.status == "user_limit" else None)
     objective = problem.value if problem.status in ("optimal", "optimal_inaccurate", "user_limit") else None
-    if objective is not None and not math.isfinite(objective):
-        objective = None
+    if objective is not None:
+        objective = float(objective) if math.isfinite(objective) else None
     if status == "no-solution" and objective is not None:
         status = "feasible"
     bound = None
@@ -83,9 +89,9 @@ def solve_cvxpy(problem: Any, *, time_limit: float | None = None, gap: float | N
         raw_bound = float(info.mip_dual_bound) if is_mip else (internal if status == "optimal" else math.nan)
         if math.isfinite(raw_bound):
             if isinstance(problem.objective, cp.Minimize):
-                bound = raw_bound + (objective - internal)
+                bound = float(raw_bound + (objective - internal))
             else:  # cvxpy hands HiGHS -f: value = -(internal + offset)
-                bound = -(raw_bound + (-objective - internal))
+                bound = float(-(raw_bound + (-objective - internal)))
     elif objective is not None:
         notes.append("HiGHS statistics not reachable through cvxpy: bound and gap unknown")
         if status == "optimal" and not is_mip:
