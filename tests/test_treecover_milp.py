@@ -148,8 +148,11 @@ def test_trivial_bound_values():
 # -- statuses ---------------------------------------------------------------------------------------------
 def test_tiny_time_limit_gives_labelled_incumbent_not_optimal():
     g = nx.grid_2d_graph(14, 14)
+    rng = np.random.default_rng(5)
+    for v in sorted(g):  # irregular weights: no cover meets the trivial bound, nothing is proven at once
+        g.nodes[v]["weight"] = float(rng.uniform(1.0, 3.0))
     roots = [(0, 0), (13, 13), (0, 13), (13, 0), (7, 7)]
-    res = solve_treecover(g, roots, time_limit=0.01, ls_rounds=5, ls_time=0.5, lp_bound=False)
+    res = solve_treecover(g, roots, time_limit=0.01, ls_rounds=0, ls_time=0.5, lp_bound=False)
     assert res.solver.status in ("feasible", "no-solution")
     assert res.solver.status != "optimal"
     if res.solver.status == "feasible":
