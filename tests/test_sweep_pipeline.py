@@ -193,3 +193,31 @@ def test_every_returned_sweep_plan_is_checked_and_conflict_free(grid, radius, di
     assert_checked(plan, grid)
     if plan.report["valid"]:
         assert plan.report["contaminated_end"] == 0
+
+
+def test_repair_rounds_turn_an_insecure_first_plan_secure(maps_dir):
+    i = load_instance(maps_dir / "random-32-32-10.map", range=4)
+    first = sweep(i, max_rounds=0)
+    assert first.report["valid"] is False and first.meta["rounds"] == []
+    assert first.meta["stopped"] == "rounds"
+    plan = sweep(i, max_rounds=20)
+    assert plan.report["valid"], plan.meta["rounds"]
+    assert plan.meta["stopped"] == "secure"
+    rounds = plan.meta["rounds"]
+    assert rounds and [r["round"] for r in rounds] == list(range(1, len(rounds) + 1))
+    assert rounds[-1]["secure"] is True and all(r["secure"] is False for r in rounds[:-1])
+    assert all(r["kind"] in ("line", "handover", "stage", "partial") for r in rounds)
+    # handovers pin their routes with waypoints, which the plan lists
+    assert any(s["kind"] == "waypoint" for s in plan.sync)
+    assert_checked(plan, i.grid)
+
+
+def test_time_limit_stops_the_repair_loop_honestly(maps_dir):
+    i = load_instance(maps_dir / "random-32-32-10.map", range=4)
+    plan = sweep(i, time_limit=1e-6)
+    assert plan.meta["stopped"] == "time" and plan.meta["rounds"] == []
+    assert plan.report["valid"] is False
+    with pytest.raises(InstanceError, match="time_limit"):
+        sweep(i, time_limit=0)
+    with pytest.raises(UnknownOptionError, match="valid: zones, needs"):
+        sweep(i, lines_at="everywhere")
