@@ -6,11 +6,23 @@
 2. starts and goals per lane (:mod:`.setup`);
 3. initial sync lines: the first and last lines of the swept area, every ``spacing`` lines between
    (default ``R``, so that neighbours never drift more than ``R`` lines apart) and every line where the
-   zone structure changes; on each, positions that make the line intact (:mod:`.repair`), computed line
-   after line so that robots move as little sideways as they can;
-4. cooperative A* through each robot's stops, waiting on every sync point for the whole line;
-5. the checker (the one judge); while the sweep is not secure and rounds are left, a sync line is added
-   on a line where the first recontamination broke through, and the team is replanned.
+   zone structure changes (and the line before it); on each, positions that make the line intact
+   (:mod:`.repair`), computed line after line so that robots move as little sideways as they can;
+4. cooperative A* through each robot's stops, waiting on every sync point for the whole line (a sync
+   line that parks robots across another's only way is dropped and the team replanned);
+5. the checker (the one judge); while the sweep is not secure and rounds are left, the first breach
+   *behind* the line (cells just ahead of it that flicker out of sight are swept again and do not
+   count; events before the line has formed are skipped) is repaired, and the team replanned:
+
+   * where the team travelled between two lines more than one row apart, a new sync line in between;
+   * else a *handover*: stages in which the robots leave the line behind one at a time, in a greedy
+     order that one step of the contamination rule judges safest, each mover's judged route pinned
+     with waypoints at its turns (a line of robots all stepping at once under occlusion lets the
+     intruder through a hole that moves from one row to the next);
+   * for cells left contaminated at the end, a partial line through them on which only the robots
+     of those zones stop.
+
+   The repair is a heuristic; only the checker's verdict counts.
 
 A plan that still is not secure after the last round is returned with its report (``valid`` False),
 never called secure.
@@ -508,8 +520,23 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
     -------
     Plan
         Kind ``sweep``, method ``heuristic``; ``plan.report`` is the checker's report (``valid`` is
-        True only when the sweep is secure and conflict-free); ``plan.sync`` the sync lines and
-        waypoints; ``plan.meta`` holds ``direction``, ``rounds``, ``min_robots``, ``timings``.
+        True only when the sweep is secure and conflict-free); ``plan.sync`` the sync points and
+        waypoints as ``{"kind": "sync" | "waypoint", "line": k, "cells": [[r, c], ...], "round": j}``
+        (``line`` counted in the sweep frame, like the checker's ``lines``; ``"stage": True`` on a
+        handover's stages); ``plan.meta`` holds ``direction``, ``robots``, ``min_robots``,
+        ``rounds`` (per repair round: ``kind``, ``line``, ``step`` of the breach, ``sync_points``,
+        ``recontaminations_left``, ``contaminated_end``, ``secure``), ``stopped`` (``secure``,
+        ``rounds``, ``time`` or ``no repair left``), ``dropped_lines``, ``unreachable_cells`` and
+        ``timings`` (seconds).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sweepopt import GridMap, Instance, Sensor
+    >>> corridor = GridMap(np.zeros((8, 3), bool))
+    >>> plan = sweep(Instance(grid=corridor, sensor=Sensor(1)))
+    >>> plan.n_robots, plan.report["valid"], plan.report["mission_time"]
+    (1, True, 7)
 
     Raises
     ------
