@@ -37,7 +37,7 @@ from . import METHODS
 from .split import equal_cuts, step_costs
 from .stc import stc_tour
 
-__all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
+__all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "greedy_split", "improve_order", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
 
 OBJECTIVES = ("steps", "cost")
 FORMULATIONS = ("assign", "interval")
@@ -262,16 +262,22 @@ def _decode(sm: SplitModel, values: np.ndarray) -> tuple[np.ndarray, np.ndarray 
 def _bottleneck_assign(travel_at_cuts: np.ndarray, costs: np.ndarray) -> np.ndarray:
     """Robot -> part minimising the largest ``travel + cost`` (thresholded assignment, then sum as tie-break)."""
     total = travel_at_cuts + costs[None, :]
-    n = total.shape[0]
-    best = None
-    for thr in np.unique(total):
+    values = np.unique(total)
+
+    def attempt(thr: float) -> np.ndarray | None:
         feas = np.where(total <= thr, total, 1e12)
-        r, c = linear_sum_assignment(feas)
-        if feas[r, c].max() < 1e12:
-            best = c
-            break
-    if best is None:  # pragma: no cover - a full assignment always exists
-        best = np.arange(n)
+        _, c = linear_sum_assignment(feas)
+        return c if feas[np.arange(len(c)), c].max() < 1e12 else None
+
+    lo, hi = 0, len(values) - 1  # the largest value always admits an assignment
+    best = attempt(values[hi])
+    while lo < hi:  # bisection on the threshold
+        mid = (lo + hi) // 2
+        c = attempt(values[mid])
+        if c is None:
+            lo = mid + 1
+        else:
+            hi, best = mid, c
     return np.asarray(best)
 
 
@@ -319,7 +325,12 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
         best_assign = _bottleneck_assign(d_all[:, best_cuts], _costs_full(move, best_cuts))
     eq_makespan = _evaluate(move, d_all, best_cuts, best_assign)
     eq_assign = best_assign
-    greedy = greedy_split(move, d_all, n, orders=None if d_all is None else [np.argsort(d_all.argmin(axis=1))])
+    if d_all is None:
+        greedy = greedy_split(move, None, n)
+    else:
+        budget = 10.0 if time_limit is None else min(10.0, 0.25 * time_limit)
+        orders = [np.argsort(d_all.argmin(axis=1), kind="stable"), np.argsort(eq_assign, kind="stable")]
+        greedy = improve_order(move, d_all, orders, budget)
     if greedy is not None and greedy[2] < eq_makespan - 1e-9:
         best_cuts, best_assign = greedy[0], greedy[1]
         base |= set(int(c) for c in best_cuts)
@@ -425,6 +436,31 @@ def _costs_full(move: np.ndarray, cuts: np.ndarray) -> np.ndarray:
         end = q - 1 if q > 0 else K - 1
         out[j] = cum[end] - cum[p] if end >= p else total - cum[p] + cum[end]
     return out
+
+
+def improve_order(move: np.ndarray, d_all: np.ndarray, orders: list[np.ndarray],
+                  budget: float) -> tuple[np.ndarray, np.ndarray | None, float] | None:
+    """:func:`greedy_split` from the best of ``orders``, then swaps of cyclically adjacent robots while
+    the makespan falls (first improvement), within ``budget`` seconds."""
+    n = d_all.shape[0]
+    t_end = time.perf_counter() + budget
+    best, order = None, None
+    for o in orders:
+        g = greedy_split(move, d_all, n, [o])
+        if g is not None and (best is None or g[2] < best[2]):
+            best, order = g, np.asarray(o)
+    improved = n > 2 and best is not None
+    while improved and time.perf_counter() < t_end:
+        improved = False
+        for i in range(n):
+            o = order.copy()
+            o[i], o[(i + 1) % n] = o[(i + 1) % n], o[i]
+            g = greedy_split(move, d_all, n, [o])
+            if g is not None and g[2] < best[2] - 1e-9:
+                best, order, improved = g, o, True
+            if time.perf_counter() >= t_end:
+                break
+    return best
 
 
 def greedy_split(move: np.ndarray, d_all: np.ndarray | None, n: int,
