@@ -289,8 +289,9 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
 
     Returns a dict with ``cuts`` (sorted cycle positions, one per part), ``assign`` (robot -> part
     index), ``makespan`` (model value), ``equal`` (the equal split's cuts, assignment and makespan),
-    ``result`` (the last :class:`SolveResult`), ``rounds`` (per-round figures) and ``global_bound``
-    (a lower bound valid for every choice of cuts, not only the candidates).
+    ``local_search_makespan``, ``result`` (one :class:`SolveResult` for the whole split, see
+    :func:`_summary`), ``last_run`` (the last HiGHS run), ``rounds`` (per-round figures) and
+    ``global_bound`` (a lower bound valid for every choice of cuts, not only the candidates).
     """
     K = len(cycle)
     if n > K:
@@ -387,9 +388,12 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     if full and result is not None and result.bound is not None and result.status in ("optimal", "feasible"):
         lb = max(lb, float(result.bound))
     summary = _summary(result, rounds, final, lb, full, improved=final < eq_makespan - 1e-9)
-    return {"cuts": sm_cuts, "assign": assign, "makespan": final, "equal": {"cuts": np.asarray(eq_cuts),
-            "makespan": float(eq_makespan), "assign": eq_assign}, "greedy_makespan": greedy_makespan, "result": summary, "last_run": result, "rounds": rounds,
-            "global_bound": lb, "full_candidates": full, "stride": stride}
+    return {
+        "cuts": sm_cuts, "assign": assign, "makespan": final,
+        "equal": {"cuts": np.asarray(eq_cuts), "makespan": float(eq_makespan), "assign": eq_assign},
+        "local_search_makespan": greedy_makespan, "result": summary, "last_run": result, "rounds": rounds,
+        "global_bound": lb, "full_candidates": full, "stride": stride,
+    }
 
 
 def _summary(last: SolveResult | None, rounds: list[dict], makespan: float, lb: float, full: bool,
@@ -600,7 +604,7 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ti
             "makespan": out["makespan"],
             "equal_makespan": out["equal"]["makespan"],
             "equal_cuts": out["equal"]["cuts"].tolist(),
-            "greedy_makespan": out["greedy_makespan"],
+            "local_search_makespan": out["local_search_makespan"],
             "cuts": [int(c) for c in cuts],
             "tour_cells": K,
             "stride": out["stride"],
