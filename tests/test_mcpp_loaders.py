@@ -176,3 +176,21 @@ def test_istc_tiny_hand_made():
     assert inst.grid.free.astype(int).tolist() == [[1, 1, 1, 1], [1, 1, 1, 1], [1, 1, 0, 0], [1, 1, 0, 0]]
     assert inst.starts == ((2, 0), (0, 2))
     assert inst.grid.weights is None
+
+
+@pytest.mark.parametrize("name", ["maze_small-10x10-k6", "terrain_large_2-32x32-k4"])
+def test_decomposition_mega_cells_are_the_coarse_blocks(mcpp_dir, name):
+    from sweepopt.coverage import decompose
+
+    inst = sweepopt.load_instance(mcpp_dir / "mip-mcpp" / "instances" / f"{name}.istc.json")
+    d = decompose(inst.grid, inst.sensor)
+    coarse = inst.extra["coarse"]
+    blocks = coarse["blocks"]
+    assert set(d.graph.nodes) == set(blocks.values())
+    for u, v, _ in coarse["edges"]:
+        assert d.graph.has_edge(blocks[u], blocks[v])
+    for r, start in zip(coarse["roots"], inst.starts):
+        assert d.mega_of(start) == blocks[r]
+    # edges the coarse graph leaves out are the only extra ones of the fine grid
+    extra = d.graph.number_of_edges() - len(coarse["edges"])
+    assert extra == len(coarse["unjoined"])
