@@ -335,6 +335,25 @@ class TreeCoverResult:
     model_info: dict = field(default_factory=dict)
 
 
+def _lp_bound(model: LinearModel, time_limit: float | None) -> tuple[float | None, str]:
+    """The LP relaxation's optimum: dual simplex for a few seconds, then PDLP (first-order, much faster on
+    the large degenerate relaxations; its value is within its 1e-6 relative tolerance, and the bound
+    reported is lowered by that tolerance so that it stays a lower bound)."""
+    cap = 30.0 if time_limit is None else max(0.05, min(30.0, 0.25 * time_limit))
+    lp = model.relax()
+    t0 = time.perf_counter()
+    res = solve(lp, time_limit=min(cap, 3.0))
+    if res.status == "optimal":
+        return res.objective, "simplex"
+    left = cap - (time.perf_counter() - t0)
+    if left <= 0.05:
+        return None, f"not solved within {cap:.0f} s"
+    res = solve(lp, time_limit=left, options={"solver": "pdlp", "pdlp_optimality_tolerance": 1e-6})
+    if res.status == "optimal" and res.objective is not None:
+        return res.objective - 1e-6 * max(1.0, abs(res.objective)), "pdlp"
+    return None, f"not solved within {cap:.0f} s"
+
+
 def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
                     time_limit: float | None = 60.0, gap: float | None = 1e-4, seed: int | None = 0,
                     ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
@@ -373,8 +392,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     bounds = {"trivial": trivial_bound(graph, k, objective), "lp": None}
     if lp_bound:
         t = time.perf_counter()
-        lp = solve(tcm.model.relax(), time_limit=time_limit)
-        bounds["lp"] = lp.objective if lp.status == "optimal" else None
+        bounds["lp"], bounds["lp_solver"] = _lp_bound(tcm.model, time_limit)
         timings["lp"] = time.perf_counter() - t
     progress("milp", 0, 1)
     t = time.perf_counter()
