@@ -304,6 +304,7 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
         raise InstanceError(f"formulation must be one of {', '.join(FORMULATIONS)}, got {formulation!r}")
     if not isinstance(refine, int) or refine < 0:
         raise InstanceError(f"refine must be a whole number >= 0, got {refine!r}")
+    t_end = None if time_limit is None else time.perf_counter() + time_limit  # covers setup and search
     move = step_costs(grid, cycle) if objective == "cost" else np.ones(K)
     d_all = None
     if starts is not None:
@@ -318,7 +319,6 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     base = set(range(0, K, stride)) | set(int(c) for c in eq_cuts)
     if d_all is not None:
         base |= {int(np.argmin(d_all[r])) for r in range(n)}
-    t_end = None if time_limit is None else time.perf_counter() + time_limit
     cum, total = _cum(move)
     best_cuts = np.asarray(eq_cuts, dtype=np.int64)
     best_assign = None
@@ -329,7 +329,7 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     if d_all is None:
         greedy = greedy_split(move, None, n)
     else:
-        budget = 10.0 if time_limit is None else min(10.0, 0.25 * time_limit)
+        budget = 10.0 if t_end is None else min(10.0, 0.25 * max(t_end - time.perf_counter(), 0.0))
         orders = [np.argsort(d_all.argmin(axis=1), kind="stable"), np.argsort(eq_assign, kind="stable")]
         greedy = improve_order(move, d_all, orders, budget)
     if greedy is not None and greedy[2] < eq_makespan - 1e-9:
