@@ -277,3 +277,28 @@ def test_cvxpy_backend_time_limit_is_labelled():
     prob = cp.Problem(cp.Minimize(-rng.integers(50, 100, n) @ x), [W @ x <= W.sum(axis=1) // 2])
     r = solve(prob, backend="cvxpy", time_limit=0.01, threads=1)
     assert r.status in ("feasible", "no-solution") and r.limit == "time"
+
+
+def test_set_cost_set_bounds_and_copies_are_independent():
+    m, x = knapsack()
+    lp = m.relax()
+    m.set_cost(x[0], -100)
+    m.set_bounds(x[1], ub=0)
+    r = solve(m)
+    assert r.values[x[1]] == pytest.approx(0) and r.values[x[0]] == pytest.approx(1)
+    assert lp.to_arrays().c[0] == -10 and lp.to_arrays().ub[1] == 1  # the copy kept the old model
+    assert m.is_mip and not lp.is_mip
+
+
+def test_builder_rejects_bad_input():
+    m = LinearModel("bad")
+    with pytest.raises(ValueError, match="lb > ub"):
+        m.add_vars("x", 2, lb=1, ub=0)
+    x = m.add_vars("x", 2)
+    with pytest.raises(ValueError, match="column"):
+        m.add_row(([0, 5], [1, 1]), ub=1)
+    with pytest.raises(ValueError, match="expected a scalar or 2 values"):
+        m.add_vars("y", 2, cost=[1, 2, 3])
+    with pytest.raises(ValueError, match="sense"):
+        LinearModel("s", sense="up")
+    assert m.num_cols == 2 and m.num_rows == 0 and x.tolist() == [0, 1]
