@@ -301,6 +301,13 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             M.add_rows_coo(
                 np.repeat(np.arange(n), 2), np.ravel(np.column_stack([Qs[i - 1], Qs[i]])),
                 np.tile([1.0, -1.0], n), np.zeros(n), np.full(n, math.inf), prefix=f"order{i}")
+    if not unrooted:
+        # robots that share a root are interchangeable: order their trees by weight
+        for i in range(k):
+            j = next((j for j in range(i + 1, k) if roots[j] == roots[i]), None)
+            if j is not None:
+                M.add_row((np.concatenate([ys[i], ys[j]]), np.concatenate([w, -w])), lb=0.0, name=f"same_root_{i}_{j}")
+                info["symmetry_rows"] = info.get("symmetry_rows", 0) + 1
     # cover: every vertex in some tree
     cover_rows = np.repeat(np.arange(n), k)
     cover_cols = np.ravel(np.column_stack(ys))
