@@ -194,3 +194,15 @@ def test_decomposition_mega_cells_are_the_coarse_blocks(mcpp_dir, name):
     # edges the coarse graph leaves out are the only extra ones of the fine grid
     extra = d.graph.number_of_edges() - len(coarse["edges"])
     assert extra == len(coarse["unjoined"])
+
+
+def test_mcpp_summary_of_a_checked_plan(mcpp_dir):
+    from sweepopt.io.mcpp import mcpp_summary
+
+    inst = sweepopt.load_instance(mcpp_dir / "mip-mcpp" / "instances" / "floor_small-5x10-k4.istc.json", robots=2)
+    plan = sweepopt.cover(inst, "heuristic")
+    s = mcpp_summary(inst, plan)
+    assert s["unit"] == "mip-mcpp" and s["makespan"] == plan.report["makespan"] / 4
+    assert len(s["costs"]) == 2
+    assert mcpp_summary(inst, plan.report) == s  # from the report alone
+    assert mcpp_summary(sweepopt.Instance(grid=inst.grid), plan) is None

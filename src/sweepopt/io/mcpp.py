@@ -44,6 +44,7 @@ __all__ = [
     "parse_mcpp_text",
     "mcpp_costs",
     "mcpp_makespan",
+    "mcpp_summary",
     "UNITS",
 ]
 
@@ -365,6 +366,16 @@ def mcpp_makespan(instance: Instance, plan_or_report: Any) -> float:
     """The makespan of a (checked) plan in the published unit of the instance: the largest of
     :func:`mcpp_costs`.  On unweighted MIP-MCPP maps this is fine moves / 4."""
     return max(mcpp_costs(instance, plan_or_report))
+
+
+def mcpp_summary(instance: Instance, plan_or_report: Any) -> dict | None:
+    """The published-unit figures of a plan for a report: ``{"unit", "makespan", "costs",
+    "definition"}``, or ``None`` for an instance that is not a published mcpp instance."""
+    unit = instance.extra.get("unit")
+    if unit not in UNITS:
+        return None
+    costs = mcpp_costs(instance, plan_or_report)
+    return {"unit": unit, "makespan": max(costs), "costs": costs, "definition": UNITS[unit]}
 
 
 INSTANCE_LOADERS[".istc.json"] = load_istc
