@@ -6,6 +6,7 @@ import argparse
 
 from ..coverage import METHODS, cover
 from ..instance import PREFERENCES, VARIANTS
+from ..io.mcpp import mcpp_summary
 from .common import add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 
@@ -55,6 +56,10 @@ def run(args: argparse.Namespace) -> int:
                      + f", {solver.get('time', 0):.2f} s")
     for k, v in (plan.meta.get("bounds") or {}).items():
         lines.append(f"bound ({k}): {v}")
+    published = mcpp_summary(inst, plan)
+    if published is not None:
+        payload["published_unit"] = published
+        lines.append(f"makespan in the {published['unit']} unit: {published['makespan']:.6g} ({published['definition']})")
     text = "\n".join(lines) + "\n" + format_report(rep)
     t = plan.meta.get("timings", {})
     if t:
