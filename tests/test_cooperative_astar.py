@@ -104,17 +104,24 @@ def test_sync_lines_in_sequence_and_robots_outside_them():
     assert len(paths[2]) - 1 == 11
 
 
-def test_goal_on_the_only_way_is_resolved_by_restarting():
-    # a dead-end corridor: robot 0's goal is in the mouth, robot 1 must pass it to reach the end
+def test_goal_on_the_only_way_is_resolved_by_reordering():
+    # a dead-end corridor: robot 0's goal is in the mouth, robot 1 must pass it to reach the end;
+    # planned in the given order robot 1 fails, so the phase is replanned with robot 1 first
     obs = np.ones((3, 6), bool)
     obs[1, :] = False
     obs[0, 0] = obs[2, 0] = False
     g = GridMap(obs)
     starts, goals = [(0, 0), (2, 0)], [(1, 2), (1, 5)]
-    paths = plan_mapf(g, starts, goals)
-    assert_sound(g, paths, starts, goals)
-    with pytest.raises(NoPathError, match=r"robot 1, leg \[2, 0\] -> \[1, 5\] \(goal\).*held by robot 0"):
-        plan_mapf(g, starts, goals, restarts=0)
+    for restarts in (0, 3):
+        paths = plan_mapf(g, starts, goals, restarts=restarts)
+        assert_sound(g, paths, starts, goals)
+    assert [len(p) - 1 for p in paths] == [4, 6]  # robot 0 follows robot 1 in
+
+
+def test_impossible_swap_in_a_corridor_fails_clearly():
+    g = GridMap(np.zeros((1, 3), bool))
+    with pytest.raises(NoPathError, match=r"cooperative A\*: robot \d, leg \[0, \d\] -> \[0, \d\] \(goal\)"):
+        plan_mapf(g, [(0, 0), (0, 2)], [(0, 2), (0, 0)])
 
 
 def test_unreachable_goal_names_robot_and_leg():

@@ -14,10 +14,12 @@ Routes and phases
 
 Holding cells
     A robot that reached its goal holds it forever: it may only stop there at a step after which no
-    robot planned before passes.  A robot waiting on a sync point, or parked until a later phase,
-    holds its cell from the step it arrived; when its next phase starts the hold is released (its
-    cell stays reserved at that step only), so robots planned earlier in the phase may pass through it
-    provided it can step aside.
+    robot planned before passes.  A robot waiting on a sync point holds its cell while its phase is
+    planned (the release step is not known before the last robot of the line arrives); once the line
+    is released, its waits are reserved step by step and the hold ends.  A robot that is not being
+    planned (at its start, or on a released sync point until its next phase) reserves only its
+    current step: robots planned before it may pass through its cell, and it steps aside when its turn
+    comes (or the leg fails and the planner restarts).
 
 Failures
     A leg that cannot be planned raises :class:`~sweepopt.errors.NoPathError` naming the robot, the
@@ -25,14 +27,17 @@ Failures
     the failing robot moved to the front of the order (a robot whose goal lies on another's only way
     then lets it pass first).  A returned plan never has a conflict.
 
-The heuristic is the exact BFS distance to the leg's target (cached per target).  Once the search
-passes the last reserved step, time no longer matters, so states are merged by cell: a search that
-cannot succeed ends after at most ``cells x (last reserved step - start step + 2)`` expansions.
+The heuristic is the exact BFS distance to the leg's target, grown outward from the target only as far
+as the search asks (cached per target).  Once the search passes the last reserved step, time no longer
+matters, so states are merged by cell: a search that cannot succeed ends after at most
+``cells x (last reserved step - start step + 2)`` expansions.
 """
 
 from __future__ import annotations
 
 import heapq
+import weakref
+from collections import deque
 from collections.abc import Callable, Sequence
 from typing import TypeAlias
 
@@ -136,7 +141,7 @@ class _Table:
         self.hw = hw
         self.vertex: set[int] = set()  # t * hw + v
         self.edge: set[int] = set()  # (t * hw + a) * hw + b: a move a -> b between t and t + 1
-        self.hold: dict[int, tuple[int, int]] = {}  # v -> (from step, robot)
+        self.hold: dict[int, tuple[int, int, bool, bool]] = {}  # v -> (from step, robot, parked?, goal?)
         self.last: dict[int, tuple[int, int]] = {}  # v -> (last reserved step, robot)
         self.t_max = 0
 
@@ -153,34 +158,91 @@ class _Table:
                 self.last[v] = (t, robot)
         self.t_max = max(self.t_max, t0 + len(path) - 1)
 
+    def snapshot(self) -> tuple:
+        return set(self.vertex), set(self.edge), dict(self.hold), dict(self.last), self.t_max
+
+    def restore(self, saved: tuple) -> None:
+        vertex, edge, hold, last, self.t_max = saved
+        self.vertex.clear()
+        self.vertex.update(vertex)
+        self.edge.clear()
+        self.edge.update(edge)
+        self.hold.clear()
+        self.hold.update(hold)
+        self.last.clear()
+        self.last.update(last)
+
     def reserve_start(self, robot: int, v: int) -> None:
         self.vertex.add(v)
         self.last[v] = (0, robot)
 
 
+class _Distances:
+    """Exact BFS distances to one target, grown outward on demand (a reverse resumable search).
+
+    A cell's distance is final when BFS first discovers it, so ``get(v)`` expands the frontier only until
+    ``v`` is found; unreachable cells cost one full sweep of the target's component, then ``_INF``.
+    """
+
+    __slots__ = ("d", "queue", "nbrs")
+
+    def __init__(self, target: int, nbrs: list[list[int]]) -> None:
+        self.d: dict[int, int] = {target: 0}
+        self.queue: deque[int] = deque([target])
+        self.nbrs = nbrs
+
+    def get(self, v: int) -> int:
+        d = self.d
+        x = d.get(v)
+        if x is not None:
+            return x
+        queue, nbrs = self.queue, self.nbrs
+        while queue:
+            u = queue.popleft()
+            du = d[u] + 1
+            for w in nbrs[u]:
+                if w not in d:
+                    d[w] = du
+                    queue.append(w)
+            if v in d:
+                return d[v]
+        return _INF
+
+
 # -- one leg -------------------------------------------------------------------------------------------
-def _leg(table: _Table, nbrs: list[list[int]], h: list[int], robot: int, v0: int, t0: int, goal: int,
-         stay: bool, t_limit: int) -> list[int] | None:
+_BUDGET = object()  # returned by _leg when the expansion budget ran out
+
+
+def _leg(table: _Table, nbrs: list[list[int]], h: _Distances, robot: int, v0: int, t0: int, goal: int,
+         stay: bool, t_limit: int, weight: float = 1.0, budget: int | None = None,
+         hits: set[int] | None = None) -> list[int] | None | object:
     """Space-time A* from ``(v0, t0)`` to ``goal``; ``stay``: the robot must be able to hold the goal.
 
-    Returns the flat cells at steps ``t0 .. t_end`` or None.
+    The priority is ``max(t + weight * h(v), earliest)``, ``earliest`` being the first step at which the
+    goal may be held (after the last robot planned before has passed it): with ``weight = 1`` an
+    admissible, consistent heuristic, so the leg arrives as early as the reservations allow.
+
+    Returns the flat cells at steps ``t0 .. t_end``, None when no path exists within ``t_limit``, or
+    ``_BUDGET`` after ``budget`` expansions.  Parked robots' cells that stopped the search go to ``hits``.
     """
     hw = table.hw
     vertex, edge, hold, last = table.vertex, table.edge, table.hold, table.last
-    t_static = max(table.t_max, max((tf for tf, _ in hold.values()), default=0)) + 1
+    t_static = max(table.t_max, max((hd[0] for hd in hold.values()), default=0)) + 1
     if stay:
         lt, lr = last.get(goal, (-1, -1))
         earliest = t0 if lr == robot else lt + 1
     else:
         earliest = t0
-    h0 = h[v0]
+    h0 = h.get(v0)
     if h0 >= _INF:
         return None
     start = t0 * hw + v0
     parent: dict[int, int] = {start: -1}
-    heap = [(t0 + h0, -t0, start)]
+    heap = [(max(t0 + weight * h0, earliest), -t0, start)]
+    expanded = 0
     closed: set[int] = set()
     push, pop = heapq.heappush, heapq.heappop
+    hd_get, h_get = h.d.get, h.get
     while heap:
         _, negt, key = pop(heap)
         t = -negt
@@ -189,6 +251,9 @@ def _leg(table: _Table, nbrs: list[list[int]], h: list[int], robot: int, v0: int
         if ck in closed:
             continue
         closed.add(ck)
+        expanded += 1
+        if budget is not None and expanded > budget:
+            return _BUDGET
         if v == goal and t >= earliest:
             out = []
             while key != -1:
@@ -201,7 +266,9 @@ def _leg(table: _Table, nbrs: list[list[int]], h: list[int], robot: int, v0: int
         base = nt * hw
         back = t * hw
         for w in nbrs[v]:
-            hw_ = h[w]
+            hw_ = hd_get(w)
+            if hw_ is None:
+                hw_ = h_get(w)
             if hw_ >= _INF:
                 continue
             nk = base + w
@@ -209,17 +276,20 @@ def _leg(table: _Table, nbrs: list[list[int]], h: list[int], robot: int, v0: int
                 continue
             hd = hold.get(w)
             if hd is not None and nt >= hd[0] and hd[1] != robot:
+                if hd[2] and hits is not None:
+                    hits.add(w)
                 continue
             if w != v and ((back + w) * hw + v) in edge:
                 continue
             parent[nk] = key
-            push(heap, (nt + hw_, -nt, nk))
+            f = nt + weight * hw_
+            push(heap, (f if f > earliest else earliest, -nt, nk))
     return None
 
 
 def _blocked_by_holds(grid: GridMap, table: _Table, v0: int, goal: int, robot: int) -> list[int]:
     """Held cells (of other robots) that cut ``v0`` from ``goal`` on the static grid, or []."""
-    held = {v: r for v, (_, r) in table.hold.items() if r != robot}
+    held = {v: hd[1] for v, hd in table.hold.items() if hd[1] != robot}
     if not held:
         return []
     w = grid.width
@@ -253,7 +323,18 @@ class _Failure(Exception):
         self.robot = robot
 
 
+_NBRS: "weakref.WeakKeyDictionary[GridMap, list[list[int]]]" = weakref.WeakKeyDictionary()
+
+
 def _neighbour_lists(grid: GridMap) -> list[list[int]]:
+    """Per flat cell: itself (a wait) then its free 4-neighbours; cached per map (read-only use)."""
+    out = _NBRS.get(grid)
+    if out is None:
+        out = _NBRS[grid] = _build_neighbours(grid)
+    return out
+
+
+def _build_neighbours(grid: GridMap) -> list[list[int]]:
     h, w = grid.shape
     free = grid.free
     out: list[list[int]] = [[] for _ in range(h * w)]
@@ -268,12 +349,84 @@ def _neighbour_lists(grid: GridMap) -> list[list[int]]:
     return out
 
 
+def _plan_leg(grid: GridMap, table: _Table, nbrs: list[list[int]], dist: Callable[[int], _Distances], robot: int,
+              v0: int, t0: int, goal: int, stay: bool, horizon: int, leg: str) -> list[int]:
+    """One leg, with the fall-backs: release parked robots in the way, then a weighted search.
+
+    Releasing a parked robot's hold is always safe (its next moves are not planned yet; it will step
+    aside when they are); it is done only when that hold blocks this leg.
+    """
+    hold = table.hold
+    w = grid.width
+    if stay:
+        hd = hold.get(goal)
+        if hd is not None and hd[1] != robot:
+            if not hd[2]:
+                kind = "goal" if hd[3] else "waiting point"
+                raise _Failure(robot, f"cooperative A*: {leg}: the target is held by robot {hd[1]} "
+                                      f"(its {kind}) from step {hd[0]}")
+            del hold[goal]  # a parked robot stands on the target: it will have to move
+    h = dist(goal)
+    h0 = h.get(v0)
+    if h0 >= _INF:
+        raise _Failure(robot, f"cooperative A*: {leg}: the target is not connected to {list(divmod(v0, w))}")
+    budget = 2000 + 50 * h0
+    while True:
+        hits: set[int] = set()
+        seg = _leg(table, nbrs, h, robot, v0, t0, goal, stay, horizon, 1.0, budget, hits)
+        if seg is _BUDGET:  # congested: settle for a bounded-suboptimal path
+            seg = _leg(table, nbrs, h, robot, v0, t0, goal, stay, horizon, 3.0, None, hits)
+        if seg is not None:
+            return seg  # type: ignore[return-value]
+        parked = [v for v in hits if v in hold and hold[v][2]]
+        if parked:  # retry with the parked robots that stopped the search free to be pushed aside
+            for v in parked:
+                del hold[v]
+            continue
+        cut = _blocked_by_holds(grid, table, v0, goal, robot)
+        if cut:
+            who = sorted({hold[u][1] for u in cut})
+            why = (f"the way is cut by cells held by robot{'s' if len(who) > 1 else ''} "
+                   f"{', '.join(map(str, who))} (goals or waiting points) at "
+                   f"{[list(divmod(u, w)) for u in cut[:6]]}")
+        else:
+            why = (f"no conflict-free path within the horizon (step {horizon}): other robots' "
+                   f"reservations block it; try another order or a larger horizon")
+        raise _Failure(robot, f"cooperative A*: {leg}: {why}")
+
+
+def _plan_phase(grid: GridMap, table: _Table, nbrs: list[list[int]], dist: Callable[[int], _Distances],
+                chunks: list, nxt: list[int], paths: list[list[int]], members: list[int], horizon: int
+                ) -> dict[int, int]:
+    """Plan each member's next chunk in turn; return the step at which each reaches its last stop."""
+    w = grid.width
+    arrivals = {}
+    for i in members:
+        stops, k = chunks[i][nxt[i]]
+        hd = table.hold.get(paths[i][-1])
+        if hd is not None and hd[1] == i:  # no longer parked: its path is planned now
+            del table.hold[paths[i][-1]]
+        for j, (cell, _) in enumerate(stops):
+            last_stop = j == len(stops) - 1
+            v0, t0 = paths[i][-1], len(paths[i]) - 1
+            goal = cell[0] * w + cell[1]
+            what = "goal" if (last_stop and k is None) else (f"sync point {k}" if last_stop else "waypoint")
+            leg = f"robot {i}, leg {list(divmod(v0, w))} -> {list(cell)} ({what})"
+            seg = _plan_leg(grid, table, nbrs, dist, i, v0, t0, goal, last_stop, horizon, leg)
+            table.reserve(i, seg, t0)
+            paths[i].extend(seg[1:])
+        table.hold[paths[i][-1]] = (len(paths[i]) - 1, i, False, k is None)
+        arrivals[i] = len(paths[i]) - 1
+    return arrivals
+
+
 def _plan_once(grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, int | None]]], order: list[int],
-               horizon: int, dist: Callable[[int], list[int]], nbrs: list[list[int]], progress: Progress
+               horizon: int, dist: Callable[[int], _Distances], nbrs: list[list[int]], progress: Progress
                ) -> list[list[int]]:
     w = grid.width
     n = len(starts)
     table = _Table(grid.height * w)
+    hold = table.hold  # cell -> (from step, robot, parked?, goal?)
     # chunks: stops up to and including each sync point, then up to the goal
     chunks: list[list[tuple[list[tuple[Cell, int | None]], int | None]]] = []
     for stops in routes:
@@ -288,72 +441,46 @@ def _plan_once(grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, 
     phases: list[int | None] = sorted({k for cs in chunks for _, k in cs if k is not None}) + [None]
     nxt = [0] * n
     paths: list[list[int]] = [[s[0] * w + s[1]] for s in starts]
-    for i, s in enumerate(starts):
+    for i in range(n):
         table.reserve_start(i, paths[i][0])
-        if chunks[i][0][1] != phases[0]:
-            table.hold[paths[i][0]] = (0, i)  # parked until a later phase
+        hold[paths[i][0]] = (0, i, True, False)  # parked until its first phase
     total = sum(len(cs) for cs in chunks)
     done = 0
     progress("cooperative A*", 0, total)
     for phase in phases:
         members = [i for i in order if chunks[i][nxt[i]][1] == phase]
-        for i in members:  # release the holds of the robots that move in this phase
-            v = paths[i][-1]
-            if table.hold.get(v, (0, -1))[1] == i:
-                del table.hold[v]
-        arrivals = {}
+        saved = table.snapshot()
+        lengths = {i: len(paths[i]) for i in members}
+        for attempt in range(len(members)):
+            try:
+                arrivals = _plan_phase(grid, table, nbrs, dist, chunks, nxt, paths, members, horizon)
+                break
+            except _Failure as f:  # undo the phase, plan the failing robot first (once each)
+                if attempt == len(members) - 1 or f.robot == members[0]:
+                    raise
+                table.restore(saved)
+                for i in members:
+                    del paths[i][lengths[i]:]
+                members = [f.robot] + [i for i in members if i != f.robot]
         for i in members:
-            stops, k = chunks[i][nxt[i]]
-            for j, (cell, sync) in enumerate(stops):
-                last_stop = j == len(stops) - 1
-                v0, t0 = paths[i][-1], len(paths[i]) - 1
-                goal = cell[0] * w + cell[1]
-                frm = divmod(v0, w)
-                what = "goal" if (last_stop and k is None) else (f"sync point {k}" if last_stop else "waypoint")
-                leg = f"robot {i}, leg {list(frm)} -> {list(cell)} ({what})"
-                if last_stop:
-                    hd = table.hold.get(goal)
-                    if hd is not None and hd[1] != i:
-                        kind = "goal" if nxt[hd[1]] >= len(chunks[hd[1]]) else "waiting point"
-                        raise _Failure(i, f"cooperative A*: {leg}: the target is held by robot {hd[1]} "
-                                          f"(its {kind}) from step {hd[0]}")
-                h = dist(goal)
-                if h[v0] >= _INF:
-                    raise _Failure(i, f"cooperative A*: {leg}: the target is not connected to {list(frm)}")
-                seg = _leg(table, nbrs, h, i, v0, t0, goal, last_stop, horizon)
-                if seg is None:
-                    cut = _blocked_by_holds(grid, table, v0, goal, i)
-                    if cut:
-                        who = sorted({table.hold[u][1] for u in cut})
-                        why = (f"the way is cut by cells held by robot{'s' if len(who) > 1 else ''} "
-                               f"{', '.join(map(str, who))} (goals or waiting points) at "
-                               f"{[list(divmod(u, w)) for u in cut[:6]]}")
-                    else:
-                        why = (f"no conflict-free path within the horizon (step {horizon}): other robots' "
-                               f"reservations block it; try another order or a larger horizon")
-                    raise _Failure(i, f"cooperative A*: {leg}: {why}")
-                table.reserve(i, seg, t0)
-                paths[i].extend(seg[1:])
-            v_end = paths[i][-1]
-            table.hold[v_end] = (len(paths[i]) - 1, i)
-            arrivals[i] = len(paths[i]) - 1
             nxt[i] += 1
-            done += 1
-            progress("cooperative A*", done, total)
+        done += len(members)
+        progress("cooperative A*", done, total)
         if phase is not None and members:
             release = max(arrivals.values())
             for i in members:  # wait on the sync point until the line is released
                 extra = release - arrivals[i]
+                v = paths[i][-1]
                 if extra:
-                    v = paths[i][-1]
                     seg = [v] * (extra + 1)
                     table.reserve(i, seg, arrivals[i])
                     paths[i].extend(seg[1:])
+                hold[v] = (arrivals[i], i, True, False)  # released: parked until its next phase
     return paths
 
 
 def _default_horizon(grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, int | None]]],
-                     dist: Callable[[int], list[int]]) -> int:
+                     dist: Callable[[int], _Distances]) -> int:
     w = grid.width
     legs: dict[int | None, int] = {}
     for s, stops in zip(starts, routes):
@@ -361,7 +488,7 @@ def _default_horizon(grid: GridMap, starts: list[Cell], routes: list[list[tuple[
         length = 0
         for c, k in stops:
             g = c[0] * w + c[1]
-            d = dist(g)[v]
+            d = dist(g).get(v)
             length += d if d < _INF else 0
             v = g
             if k is not None:
@@ -422,20 +549,20 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
         raise InstanceError(f"restarts must be a non-negative integer, got {restarts!r}")
     progress = progress or no_progress
     w = grid.width
-    cache: dict[int, list[int]] = {}
+    cache: dict[int, _Distances] = {}
 
-    def dist(goal: int) -> list[int]:
+    nbrs = _neighbour_lists(grid)
+
+    def dist(goal: int) -> _Distances:
         d = cache.get(goal)
         if d is None:
-            a = bfs_distances(grid, divmod(goal, w)).ravel()
-            d = cache[goal] = np.where(np.isfinite(a), a, _INF).astype(np.int64).tolist()
+            d = cache[goal] = _Distances(goal, nbrs)
         return d
 
     if horizon is None:
         horizon = _default_horizon(grid, s, rs, dist)
     elif isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 0:
         raise InstanceError(f"horizon must be a non-negative integer number of steps, got {horizon!r}")
-    nbrs = _neighbour_lists(grid)
     attempt_order = list(o)
     for attempt in range(restarts + 1):
         try:
