@@ -39,7 +39,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..check import check
-from ..check.contamination import Contamination, Recontamination, simulate
+from ..check.contamination import Contamination, Recontamination, iter_contamination, simulate
 from ..errors import InfeasibleError, InstanceError, NoPathError, TooFewRobotsError, UnknownOptionError
 from ..grid import GridMap
 from ..instance import Instance
@@ -426,7 +426,8 @@ def _corners(path: Sequence[tuple[int, int]]) -> tuple[tuple[int, int], ...]:
 
 
 def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[SyncLine], fpos: np.ndarray,
-             component: np.ndarray, radius: int, rnd: int, fgrid: GridMap, sensor) -> list[list[SyncLine]]:
+             component: np.ndarray, radius: int, rnd: int, fgrid: GridMap, sensor,
+             c_at: dict[int, np.ndarray] | None = None, leftovers: bool = True) -> list[list[SyncLine]]:
     """Candidate repairs (each a list of stop sets to add) that should close the breach of ``ev``."""
     ordered = sorted(lines, key=lambda s: s.order)
     n = fpos.shape[1]
@@ -456,11 +457,64 @@ def _repairs(ev: Recontamination | None, final: np.ndarray, lines: Sequence[Sync
     pa, pb = ordered[a], ordered[b]
     movers = [i for i in range(n) if pa.cells[i] != pb.cells[i] and pa.sync[i] and pb.sync[i]]
     if movers and taus[a] is not None:
-        c_start = simulate(fgrid, sensor, fpos[: taus[a] + 1], max_events=0).final
+        c_start = (c_at or {}).get(taus[a])
+        if c_start is None:
+            c_start = simulate(fgrid, sensor, fpos[: taus[a] + 1], max_events=0).final
         stages = _handover(fgrid, sensor, c_start, pa, pb, movers, rnd)
         if stages:
             out.append(stages)
-    return out + _leftover_lines(final, component, fpos, radius, rnd)
+    return out + (_leftover_lines(final, component, fpos, radius, rnd) if leftovers else [])
+
+
+def _behind_events(cont: Contamination, fpos: np.ndarray, formed: int) -> list[Recontamination]:
+    """Recontaminations after the line formed that reach cells behind it (see :func:`_harmful_event`)."""
+    out = []
+    for ev in cont.events:
+        if ev.step <= formed:
+            continue
+        t = min(ev.step, len(fpos) - 1)
+        rear = int(min(fpos[t - 1, :, 0].min(), fpos[t, :, 0].min()))
+        if (ev.cells[:, 0] < rear).any():
+            out.append(ev)
+    return out
+
+
+def _contamination_at(fgrid: GridMap, sensor, fpos: np.ndarray, steps: set[int]) -> dict[int, np.ndarray]:
+    """``C_t`` (frame-shaped) at each of ``steps``, in one pass of the contamination rule."""
+    out: dict[int, np.ndarray] = {}
+    if not steps:
+        return out
+    last = max(steps)
+    for t, c, _ in iter_contamination(fgrid, sensor, fpos[: last + 1]):
+        if t in steps:
+            out[t] = c.copy()
+    return out
+
+
+def _batch_repairs(events: list[Recontamination], cont: Contamination, lines: Sequence[SyncLine],
+                   fpos: np.ndarray, component: np.ndarray, radius: int, rnd: int, fgrid: GridMap, sensor,
+                   limit: int) -> list[SyncLine]:
+    """One repair for each of up to ``limit`` transitions between stop sets with a breach behind the line."""
+    ordered = sorted(lines, key=lambda s: s.order)
+    taus = _release_times(fpos, ordered)
+    firsts: dict[int, Recontamination] = {}
+    for ev in events:
+        a = max((j for j, tau in enumerate(taus) if tau is not None and tau <= ev.step - 1), default=-1)
+        if a not in firsts:
+            firsts[a] = ev
+        if len(firsts) >= limit:
+            break
+    c_at = _contamination_at(fgrid, sensor, fpos, {taus[a] for a in firsts if a >= 0 and taus[a] is not None})
+    for a, ev in firsts.items():  # judge each transition as if the line behind it had held
+        if a >= 0 and taus[a] in c_at:
+            rear = min(r for r, _ in ordered[a].cells)
+            c_at[taus[a]][:rear] = False
+    out: list[SyncLine] = []
+    for ev in firsts.values():
+        cands = _repairs(ev, cont.final, lines, fpos, component, radius, rnd, fgrid, sensor, c_at, leftovers=False)
+        if cands:
+            out.extend(cands[0])
+    return out
 
 
 def _leftover_lines(final: np.ndarray, component: np.ndarray, fpos: np.ndarray, radius: int,
@@ -489,7 +543,7 @@ def _leftover_lines(final: np.ndarray, component: np.ndarray, fpos: np.ndarray, 
 
 def sweep(instance: Instance, *, robots: int | None = None, direction: str | None = None,
           max_rounds: int | None = None, spacing: int | None = None, lines_at: str = "zones",
-          time_limit: float | None = None, progress: Progress | None = None) -> Plan:
+          time_limit: float | None = None, batch: int = 1, progress: Progress | None = None) -> Plan:
     """Plan a security sweep of ``instance`` with the paper's heuristic, checked and repaired.
 
     Parameters
@@ -513,6 +567,12 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
     time_limit : float, optional
         Seconds after which no further repair round starts (default: no limit); the plan then
         comes back as it is, checked, with ``meta["stopped"] = "time"``.
+    batch : int
+        With ``batch > 1`` a round first tries to repair the first breach of up to this many
+        transitions at once, each judged as if the line behind it had held (kept when the first breach
+        comes later or fewer cells are left); else, and by default, one breach per round.  Batches
+        save rounds on some maps and lose on others (measured: random-32-32-10 secure in 2 rounds
+        instead of 9, random-32-32-20 no longer secure).
     progress : callable, optional
         ``progress(stage, done, total)``.
 
@@ -559,6 +619,8 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         raise InstanceError(f"spacing must be >= 1 line, got {spacing}")
     if lines_at not in LINES_AT:
         raise UnknownOptionError(f"unknown lines_at {lines_at!r}; valid: {', '.join(LINES_AT)}")
+    if isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1:
+        raise InstanceError(f"batch must be a whole number >= 1, got {batch!r}")
     if time_limit is not None and not time_limit > 0:
         raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
     frame = Frame(direction, grid.shape)
@@ -611,6 +673,36 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         taus = _release_times(fpos, sorted(lines, key=lambda x: x.order))
         ev = _harmful_event(cont, fpos, formed=taus[0] or 0)
         timings["check"] += time.perf_counter() - t1
+        behind = _behind_events(cont, fpos, taus[0] or 0)
+        if batch > 1 and len(behind) > 1:
+            many = _batch_repairs(behind, cont, lines, fpos, setup.component, radius, rnd + 1, fgrid, sensor, batch)
+            key = tuple((x.order, x.cells) for x in many)
+            if len({x.order for x in many}) == len(many) and key not in tried and len(many) > 1:
+                tried.add(key)
+                try:
+                    b_plan, b_report, b_fpos = build(lines + many)
+                except (NoPathError, InstanceError):
+                    b_report = None
+                b_first = None
+                if b_report is not None and not b_report["secure"]:
+                    b_cont = simulate(fgrid, sensor, b_fpos, max_events=MAX_EVENTS)
+                    b_taus = _release_times(b_fpos, sorted(lines + many, key=lambda x: x.order))
+                    b_behind = _behind_events(b_cont, b_fpos, b_taus[0] or 0)
+                    b_first = b_behind[0].step if b_behind else None
+                if b_report is not None and (b_report["secure"] or b_first is None or b_first > behind[0].step
+                                             or b_report["contaminated_end"] < report["contaminated_end"]):
+                    rnd += 1
+                    plan, report, fpos = b_plan, b_report, b_fpos
+                    lines = lines + many
+                    history.append({
+                        "round": rnd, "kind": "batch", "line": min(x.line for x in many),
+                        frame.axis: frame.map_line(min(x.line for x in many)),
+                        "step": int(behind[0].step), "stages": len(many),
+                        "sync_points": int(sum(sum(x.sync) for x in many)), "waypoints": 0,
+                        "recontaminations_left": report.get("recontaminations"),
+                        "contaminated_end": report.get("contaminated_end"), "secure": bool(report["secure"]),
+                    })
+                    continue
         cands = [c for c in _repairs(ev, cont.final, lines, fpos, setup.component, radius, rnd + 1, fgrid, sensor)
                  if tuple((x.order, x.cells) for x in c) not in tried]
         if not cands:
@@ -655,6 +747,7 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         "min_robots_line": {"axis": bound.axis, "index": bound.line},
         "spacing": spacing,
         "lines_at": lines_at,
+        "batch": int(batch),
         "sync_lines": len(lines),
         "rounds": history,
         "dropped_lines": dropped,

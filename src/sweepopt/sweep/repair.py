@@ -190,4 +190,11 @@ def line_positions(free_row: np.ndarray, radius: int, current: Sequence[float],
                 sync[i] = False
                 continue
         used.add(c)
+    # keep the left-to-right order inside each zone: the same cells, handed out in order of where the
+    # robots are now, so that no two robots cross (and none has to step back to let another pass)
+    for z in range(len(zones)):
+        ranks = [rank for rank in range(n) if zone_of[rank] == z and sync[order[rank]]]
+        held = sorted(cols[order[rank]] for rank in ranks)
+        for rank, c in zip(ranks, held):
+            cols[order[rank]] = c
     return LinePositions(cols=tuple(int(c) for c in cols), sync=tuple(sync), zones=tuple(zones))
