@@ -15,22 +15,30 @@ Routes and phases
 Holding cells
     A robot that reached its goal holds it forever: it may only stop there at a step after which no
     robot planned before passes.  A robot waiting on a sync point holds its cell while its phase is
-    planned (the release step is not known before the last robot of the line arrives); once the line
-    is released, its waits are reserved step by step and the hold ends.  A robot that is not being
-    planned (at its start, or on a released sync point until its next phase) reserves only its
-    current step: robots planned before it may pass through its cell, and it steps aside when its turn
-    comes (or the leg fails and the planner restarts).
+    planned (the release step is not known before the last robot of the line arrives).  A robot that
+    is *parked* (at its start, or on a released sync point, until its turn in a later phase) holds its
+    cell too, so that others go round it; but that hold is released on demand, when it is a leg's
+    target or when a leg's search was stopped by it: the parked robot then steps aside when its own
+    turn comes.  Releasing a parked hold is always safe, because the parked robot's next moves are
+    not planned yet.
 
 Failures
-    A leg that cannot be planned raises :class:`~sweepopt.errors.NoPathError` naming the robot, the
-    leg (from -> to) and why.  Before giving up, the planner restarts up to ``restarts`` times with
-    the failing robot moved to the front of the order (a robot whose goal lies on another's only way
-    then lets it pass first).  A returned plan never has a conflict.
+    A phase in which a robot's leg fails is undone and replanned with that robot first (once per
+    robot).  If it still fails, the whole plan is restarted up to ``restarts`` times with the failing
+    robot moved to the front of the global order.  Then :class:`~sweepopt.errors.NoPathError` names
+    the robot, the leg (from -> to) and why.  A returned plan never has a conflict.
 
-The heuristic is the exact BFS distance to the leg's target, grown outward from the target only as far
-as the search asks (cached per target).  Once the search passes the last reserved step, time no longer
-matters, so states are merged by cell: a search that cannot succeed ends after at most
-``cells x (last reserved step - start step + 2)`` expansions.
+Search
+    Space-time A* whose priority is ``max(t + h(v), earliest)``: ``h`` is the exact BFS distance to the
+    leg's target, and ``earliest`` the first step at which the target may be held (after the last
+    robot planned before has left it), so waiting for a busy goal costs no search.  After a budget of
+    ``2000 + 50 h`` expansions the leg is searched again with ``3 h`` (bounded-suboptimal, much faster
+    in congestion); a lone robot always gets a shortest path.
+
+The BFS distances are grown outward from the target only as far as the search asks (cached per
+target).  Once the search passes the last reserved step, time no longer matters, so states are merged
+by cell: a search that cannot succeed ends after at most ``cells x (last reserved step - start step + 2)``
+expansions.
 """
 
 from __future__ import annotations
