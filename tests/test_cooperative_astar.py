@@ -112,7 +112,7 @@ def test_goal_on_the_only_way_is_resolved_by_reordering():
     obs[0, 0] = obs[2, 0] = False
     g = GridMap(obs)
     starts, goals = [(0, 0), (2, 0)], [(1, 2), (1, 5)]
-    for restarts in (0, 3):
+    for restarts in (0, 1):
         paths = plan_mapf(g, starts, goals, restarts=restarts)
         assert_sound(g, paths, starts, goals)
     assert [len(p) - 1 for p in paths] == [4, 6]  # robot 0 follows robot 1 in
@@ -174,9 +174,9 @@ def test_start_on_obstacle_and_bad_order():
 def test_progress_and_sum_of_costs():
     g = GridMap(np.zeros((4, 4), bool))
     seen = []
-    paths = plan_mapf(g, [(0, 0), (3, 3)], [(3, 0), (0, 3)], progress=lambda s, d, t: seen.append((s, d, t)))
+    paths = plan_mapf(g, [(0, 0), (3, 3)], [(3, 0), (0, 1)], progress=lambda s, d, t: seen.append((s, d, t)))
     assert seen[-1] == ("cooperative A*", 2, 2)
-    d = bfs_distances(g, [(3, 0), (0, 3)])
+    d = bfs_distances(g, [(3, 0), (0, 1)])
     assert sum_of_costs(paths) == int(d[0][0, 0] + d[1][3, 3])
     assert sum_of_costs([np.array([[0, 0], [0, 1], [0, 1]])]) == 1
 

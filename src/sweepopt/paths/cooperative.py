@@ -16,11 +16,11 @@ Holding cells
     A robot that reached its goal holds it forever: it may only stop there at a step after which no
     robot planned before passes.  A robot waiting on a sync point holds its cell while its phase is
     planned (the release step is not known before the last robot of the line arrives).  A robot that
-    is *parked* (at its start, or on a released sync point, until its turn in a later phase) holds its
-    cell too, so that others go round it; but that hold is released on demand, when it is a leg's
-    target or when a leg's search was stopped by it: the parked robot then steps aside when its own
-    turn comes.  Releasing a parked hold is always safe, because the parked robot's next moves are
-    not planned yet.
+    is *parked* (at its start, or on a released sync point, until its turn) holds its cell too, so
+    that others go round it.  When a parked robot stands on a leg's target or stopped its search, it
+    is first *moved on*: its next chunk (up to its next sync point or goal) is planned at once, ahead
+    of its phase, where it then waits; if that fails its hold is released and it will step aside when
+    its turn comes.  Both are safe, because the parked robot's next moves were not planned yet.
 
 Failures
     A phase in which a robot's leg fails is undone and replanned with that robot first (once per
@@ -357,121 +357,163 @@ def _build_neighbours(grid: GridMap) -> list[list[int]]:
     return out
 
 
-def _plan_leg(grid: GridMap, table: _Table, nbrs: list[list[int]], dist: Callable[[int], _Distances], robot: int,
-              v0: int, t0: int, goal: int, stay: bool, horizon: int, leg: str) -> list[int]:
-    """One leg, with the fall-backs: release parked robots in the way, then a weighted search.
+class _Planner:
+    """The state of one planning attempt: reservations, each robot's path so far and its next chunk."""
 
-    Releasing a parked robot's hold is always safe (its next moves are not planned yet; it will step
-    aside when they are); it is done only when that hold blocks this leg.
-    """
-    hold = table.hold
-    w = grid.width
-    if stay:
-        hd = hold.get(goal)
-        if hd is not None and hd[1] != robot:
-            if not hd[2]:
-                kind = "goal" if hd[3] else "waiting point"
-                raise _Failure(robot, f"cooperative A*: {leg}: the target is held by robot {hd[1]} "
-                                      f"(its {kind}) from step {hd[0]}")
-            del hold[goal]  # a parked robot stands on the target: it will have to move
-    h = dist(goal)
-    h0 = h.get(v0)
-    if h0 >= _INF:
-        raise _Failure(robot, f"cooperative A*: {leg}: the target is not connected to {list(divmod(v0, w))}")
-    budget = 2000 + 50 * h0
-    while True:
-        hits: set[int] = set()
-        seg = _leg(table, nbrs, h, robot, v0, t0, goal, stay, horizon, 1.0, budget, hits)
-        if seg is _BUDGET:  # congested: settle for a bounded-suboptimal path
-            seg = _leg(table, nbrs, h, robot, v0, t0, goal, stay, horizon, 3.0, None, hits)
-        if seg is not None:
-            return seg  # type: ignore[return-value]
-        parked = [v for v in hits if v in hold and hold[v][2]]
-        if parked:  # retry with the parked robots that stopped the search free to be pushed aside
-            for v in parked:
-                del hold[v]
-            continue
-        cut = _blocked_by_holds(grid, table, v0, goal, robot)
+    MAX_DEPTH = 2  # how far a blocked leg may push parked robots ahead (a robot ahead of one ahead)
+
+    def __init__(self, grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, int | None]]],
+                 horizon: int, dist: Callable[[int], _Distances], nbrs: list[list[int]]) -> None:
+        self.grid, self.horizon, self.dist, self.nbrs = grid, horizon, dist, nbrs
+        self.w = w = grid.width
+        self.table = _Table(grid.height * w)
+        # chunks: stops up to and including each sync point, then up to the goal
+        self.chunks: list[list[tuple[list[tuple[Cell, int | None]], int | None]]] = []
+        for stops in routes:
+            cs, cur = [], []
+            for c, k in stops:
+                cur.append((c, k))
+                if k is not None:
+                    cs.append((cur, k))
+                    cur = []
+            cs.append((cur, None))
+            self.chunks.append(cs)
+        self.nxt = [0] * len(starts)
+        self.ahead: dict[int, int] = {}  # robot -> arrival of its next chunk, planned ahead of its phase
+        self.busy: set[int] = set()
+        self.paths: list[list[int]] = [[s[0] * w + s[1]] for s in starts]
+        for i, p in enumerate(self.paths):
+            self.table.reserve_start(i, p[0])
+            self.table.hold[p[0]] = (0, i, True, False)  # parked until its first phase
+
+    # -- undo ------------------------------------------------------------------------------------------
+    def snapshot(self) -> tuple:
+        return self.table.snapshot(), list(self.nxt), dict(self.ahead), [len(p) for p in self.paths]
+
+    def restore(self, saved: tuple) -> None:
+        table, nxt, ahead, lengths = saved
+        self.table.restore(table)
+        self.nxt[:] = nxt
+        self.ahead = dict(ahead)
+        for p, n in zip(self.paths, lengths):
+            del p[n:]
+
+    # -- planning ----------------------------------------------------------------------------------------
+    def chunk(self, i: int, depth: int = 0) -> int:
+        """Plan robot ``i``'s next chunk (waypoints, then its sync point or goal); return its arrival."""
+        stops, k = self.chunks[i][self.nxt[i]]
+        table, paths, w = self.table, self.paths, self.w
+        hd = table.hold.get(paths[i][-1])
+        if hd is not None and hd[1] == i:  # no longer parked: its path is planned now
+            del table.hold[paths[i][-1]]
+        self.busy.add(i)
+        try:
+            for j, (cell, _) in enumerate(stops):
+                last_stop = j == len(stops) - 1
+                v0, t0 = paths[i][-1], len(paths[i]) - 1
+                goal = cell[0] * w + cell[1]
+                what = "goal" if (last_stop and k is None) else (f"sync point {k}" if last_stop else "waypoint")
+                leg = f"robot {i}, leg {list(divmod(v0, w))} -> {list(cell)} ({what})"
+                seg = self.leg(i, v0, t0, goal, last_stop, leg, depth)
+                table.reserve(i, seg, t0)
+                paths[i].extend(seg[1:])
+        finally:
+            self.busy.discard(i)
+        table.hold[paths[i][-1]] = (len(paths[i]) - 1, i, False, k is None)
+        self.nxt[i] += 1
+        return len(paths[i]) - 1
+
+    def push_ahead(self, j: int, depth: int) -> bool:
+        """Plan parked robot ``j``'s next chunk now, out of its way; undo and return False if it fails."""
+        if depth >= self.MAX_DEPTH or j in self.busy or j in self.ahead or self.nxt[j] >= len(self.chunks[j]):
+            return False
+        saved = self.snapshot()
+        try:
+            self.ahead[j] = self.chunk(j, depth + 1)
+        except _Failure:
+            self.restore(saved)
+            return False
+        return True
+
+    def leg(self, robot: int, v0: int, t0: int, goal: int, stay: bool, leg: str, depth: int) -> list[int]:
+        """One leg, with the fall-backs for parked robots in the way and for congestion.
+
+        A parked robot on the target or in the search's way is first moved on along its own route
+        (:meth:`push_ahead`); failing that its hold is released, which is always safe (its next moves
+        are not planned yet: it will step aside when they are).
+        """
+        table, hold, w = self.table, self.table.hold, self.w
+        if stay:
+            hd = hold.get(goal)
+            if hd is not None and hd[1] != robot:
+                if not hd[2]:
+                    kind = "goal" if hd[3] else "waiting point"
+                    raise _Failure(robot, f"cooperative A*: {leg}: the target is held by robot {hd[1]} "
+                                          f"(its {kind}) from step {hd[0]}")
+                if not self.push_ahead(hd[1], depth) and hold.get(goal) is hd:
+                    del hold[goal]  # it will have to move when its turn comes
+        h = self.dist(goal)
+        h0 = h.get(v0)
+        if h0 >= _INF:
+            raise _Failure(robot, f"cooperative A*: {leg}: the target is not connected to {list(divmod(v0, w))}")
+        budget = 2000 + 50 * h0
+        while True:
+            hits: set[int] = set()
+            seg = _leg(table, self.nbrs, h, robot, v0, t0, goal, stay, self.horizon, 1.0, budget, hits)
+            if seg is _BUDGET:  # congested: settle for a bounded-suboptimal path
+                seg = _leg(table, self.nbrs, h, robot, v0, t0, goal, stay, self.horizon, 3.0, None, hits)
+            if seg is not None:
+                return seg  # type: ignore[return-value]
+            parked = [v for v in hits if v in hold and hold[v][2]]
+            if not parked:
+                break
+            for v in parked:  # move the parked robots that stopped the search on, or release them
+                hd = hold.get(v)
+                if hd is not None and hd[2] and not self.push_ahead(hd[1], depth) and hold.get(v) is hd:
+                    del hold[v]
+        cut = _blocked_by_holds(self.grid, table, v0, goal, robot)
         if cut:
             who = sorted({hold[u][1] for u in cut})
             why = (f"the way is cut by cells held by robot{'s' if len(who) > 1 else ''} "
                    f"{', '.join(map(str, who))} (goals or waiting points) at "
                    f"{[list(divmod(u, w)) for u in cut[:6]]}")
         else:
-            why = (f"no conflict-free path within the horizon (step {horizon}): other robots' "
+            why = (f"no conflict-free path within the horizon (step {self.horizon}): other robots' "
                    f"reservations block it; try another order or a larger horizon")
         raise _Failure(robot, f"cooperative A*: {leg}: {why}")
 
-
-def _plan_phase(grid: GridMap, table: _Table, nbrs: list[list[int]], dist: Callable[[int], _Distances],
-                chunks: list, nxt: list[int], paths: list[list[int]], members: list[int], horizon: int
-                ) -> dict[int, int]:
-    """Plan each member's next chunk in turn; return the step at which each reaches its last stop."""
-    w = grid.width
-    arrivals = {}
-    for i in members:
-        stops, k = chunks[i][nxt[i]]
-        hd = table.hold.get(paths[i][-1])
-        if hd is not None and hd[1] == i:  # no longer parked: its path is planned now
-            del table.hold[paths[i][-1]]
-        for j, (cell, _) in enumerate(stops):
-            last_stop = j == len(stops) - 1
-            v0, t0 = paths[i][-1], len(paths[i]) - 1
-            goal = cell[0] * w + cell[1]
-            what = "goal" if (last_stop and k is None) else (f"sync point {k}" if last_stop else "waypoint")
-            leg = f"robot {i}, leg {list(divmod(v0, w))} -> {list(cell)} ({what})"
-            seg = _plan_leg(grid, table, nbrs, dist, i, v0, t0, goal, last_stop, horizon, leg)
-            table.reserve(i, seg, t0)
-            paths[i].extend(seg[1:])
-        table.hold[paths[i][-1]] = (len(paths[i]) - 1, i, False, k is None)
-        arrivals[i] = len(paths[i]) - 1
-    return arrivals
+    def phase(self, members: list[int]) -> dict[int, int]:
+        """Plan each member's next chunk in turn (unless already planned ahead); return the arrivals."""
+        arrivals = {}
+        for i in members:
+            arrivals[i] = self.ahead.pop(i) if i in self.ahead else self.chunk(i)
+        return arrivals
 
 
 def _plan_once(grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, int | None]]], order: list[int],
                horizon: int, dist: Callable[[int], _Distances], nbrs: list[list[int]], progress: Progress
                ) -> list[list[int]]:
-    w = grid.width
-    n = len(starts)
-    table = _Table(grid.height * w)
-    hold = table.hold  # cell -> (from step, robot, parked?, goal?)
-    # chunks: stops up to and including each sync point, then up to the goal
-    chunks: list[list[tuple[list[tuple[Cell, int | None]], int | None]]] = []
-    for stops in routes:
-        cs, cur = [], []
-        for c, k in stops:
-            cur.append((c, k))
-            if k is not None:
-                cs.append((cur, k))
-                cur = []
-        cs.append((cur, None))
-        chunks.append(cs)
+    pl = _Planner(grid, starts, routes, horizon, dist, nbrs)
+    chunks, paths, table = pl.chunks, pl.paths, pl.table
     phases: list[int | None] = sorted({k for cs in chunks for _, k in cs if k is not None}) + [None]
-    nxt = [0] * n
-    paths: list[list[int]] = [[s[0] * w + s[1]] for s in starts]
-    for i in range(n):
-        table.reserve_start(i, paths[i][0])
-        hold[paths[i][0]] = (0, i, True, False)  # parked until its first phase
     total = sum(len(cs) for cs in chunks)
     done = 0
     progress("cooperative A*", 0, total)
     for phase in phases:
-        members = [i for i in order if chunks[i][nxt[i]][1] == phase]
-        saved = table.snapshot()
-        lengths = {i: len(paths[i]) for i in members}
+        # members: robots whose next chunk ends on this line (those planned ahead included)
+        members = [i for i in order
+                   if (i in pl.ahead and chunks[i][pl.nxt[i] - 1][1] == phase)
+                   or (i not in pl.ahead and pl.nxt[i] < len(chunks[i]) and chunks[i][pl.nxt[i]][1] == phase)]
+        saved = pl.snapshot()
         for attempt in range(len(members)):
             try:
-                arrivals = _plan_phase(grid, table, nbrs, dist, chunks, nxt, paths, members, horizon)
+                arrivals = pl.phase(members)
                 break
             except _Failure as f:  # undo the phase, plan the failing robot first (once each)
-                if attempt == len(members) - 1 or f.robot == members[0]:
+                if attempt == len(members) - 1 or f.robot == members[0] or f.robot not in members:
                     raise
-                table.restore(saved)
-                for i in members:
-                    del paths[i][lengths[i]:]
+                pl.restore(saved)
                 members = [f.robot] + [i for i in members if i != f.robot]
-        for i in members:
-            nxt[i] += 1
         done += len(members)
         progress("cooperative A*", done, total)
         if phase is not None and members:
@@ -483,7 +525,7 @@ def _plan_once(grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, 
                     seg = [v] * (extra + 1)
                     table.reserve(i, seg, arrivals[i])
                     paths[i].extend(seg[1:])
-                hold[v] = (arrivals[i], i, True, False)  # released: parked until its next phase
+                table.hold[v] = (arrivals[i], i, True, False)  # released: parked until its next phase
     return paths
 
 
@@ -508,7 +550,7 @@ def _default_horizon(grid: GridMap, starts: list[Cell], routes: list[list[tuple[
 
 def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Sequence[Stop]], *,
                       horizon: int | None = None, order: Sequence[int] | None = None,
-                      progress: Progress | None = None, restarts: int = 3) -> list[np.ndarray]:
+                      progress: Progress | None = None, restarts: int = 1) -> list[np.ndarray]:
     """Plan conflict-free timed paths through each robot's stops (see the module docstring).
 
     Parameters
@@ -545,12 +587,13 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
 
     Examples
     --------
-    Two robots swap the ends of a 2 x 3 room; robot 1, planned second, steps aside:
+    Two robots swap the ends of a 2 x 3 room.  Robot 0's goal is where robot 1 stands, so robot 1 is
+    moved on first and robot 0 goes round it:
 
     >>> g = GridMap(np.zeros((2, 3), bool))
     >>> p = cooperative_astar(g, [(0, 0), (0, 2)], [[((0, 2), None)], [((0, 0), None)]])
     >>> [q.tolist() for q in p]
-    [[[0, 0], [0, 1], [0, 2]], [[0, 2], [1, 2], [1, 1], [0, 1], [0, 0]]]
+    [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 2]], [[0, 2], [0, 1], [0, 0]]]
     """
     s, rs, o = _validate(grid, starts, routes, order)
     if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
@@ -572,14 +615,17 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
     elif isinstance(horizon, bool) or not isinstance(horizon, (int, np.integer)) or horizon < 0:
         raise InstanceError(f"horizon must be a non-negative integer number of steps, got {horizon!r}")
     attempt_order = list(o)
+    first: _Failure | None = None
     for attempt in range(restarts + 1):
         try:
             paths = _plan_once(grid, s, rs, attempt_order, int(horizon), dist, nbrs, progress)
             break
         except _Failure as f:
+            first = first or f  # the failure in the order asked for is the one worth reading
             if attempt == restarts:
-                raise NoPathError(str(f) + (f" (after {restarts} restart{'s' if restarts != 1 else ''} "
-                                            f"with the failing robot first)" if restarts else "")) from None
+                note = (f" (and {restarts} restart{'s' if restarts != 1 else ''} with the failing robot "
+                        f"first did not help)" if restarts else "")
+                raise NoPathError(str(first) + note) from None
             attempt_order = [f.robot] + [r for r in attempt_order if r != f.robot]
     return [np.array([divmod(v, w) for v in p], dtype=np.int64).reshape(-1, 2) for p in paths]
 
@@ -611,7 +657,7 @@ def _order_shortest(grid: GridMap, starts: list[Cell], goals: list[Cell]) -> lis
 
 
 def plan_mapf(grid: GridMap, starts: Sequence[Cell], goals: Sequence[Cell], *, order: Sequence[int] | str = "given",
-              horizon: int | None = None, progress: Progress | None = None, restarts: int = 3) -> list[np.ndarray]:
+              horizon: int | None = None, progress: Progress | None = None, restarts: int = 1) -> list[np.ndarray]:
     """Prioritised MAPF: each robot from its start to its goal, conflict-free (cooperative A*).
 
     ``order`` is a permutation or a key of :data:`ORDERS` (``given``, ``longest-first``,
