@@ -16,8 +16,9 @@ Holding cells
     A robot that reached its goal holds it forever: it may only stop there at a step after which no
     robot planned before passes.  A robot waiting on a sync point holds its cell while its phase is
     planned (the release step is not known before the last robot of the line arrives).  A robot that
-    is *parked* (at its start, or on a released sync point, until its turn) holds its cell too, so
-    that others go round it.  When a parked robot stands on a leg's target or stopped its search, it
+    is *parked* (on a released sync point until its next turn, or at its start when it does not move
+    in the first phase) holds its cell too, so that others go round it; robots of the first phase only
+    reserve their start at step 0 and step aside as needed.  When a parked robot stands on a leg's target or stopped its search, it
     is first *moved on*: its next chunk (up to its next sync point or goal) is planned at once, ahead
     of its phase, where it then waits; if that fails its hold is released and it will step aside when
     its turn comes.  Both are safe, because the parked robot's next moves were not planned yet.
@@ -382,9 +383,11 @@ class _Planner:
         self.ahead: dict[int, int] = {}  # robot -> arrival of its next chunk, planned ahead of its phase
         self.busy: set[int] = set()
         self.paths: list[list[int]] = [[s[0] * w + s[1]] for s in starts]
+        first = min((k for cs in self.chunks for _, k in cs if k is not None), default=None)
         for i, p in enumerate(self.paths):
             self.table.reserve_start(i, p[0])
-            self.table.hold[p[0]] = (0, i, True, False)  # parked until its first phase
+            if self.chunks[i][0][1] != first:  # robots that move in the first phase step aside as needed
+                self.table.hold[p[0]] = (0, i, True, False)  # parked until its first phase
 
     # -- undo ------------------------------------------------------------------------------------------
     def snapshot(self) -> tuple:
@@ -428,9 +431,13 @@ class _Planner:
         if depth >= self.MAX_DEPTH or j in self.busy or j in self.ahead or self.nxt[j] >= len(self.chunks[j]):
             return False
         saved = self.snapshot()
+        here = self.paths[j][-1]
         try:
             self.ahead[j] = self.chunk(j, depth + 1)
         except _Failure:
+            self.restore(saved)
+            return False
+        if self.paths[j][-1] == here:  # its next stop is where it stands: moving on frees nothing
             self.restore(saved)
             return False
         return True
