@@ -594,13 +594,12 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
 
     Examples
     --------
-    Two robots swap the ends of a 2 x 3 room.  Robot 0's goal is where robot 1 stands, so robot 1 is
-    moved on first and robot 0 goes round it:
+    Two robots swap the ends of a 2 x 3 room; robot 1, planned second, steps aside:
 
     >>> g = GridMap(np.zeros((2, 3), bool))
     >>> p = cooperative_astar(g, [(0, 0), (0, 2)], [[((0, 2), None)], [((0, 0), None)]])
     >>> [q.tolist() for q in p]
-    [[[0, 0], [1, 0], [1, 1], [0, 1], [0, 2]], [[0, 2], [0, 1], [0, 0]]]
+    [[[0, 0], [0, 1], [0, 2]], [[0, 2], [1, 2], [1, 1], [0, 1], [0, 0]]]
     """
     s, rs, o = _validate(grid, starts, routes, order)
     if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
