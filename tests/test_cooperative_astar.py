@@ -226,3 +226,16 @@ def test_sync_lines_hold_on_random_teams(case):
                 hits = [u for u in hits if u in release[s]]
             assert hits, f"robot {i} misses stop {c}"
             t = hits[0]
+
+
+def test_a_parked_robot_in_the_way_is_moved_on_along_its_route():
+    # a 1-wide corridor: robot 0 parks on its sync-1 point, robot 1 (sync 2) must pass that cell;
+    # robot 0 is moved on to its sync-3 point at the end of the corridor, ahead of its phase
+    g = GridMap(np.zeros((1, 8), bool))
+    starts = [(0, 2), (0, 0)]
+    routes = [[((0, 3), 1), ((0, 7), 3), ((0, 7), None)], [((0, 5), 2), ((0, 6), None)]]
+    paths = cooperative_astar(g, starts, routes, restarts=0)
+    assert_sound(g, paths, starts, [(0, 7), (0, 6)])
+    c0 = [tuple(x) for x in paths[0].tolist()]
+    c1 = [tuple(x) for x in paths[1].tolist()]
+    assert c0.index((0, 7)) <= c1.index((0, 5))  # robot 1 follows it down the corridor
