@@ -54,6 +54,8 @@ def main() -> None:
     ap.add_argument("--robots", type=int, default=26)
     ap.add_argument("--range", type=int, default=4)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--slow", type=int, default=1,
+                    help="repeat every step this many times (a longer plan, same moves: scaling check)")
     args = ap.parse_args()
     grid = load_map(Path(args.maps) / args.map)
     sensor = Sensor(args.range)
@@ -61,6 +63,7 @@ def main() -> None:
     t0 = time.perf_counter()
     paths = plan_mapf(grid, starts, goals, order="shortest-first")
     t_plan = time.perf_counter() - t0
+    paths = [np.repeat(p, args.slow, axis=0) for p in paths]
     plan = Plan("sweep", tuple(paths), sensor, grid.shape, map_source=str(Path(args.maps) / args.map))
     best, best_sim, report = float("inf"), float("inf"), None
     for _ in range(args.repeat):
