@@ -4,7 +4,9 @@ For every row of ``REFERENCE.md`` (instance, k = first k roots) prints, in the M
 of the longest robot's path, one fine move = mean terrain weight of its two blocks / 4; unweighted: fine
 moves / 4), the **checker's** makespan of the paper's heuristic (``method="heuristic"``), of the local
 search (``"forest"``) and of the MILP (``"milp"``, HiGHS, warm-started from the local search), then the
-MILP's bound, gap, status and solve time, and the best published number of the row.  ``verdict`` is
+MILP's bound, gap, status, HiGHS's solve time (``mip s``) and the whole ``cover(method="milp")`` call
+(``wall s``: local search, LP bound, MIP and the check; the time limit bounds all but the check), and
+the best published number of the row.  ``verdict`` is
 ``proved`` when the published optimum is matched and proven, ``<= best`` when the MILP's checked
 makespan is no worse than the row's best published number, ``MISS`` otherwise.
 
@@ -102,7 +104,7 @@ def main() -> int:
         print(f"{base} not found: pass the mcpp folder (../shared/benchmarks/mcpp)", file=sys.stderr)
         return 2
     head = (f"{'instance':<26} {'k':>2} {'heur':>8} {'forest':>8} {'milp':>8} {'bound':>8} {'gap%':>6} "
-            f"{'lp':>8} {'status':>9} {'time s':>7} {'best':>8} {'verdict':>8} checked")
+            f"{'lp':>8} {'status':>9} {'mip s':>6} {'wall s':>6} {'best':>8} {'verdict':>8} checked")
     print(head)
     print("-" * len(head))
     misses = 0
@@ -121,7 +123,7 @@ def main() -> int:
             misses += 1
         gap = None if r["gap"] is None else 100 * r["gap"]
         print(f"{name:<26} {k:>2} {fmt(r['heuristic'])} {fmt(r['forest'])} {fmt(ms)} {fmt(r['bound'])} "
-              f"{fmt(gap, 6, 2)} {fmt(r['lp'])} {r['status']:>9} {r['time']:>7.1f} {best:>8.3f} {verdict:>8} "
+              f"{fmt(gap, 6, 2)} {fmt(r['lp'])} {r['status']:>9} {r['time']:>6.1f} {r['wall']:>6.1f} {best:>8.3f} {verdict:>8} "
               f"{'yes' if r['valid'] else 'NO'}", flush=True)
     if args.tau:
         from sweepopt.coverage.decompose import decompose

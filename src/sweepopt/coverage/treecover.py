@@ -342,11 +342,12 @@ class TreeCoverResult:
     model_info: dict = field(default_factory=dict)
 
 
-def _lp_bound(model: LinearModel, time_limit: float | None) -> tuple[float | None, str]:
+def _lp_bound(model: LinearModel, time_limit: float | None, t_start: float) -> tuple[float | None, str]:
     """The LP relaxation's optimum: dual simplex for a few seconds, then PDLP (first-order, much faster on
     the large degenerate relaxations; its value is within its 1e-6 relative tolerance, and the bound
     reported is lowered by that tolerance so that it stays a lower bound)."""
-    cap = 30.0 if time_limit is None else max(0.05, min(30.0, 0.25 * time_limit))
+    cap = 30.0 if time_limit is None else max(0.05, min(30.0, 0.25 * time_limit,
+                                                       0.5 * (time_limit - (time.perf_counter() - t_start))))
     lp = model.relax()
     t0 = time.perf_counter()
     res = solve(lp, time_limit=min(cap, 3.0))
@@ -368,6 +369,9 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                     progress: Progress = no_progress) -> TreeCoverResult:
     """Local search, then the MILP warm-started from it; never raises for an infeasible request.
 
+    ``time_limit`` is the whole budget: the local search (``ls_time``, default ``min(10, 0.2 *
+    time_limit)``), the LP bound (at most a quarter) and the MIP share it.
+
     An infeasible request (a component of the graph with no root) gives ``solver.status ==
     "infeasible"`` and ``cover=None``, with the reason in ``solver.message``.
 
@@ -385,7 +389,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if objective not in OBJECTIVES:
         raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     k = len(roots)
-    t = time.perf_counter()
+    t = t_start = time.perf_counter()
     ls_cap = ls_time if ls_time is not None else (min(10.0, 0.2 * time_limit) if time_limit else 10.0)
     heur = forest_cover(graph, roots, seed=seed, rounds=ls_rounds, time_limit=max(ls_cap, 0.05), progress=progress)
     timings["local_search"] = time.perf_counter() - t
@@ -399,11 +403,13 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     bounds = {"trivial": trivial_bound(graph, k, objective), "lp": None}
     if lp_bound:
         t = time.perf_counter()
-        bounds["lp"], bounds["lp_solver"] = _lp_bound(tcm.model, time_limit)
+        bounds["lp"], bounds["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
         timings["lp"] = time.perf_counter() - t
     progress("milp", 0, 1)
     t = time.perf_counter()
-    res = solve(tcm.model, time_limit=time_limit, gap=gap, threads=threads, seed=seed, initial=x0)
+    # the MIP gets what is left of the budget (local search, build and LP count against it)
+    left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t_start))
+    res = solve(tcm.model, time_limit=left, gap=gap, threads=threads, seed=seed, initial=x0)
     timings["milp"] = time.perf_counter() - t
     progress("milp", 1, 1)
     source = "local-search"
