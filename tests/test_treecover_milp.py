@@ -209,8 +209,10 @@ def test_warm_start_is_feasible_for_the_model():
     ls = forest_cover(g, roots, seed=1, rounds=10)
     for unrooted in (False, True):
         r = [None, None] if unrooted else roots
+        if unrooted:
+            ls = forest_cover(g, [None, None], seed=1, rounds=10)
         m = build_treecover(g, r, upper=ls.makespan)
-        x = m.encode(ls.sets if not unrooted else ls.sets, g)
+        x = m.encode(ls.sets[::-1] if unrooted else ls.sets, g)  # any order: encode sorts unrooted trees
         assert m.model.violation(x) <= 1e-9
         assert m.model.objective_value(x) == ls.makespan
     relaxed = solve(build_treecover(g, roots).model.relax())

@@ -97,10 +97,12 @@ class TreeCoverModel:
         """
         x = np.zeros(self.model.num_cols)
         idx = {v: j for j, v in enumerate(self.nodes)}
+        if self.unrooted:  # the model orders unrooted trees by their smallest vertex
+            sets = sorted(sets, key=lambda s: idx[min(s, key=idx.__getitem__)])
         arc = {(int(t), int(h)): a for a, (t, h) in enumerate(zip(self.tail, self.head))}
         worst = 0.0
         for i, s in enumerate(sets):
-            root = self.roots[i] if not self.unrooted else min(s)
+            root = self.roots[i] if not self.unrooted else min(s, key=idx.__getitem__)
             sub = graph.subgraph(s)
             tree = nx.minimum_spanning_tree(sub, weight="cost" if self.objective == "tau" else "weight")
             tree.add_nodes_from(s)
@@ -403,7 +405,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     bounds = {"trivial": trivial_bound(graph, k, objective), "lp": None}
     if lp_bound:
         t = time.perf_counter()
-        bounds["lp"], bounds["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
+        bounds["lp"], tcm.info["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
         timings["lp"] = time.perf_counter() - t
     progress("milp", 0, 1)
     t = time.perf_counter()
