@@ -769,11 +769,12 @@ def grow_forest(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | No
 
 
 def improve_forest(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], *, seed: int | None = 0,
-                   rounds: int = 200, time_limit: float = 10.0,
+                   rounds: int = 200, time_limit: float = 10.0, target: float | None = None,
                    progress: Progress = no_progress) -> tuple[list[set], str | None]:
     """Local search from a cover: descent, then ``rounds`` seeded perturbations each followed by descent.
 
-    Returns the best sets found and ``"time"`` if the time cap stopped the search (else ``None``).
+    Stops early once the heaviest set weighs no more than ``target`` (a lower bound: nothing is left
+    to gain).  Returns the best sets found and ``"time"`` if the time cap stopped the search.
     """
     ix = _Index(graph)
     rng = np.random.default_rng(seed)
@@ -786,6 +787,8 @@ def improve_forest(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence
     stopped = None
     strength = max(2, len(roots))
     for done in range(rounds):
+        if target is not None and best_key[0] <= target + 1e-9:
+            break
         if time.perf_counter() >= deadline:
             stopped = "time"
             break
@@ -838,12 +841,18 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
             if sets is not None:
                 starts[name] = sets
     info: dict = {"initial": {name: max(set_weights(graph, s)) for name, s in starts.items()}}
+    w_all = np.array([float(graph.nodes[v].get("weight", 1.0)) for v in graph])
+    target = float(w_all.sum()) / len(roots)  # no cover is lighter
+    if np.all(w_all == np.round(w_all)):
+        target = math.ceil(target - 1e-9)
     best, best_key, stopped = None, None, None
     for j, (name, sets) in enumerate(starts.items()):
+        if best_key is not None and best_key[0] <= target + 1e-9:
+            break
         left = time_limit - (time.perf_counter() - t0)
         share = left / (len(starts) - j)
         sets, why = improve_forest(graph, roots, sets, seed=seed, rounds=rounds, time_limit=max(0.0, share),
-                                   progress=progress)
+                                   target=target, progress=progress)
         stopped = stopped or why
         w = set_weights(graph, sets)
         key = (round(max(w), 9), round(sum(w), 9), round(sum(x * x for x in w), 6))
