@@ -10,21 +10,26 @@ benchmarks.  The tree inside a set does not change that cost, so sets are the se
 spanning tree (minimum for the decomposition's edge ``weight``: fewest turns, no blocked crossings) is
 chosen at the end.
 
+Three initial covers (:func:`forest_cover` improves each and keeps the best):
+
 * :func:`grow_forest` grows the sets from the roots, lightest first: a set takes its best uncovered
   neighbour, or, when none is left next to it, the cheapest path to the nearest uncovered vertex
-  (through other sets: overlap, as in MFC-like covers).
-* :func:`improve_forest` is a descent on ``(max W, sum W, sum W^2)``: drop a vertex another set also covers,
-  move a boundary vertex to a lighter neighbouring set (``W_B + w_v < W_A``), ejection chains that
-  pass one vertex along a path of sets from the heaviest set to a light one, and branch moves that
-  hand a cut vertex of the heaviest set with everything hanging from it to a set it touches (this
-  resolves overlaps where both sets need the shared vertex), and steals: a lighter set takes a branch
-  of the heaviest set through a cheapest connecting path, overlapping others on the way (robots
-  boxed in by their neighbours reach free regions this way); then seeded
-  perturbations, each followed by the descent, keeping the best cover.  Every move keeps each set
-  connected (a vertex leaves a set only when it is not an articulation point of it) and its root.
+  (through other sets: overlap, as in MFC-like covers);
+* :func:`voronoi_sets`: a balanced additively weighted Voronoi partition (the idea of DARP);
+* :func:`split_sets`: the paper's tour split mapped to trees.
 
-Both are deterministic for a seed; ``time_limit`` is a safety cap (when it stops the search, the result
-depends on the machine's speed, and the returned :class:`TreeCover` says so in ``stopped``).
+:func:`improve_forest` is a descent on ``(max W, sum W, sum W^2)``: drop a vertex another set also
+covers; move a boundary vertex to a lighter neighbouring set (``W_B + w_v < W_A``); ejection chains
+that pass one vertex along a path of sets from the heaviest set to a light one; branch moves that hand
+a cut vertex of a set with everything hanging from it to a set it touches (this resolves overlaps where
+both sets need the shared vertex); steals, where a lighter set takes a branch of the heaviest set
+through a cheapest connecting path, overlapping others on the way (robots boxed in by their neighbours
+reach free regions this way).  Then seeded perturbations, each followed by the descent, keeping the
+best cover, until the rounds are done or the trivial bound ``W / k`` is met.  Every move keeps each set
+connected (a vertex leaves a set only when it is not an articulation point of it) and its root.
+
+All of it is deterministic for a seed; ``time_limit`` is a safety cap (when it stops the search, the
+result depends on the machine's speed, and the returned :class:`TreeCover` says so in ``stopped``).
 """
 
 from __future__ import annotations
