@@ -280,3 +280,24 @@ def test_published_floor_small_k2_optimum(mcpp_dir):
     assert plan.report["valid"] and plan.report["coverage"] == 1.0
     assert plan.meta["solver"]["status"] == "optimal"
     assert mcpp_makespan(inst, plan) == 25.0  # REFERENCE.md: MIP optimum 25 (tau 24)
+
+
+@settings(max_examples=10)
+@given(small_graphs(max_rows=4, max_cols=4))
+def test_milp_never_above_the_paper_split_as_trees(case):
+    from sweepopt.coverage.forest import set_weights, split_sets
+
+    g, roots = case
+    split = split_sets(g, roots)
+    res = solve_treecover(g, roots, time_limit=20)
+    assert res.cover.makespan <= max(set_weights(g, split)) + 1e-9
+
+
+@pytest.mark.parametrize("name,k", [("floor_small-5x10-k4", 4), ("maze_small-10x10-k6", 2)])
+def test_milp_checked_makespan_not_above_the_heuristic(mcpp_dir, name, k):
+    inst = sweepopt.load_instance(mcpp_dir / f"mip-mcpp/instances/{name}.istc.json", robots=k)
+    heur = sweepopt.cover(inst, method="heuristic")
+    milp = sweepopt.cover(inst, method="milp", time_limit=30)
+    assert milp.report["valid"] and milp.report["coverage"] == 1.0
+    # the heuristic's parts are open paths, the MILP's closed tours: the MILP still needs no more steps
+    assert milp.report["makespan"] <= heur.report["makespan"]
