@@ -57,7 +57,7 @@ __all__ = ["sweep", "SyncLine"]
 MAX_EVENTS = 400
 """Recontamination events examined per repair round."""
 
-MAX_DROPPED = 8
+MAX_DROPPED = 40
 """Initial sync lines that may be dropped when cooperative A* cannot route through them."""
 
 
@@ -219,8 +219,14 @@ def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, 
             elif waypoints:
                 routes[i].append((sl.cells[i], None))
     if goals is None:
+        # a robot on the last line ends there; one that has no stop on it stays where it last stopped
         last_full = [x for x in ordered if x.kind != "partial"][-1]
-        goals = _distinct_goals(component, list(last_full.cells))
+        wanted = [last_full.cells[i] if last_full.sync[i] or not routes[i] else routes[i][-1][0] for i in range(n)]
+        first = [i for i in range(n) if last_full.sync[i]] + [i for i in range(n) if not last_full.sync[i]]
+        picked = _distinct_goals(component, [wanted[i] for i in first])
+        goals = [None] * n
+        for i, g in zip(first, picked):
+            goals[i] = g
     for i in range(n):
         routes[i].append(((int(goals[i][0]), int(goals[i][1])), None))
     return routes
@@ -648,17 +654,29 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
         return plan, report, _frame_positions(fpaths)
 
     dropped: list[int] = []
-    for _attempt in range(MAX_DROPPED + 1):
+    fallbacks = [lines_at] + [x for x in LINES_AT if x != lines_at]
+    for which, policy in enumerate(fallbacks):
+        if which:  # the first policy's lines could not be routed: start again with the other one
+            lines = initial_lines(setup.component, radius, setup.starts, spacing, goals_hint=setup.goals,
+                                  lines_at=policy)
+            dropped = []
         try:
-            plan, report, fpos = build(lines)
+            for _attempt in range(MAX_DROPPED + 1):
+                try:
+                    plan, report, fpos = build(lines)
+                    break
+                except NoPathError as e:
+                    # a sync line that parks robots across another's only way: drop it and plan again
+                    k = _failed_sync(e, lines)
+                    if k is None or _attempt == MAX_DROPPED:
+                        raise
+                    dropped.append(sorted(lines, key=lambda x: x.order)[k].line)
+                    lines = [x for j, x in enumerate(sorted(lines, key=lambda x: x.order)) if j != k]
+            lines_at = policy
             break
-        except NoPathError as e:
-            # a sync line that parks robots across another's only way: drop it and plan again
-            k = _failed_sync(e, lines)
-            if k is None or _attempt == MAX_DROPPED:
+        except NoPathError:
+            if which == len(fallbacks) - 1:
                 raise
-            dropped.append(sorted(lines, key=lambda x: x.order)[k].line)
-            lines = [x for j, x in enumerate(sorted(lines, key=lambda x: x.order)) if j != k]
     history: list[dict] = []
     tried: set[tuple] = set()
     rnd = 0
