@@ -202,7 +202,12 @@ def test_mcpp_summary_of_a_checked_plan(mcpp_dir):
     inst = sweepopt.load_instance(mcpp_dir / "mip-mcpp" / "instances" / "floor_small-5x10-k4.istc.json", robots=2)
     plan = sweepopt.cover(inst, "heuristic")
     s = mcpp_summary(inst, plan)
-    assert s["unit"] == "mip-mcpp" and s["makespan"] == plan.report["makespan"] / 4
+    assert s["unit"] == "mip-mcpp" and s["open_makespan"] == plan.report["makespan"] / 4
     assert len(s["costs"]) == 2
-    assert mcpp_summary(inst, plan.report) == s  # from the report alone
+    # closed routes: each robot is charged its shortest way back to its start
+    back = [len(sweepopt.astar(inst.grid, tuple(p[-1]), tuple(p[0]))) - 1 for p in plan.paths]
+    assert s["costs"] == [(len(p) - 1 + b) / 4 for p, b in zip(plan.paths, back)]
+    assert s["makespan"] >= s["open_makespan"]
+    from_report = mcpp_summary(inst, plan.report)  # from the report alone: only the open figure is known
+    assert from_report["open_makespan"] == s["open_makespan"]
     assert mcpp_summary(sweepopt.Instance(grid=inst.grid), plan) is None

@@ -59,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
     published = mcpp_summary(inst, plan)
     if published is not None:
         payload["published_unit"] = published
-        lines.append(f"makespan in the {published['unit']} unit: {published['makespan']:.6g} ({published['definition']})")
+        lines.append(f"makespan in the {published['unit']} unit: {published['makespan']:.6g} closed, "
+                     f"{published['open_makespan']:.6g} as planned ({published['definition']})")
     text = "\n".join(lines) + "\n" + format_report(rep)
     t = plan.meta.get("timings", {})
     if t:

@@ -45,14 +45,15 @@ __all__ = [
     "mcpp_costs",
     "mcpp_makespan",
     "mcpp_summary",
+    "closed_routes",
     "UNITS",
 ]
 
 UNITS = {
-    "mip-mcpp": "cost of the longest robot's path, one fine move = mean terrain weight of its two blocks / 4 "
-                "(unweighted: fine moves / 4 = coarse vertices of a closed tour)",
-    "ls-mcpp": "cost of the longest robot's path, one fine move = the weight of its fine edge "
-               "(unweighted: fine moves)",
+    "mip-mcpp": "cost of the longest robot's closed route (back to its start), one fine move = mean terrain "
+                "weight of its two blocks / 4 (unweighted: fine moves / 4 = coarse vertices of a closed tour)",
+    "ls-mcpp": "cost of the longest robot's closed route (back to its start), one fine move = the weight of "
+               "its fine edge (unweighted: fine moves)",
 }
 
 
@@ -368,14 +369,46 @@ def mcpp_makespan(instance: Instance, plan_or_report: Any) -> float:
     return max(mcpp_costs(instance, plan_or_report))
 
 
+def closed_routes(instance: Instance, plan: Any) -> list[np.ndarray]:
+    """Each robot's path followed by a shortest way back to its start (the published planners' closed
+    routes, which a robot can repeat); paths that already end at their start are kept as they are."""
+    from ..paths.astar import astar
+
+    out = []
+    for p in _paths_of(plan):
+        first, last = (int(p[0, 0]), int(p[0, 1])), (int(p[-1, 0]), int(p[-1, 1]))
+        if first == last:
+            out.append(p)
+            continue
+        back = astar(instance.grid, last, first, weighted=instance.grid.weighted)
+        out.append(np.vstack([p, np.asarray(back[1:], dtype=np.int64)]))
+    return out
+
+
+class _Paths:
+    def __init__(self, paths: list[np.ndarray]) -> None:
+        self.paths = paths
+        self.report = None
+
+
 def mcpp_summary(instance: Instance, plan_or_report: Any) -> dict | None:
-    """The published-unit figures of a plan for a report: ``{"unit", "makespan", "costs",
-    "definition"}``, or ``None`` for an instance that is not a published mcpp instance."""
+    """The published-unit figures of a plan: ``{"unit", "makespan", "costs", "open_makespan",
+    "definition"}``, or ``None`` for an instance that is not a published mcpp instance.
+
+    ``makespan`` is what the published tables report: the longest **closed** route (a robot that does not
+    end where it started is charged its shortest way back).  ``open_makespan`` is the longest path as
+    planned (the checker's cover time, in the same unit).
+    """
     unit = instance.extra.get("unit")
     if unit not in UNITS:
         return None
-    costs = mcpp_costs(instance, plan_or_report)
-    return {"unit": unit, "makespan": max(costs), "costs": costs, "definition": UNITS[unit]}
+    open_costs = mcpp_costs(instance, plan_or_report)
+    if _paths_of(plan_or_report) is not None:
+        costs = mcpp_costs(instance, _Paths(closed_routes(instance, plan_or_report)))
+    else:
+        costs = open_costs
+    return {"unit": unit, "makespan": max(costs), "costs": costs, "open_makespan": max(open_costs),
+            "definition": UNITS[unit]}
 
 
 INSTANCE_LOADERS[".istc.json"] = load_istc
