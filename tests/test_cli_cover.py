@@ -54,7 +54,7 @@ def test_cover_default_writes_plan_and_figure(default_plan):
     d = default_plan["dir"]
     assert (d / "p.json").exists() and (d / "p.png").stat().st_size > 1000
     out = default_plan["out"]
-    assert "default: 20 robots, R = 1, method heuristic" in out
+    assert "default: 20 robots, R = 2, method heuristic" in out
     assert "checker: PASSED" in out and "coverage:" in out and "makespan:" in out
     assert "timings: decompose" in out and "wrote: " in out
     assert "Traceback" not in default_plan["err"]

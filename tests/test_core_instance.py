@@ -24,7 +24,7 @@ def write_instance(tmp_path: Path, body: str, grid: str = "....\n....\n.#..\n") 
 def test_bundled_default_instance():
     inst = load_instance(sweepopt.bundled_instance("default"))
     assert inst.robots == 20
-    assert inst.sensor == Sensor(1, "square", True)
+    assert inst.sensor == Sensor(2, "square", True)
     assert inst.variant == "improved" and inst.prefer == "horizontal" and inst.method == "heuristic"
     assert inst.grid.shape == (40, 60)
     assert inst.name == "default"
@@ -174,3 +174,12 @@ def test_require_robots():
 def test_unknown_bundled_instance():
     with pytest.raises(InstanceError, match=r"no bundled instance 'nope'; available: .*default"):
         sweepopt.bundled_instance("nope")
+
+
+def test_bundled_default_fits_the_documented_sweeps():
+    """The README's sweep command: 8 robots sweep the default terrain left to right (row-scan bound 8)."""
+    from sweepopt.sweep import min_robots
+
+    inst = load_instance(sweepopt.bundled_instance("default"))
+    assert min_robots(inst.grid, inst.sensor, "left-to-right").count == 8
+    assert min_robots(inst.grid, inst.sensor, "top-to-bottom").count == 12
