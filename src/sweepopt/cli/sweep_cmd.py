@@ -18,6 +18,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_instance_args(p, robots_help="team size (default: the row-scan minimum)")
     p.add_argument("--direction", "-d", choices=DIRECTIONS, help="sweep direction (default: the instance's)")
     p.add_argument("--max-rounds", type=int, help="repair rounds at most (default: the instance's)")
+    p.add_argument("--time-limit", type=float,
+                   help="seconds for the repair loop: no new round starts after it (default: no limit)")
     p.add_argument("--animate", type=Path, help="write a GIF of the contaminated area step by step")
     p.set_defaults(run=run)
 
@@ -32,7 +34,7 @@ def run(args: argparse.Namespace) -> int:
     inst = instance_from_args(args, direction=args.direction, max_rounds=args.max_rounds)
     bar = progress_bar(args)
     try:
-        plan = sweep(inst, robots=args.robots, progress=bar)
+        plan = sweep(inst, robots=args.robots, time_limit=args.time_limit, progress=bar)
     finally:
         bar.close()
     written = write_outputs(args, plan, plot=lambda pl, path: _plot(pl, path, inst.grid))
@@ -53,7 +55,8 @@ def run(args: argparse.Namespace) -> int:
     lines = [
         f"{inst.name}: {verdict} sweep {meta.get('direction')}, R = {inst.sensor.range}",
         f"  robots: {plan.n_robots} (row-scan bound {meta.get('min_robots')})",
-        f"  repair rounds: {len(rounds)}, sync lines: {meta.get('sync_lines')}",
+        f"  repair rounds: {len(rounds)}, sync lines: {meta.get('sync_lines')}"
+        + (f", stopped: {meta['stopped']}" if meta.get("stopped") and not secure else ""),
         f"  mission time: {rep.get('mission_time')}, distance: {rep.get('total_distance')}, "
         f"waiting: {rep.get('total_waiting')}",
     ]
