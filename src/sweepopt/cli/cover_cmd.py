@@ -49,11 +49,18 @@ def run(args: argparse.Namespace) -> int:
     if solver:
         bound = solver.get("bound")
         gap = solver.get("gap")
-        lines.append(f"solver: {solver.get('status')}" + (f" (stopped by {solver['limit']} limit)" if solver.get("limit") else "")
+        lines.append(f"solver ({solver.get('model') or 'model'}): {solver.get('status')}" + (f" (stopped by {solver['limit']} limit)" if solver.get("limit") else "")
                      + (f", objective {solver.get('objective'):.6g}" if solver.get("objective") is not None else "")
                      + (f", bound {bound:.6g}" if bound is not None else "")
                      + (f", gap {100 * gap:.2f} %" if gap is not None else "")
                      + f", {solver.get('time', 0):.2f} s")
+    for c in plan.meta.get("candidates", []):
+        if c.get("error"):
+            lines.append(f"candidate {c['method']}: error: {c['error']}")
+        else:
+            lines.append(f"candidate {c['method']}: makespan {c['makespan']}, coverage {100 * (c['coverage'] or 0):.2f} %"
+                         + (f", solver {c['status']}" if c.get("status") else "") + f", {c['seconds']:.2f} s"
+                         + ("  <- chosen" if c["method"] == plan.meta.get("chosen") else ""))
     for k, v in (plan.meta.get("bounds") or {}).items():
         lines.append(f"bound ({k}): {v}")
     published = mcpp_summary(inst, plan)

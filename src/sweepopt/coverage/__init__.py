@@ -32,6 +32,9 @@ from .treecover import milp_cover  # noqa: E402
 
 METHODS.add("forest", forest_method)
 METHODS.add("milp", milp_cover)
+from .best import best_cover  # noqa: E402  (the checked best of several methods)
+
+METHODS.add("best", best_cover)
 
 
 def _check_options(name: str, fn: Callable[..., Plan], opts: dict[str, Any]) -> None:
