@@ -20,53 +20,22 @@ import numpy as np
 from ..check.contamination import iter_contamination
 from ..grid import GridMap
 from ..plan import Plan
+from ._common import RED, figure_axes, frame_axes, line_width, map_image, robot_colours
 
 __all__ = ["plot_sweep", "plot_sweep_step", "animate_sweep", "save_sweep_figure", "SYNC", "WAYPOINT"]
 
-SENSED = (0.80, 0.95, 0.78)     # light green
-CONTAMINATED = (0.93, 0.25, 0.22)  # red
-OBSTACLE = (0.18, 0.18, 0.20)
-FREE = (1.0, 1.0, 1.0)
 SYNC = "#1f5fd6"       # blue
 WAYPOINT = "#ff8c00"   # orange
+CONTAMINATED = RED
 
-
-def _figure_axes(grid: GridMap, size: float = 7.0) -> Any:
-    from matplotlib.figure import Figure
-
-    h, w = grid.shape
-    scale = size / max(h, w)
-    fig = Figure(figsize=(max(3.0, w * scale) + 0.6, max(3.0, h * scale) + 0.8))
-    return fig.add_subplot()
-
-
-def _colours(n: int) -> list:
-    import matplotlib
-
-    cmap = matplotlib.colormaps["tab20" if n > 10 else "tab10"]
-    return [cmap(i % cmap.N) for i in range(n)]
+_figure_axes = figure_axes
+_colours = robot_colours
+_frame_ax = frame_axes
+_lw = line_width
 
 
 def _image(grid: GridMap, sensed: np.ndarray | None = None, contaminated: np.ndarray | None = None) -> np.ndarray:
-    img = np.empty(grid.shape + (3,))
-    img[:] = FREE
-    if sensed is not None:
-        img[sensed & grid.free] = SENSED
-    if contaminated is not None:
-        img[contaminated & grid.free] = CONTAMINATED
-    img[grid.obstacles] = OBSTACLE
-    return img
-
-
-def _frame_ax(ax: Any, grid: GridMap) -> None:
-    ax.set_xlim(-0.5, grid.width - 0.5)
-    ax.set_ylim(grid.height - 0.5, -0.5)
-    ax.set_xticks([])
-    ax.set_yticks([])
-
-
-def _lw(grid: GridMap) -> float:
-    return max(0.4, min(2.0, 60.0 / max(grid.shape)))
+    return map_image(grid, green=sensed, red=contaminated)
 
 
 def _left_contaminated(plan: Plan, grid: GridMap) -> np.ndarray | None:
