@@ -23,6 +23,7 @@ __all__ = [
     "progress_bar",
     "write_outputs",
     "format_report",
+    "footer",
 ]
 
 
@@ -115,6 +116,16 @@ def write_outputs(args: argparse.Namespace, plan: Plan, plot: Any = None) -> lis
     except OSError as e:  # a missing folder, no permission: the user's to fix, not a traceback
         raise SweepoptError(f"cannot write {e.filename or 'the output'}: {e.strerror or e}") from None
     return written
+
+
+def footer(timings: dict, written: list[str]) -> str:
+    """The closing lines of a text report: seconds per stage and the files written."""
+    text = ""
+    if timings:
+        text += "\n  timings: " + ", ".join(f"{k} {v:.3f} s" for k, v in timings.items())
+    if written:
+        text += "\n  wrote: " + ", ".join(written)
+    return text
 
 
 _SKIP = {"uncovered", "violations", "steps", "moves", "turns", "weighted_lengths", "contaminated_cells"}

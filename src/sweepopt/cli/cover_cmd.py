@@ -7,7 +7,7 @@ import argparse
 from ..coverage import METHODS, cover
 from ..instance import PREFERENCES, VARIANTS
 from ..io.mcpp import mcpp_summary
-from .common import add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
+from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -69,10 +69,6 @@ def run(args: argparse.Namespace) -> int:
         lines.append(f"makespan in the {published['unit']} unit: {published['makespan']:.6g} closed, "
                      f"{published['open_makespan']:.6g} as planned ({published['definition']})")
     text = "\n".join(lines) + "\n" + format_report(rep)
-    t = plan.meta.get("timings", {})
-    if t:
-        text += "\n  timings: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items())
-    if written:
-        text += "\n  wrote: " + ", ".join(written)
+    text += footer(plan.meta.get("timings", {}), written)
     emit(args, payload, text)
     return 0 if rep.get("valid") else 1

@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..instance import DIRECTIONS
 from ..sweep import sweep
-from .common import add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
+from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -63,10 +63,6 @@ def run(args: argparse.Namespace) -> int:
     if meta.get("unreachable_cells"):
         lines.append(f"  unreachable free cells (not in the robots' area): {meta['unreachable_cells']}")
     text = "\n".join(lines) + "\n" + format_report(rep)
-    t = meta.get("timings", {})
-    if t:
-        text += "\n  timings: " + ", ".join(f"{k} {v:.3f} s" for k, v in t.items())
-    if written:
-        text += "\n  wrote: " + ", ".join(written)
+    text += footer(meta.get("timings", {}), written)
     emit(args, payload, text)
     return 0 if rep.get("valid") else 1
