@@ -18,8 +18,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     add_instance_args(p, robots_help="team size (default: the row-scan minimum)")
     p.add_argument("--direction", "-d", choices=DIRECTIONS, help="sweep direction (default: the instance's)")
     p.add_argument("--max-rounds", type=int, help="repair rounds at most (default: the instance's)")
-    p.add_argument("--time-limit", type=float,
-                   help="seconds for the repair loop: no new round starts after it (default: no limit)")
+    p.add_argument("--time-limit", type=float, default=300.0,
+                   help="seconds for the repair loop: no new round starts after it (default: 300)")
     p.add_argument("--animate", type=Path, help="write a GIF of the contaminated area step by step")
     p.set_defaults(run=run)
 
