@@ -95,20 +95,21 @@ def run_cases(todo: Iterable[Case], *, workers: int | None = None, scheduler: st
     scheduler at ``scheduler`` (``tcp://host:port``); rows come back in case order."""
     todo = list(todo)
     rows: list[dict[str, Any] | None] = [None] * len(todo)
-    done = 0
+
+    def collect(futs: dict, completed: Callable) -> list[dict[str, Any]]:
+        for done, fut in enumerate(completed(futs), start=1):
+            rows[futs[fut]] = fut.result()
+            if progress:
+                progress("cases", done, len(todo))
+        return rows  # type: ignore[return-value]
+
     if scheduler:
         try:
             from dask.distributed import Client, as_completed as dask_completed
         except ImportError:
             raise InstanceError("--scheduler needs dask.distributed: pip install 'sweepopt[bench]'") from None
         with Client(scheduler) as client:
-            futs = {client.submit(run_case, c, pure=False): i for i, c in enumerate(todo)}
-            for fut in dask_completed(futs):
-                rows[futs[fut]] = fut.result()
-                done += 1
-                if progress:
-                    progress("cases", done, len(todo))
-        return rows  # type: ignore[return-value]
+            return collect({client.submit(run_case, c, pure=False): i for i, c in enumerate(todo)}, dask_completed)
     workers = workers or os.cpu_count() or 1
     if workers == 1 or len(todo) == 1:
         for i, c in enumerate(todo):
@@ -117,13 +118,7 @@ def run_cases(todo: Iterable[Case], *, workers: int | None = None, scheduler: st
                 progress("cases", i + 1, len(todo))
         return rows  # type: ignore[return-value]
     with ProcessPoolExecutor(max_workers=workers) as pool:
-        futs = {pool.submit(run_case, c): i for i, c in enumerate(todo)}
-        for fut in as_completed(futs):
-            rows[futs[fut]] = fut.result()
-            done += 1
-            if progress:
-                progress("cases", done, len(todo))
-    return rows  # type: ignore[return-value]
+        return collect({pool.submit(run_case, c): i for i, c in enumerate(todo)}, as_completed)
 
 
 def write_csv(rows: Sequence[dict[str, Any]], path: str | Path) -> None:

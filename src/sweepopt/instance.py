@@ -35,7 +35,7 @@ from __future__ import annotations
 
 import numbers
 import tomllib
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any

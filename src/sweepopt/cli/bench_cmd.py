@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from ..bench import COLUMNS, JOBS, cases, run_cases, write_csv
 from ..errors import InstanceError

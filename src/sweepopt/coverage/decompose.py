@@ -64,10 +64,11 @@ class Decomposition:
         return 4 * self.graph.number_of_nodes()
 
 
-def _block_counts(mask: np.ndarray, block: int) -> np.ndarray:
+def _block_counts(mask: np.ndarray, block: int, dtype: type = np.int64) -> np.ndarray:
+    """Sum of ``mask`` over ``block x block`` tiles from (0, 0), the map padded with zeros."""
     h, w = mask.shape
     H, W = -(-h // block) * block, -(-w // block) * block
-    pad = np.zeros((H, W), dtype=np.int64)
+    pad = np.zeros((H, W), dtype=dtype)
     pad[:h, :w] = mask
     return pad.reshape(H // block, block, W // block, block).sum(axis=(1, 3))
 
@@ -119,9 +120,7 @@ def decompose(grid: GridMap, sensor: Sensor, variant: str = "improved", prefer: 
     else:
         keep = free_count > 0
     if grid.weights is not None:
-        wpad = np.zeros((free_count.shape[0] * mega, free_count.shape[1] * mega))
-        wpad[:h, :w] = np.where(grid.free, grid.weights, 0.0)
-        wsum = wpad.reshape(free_count.shape[0], mega, free_count.shape[1], mega).sum(axis=(1, 3))
+        wsum = _block_counts(np.where(grid.free, grid.weights, 0.0), mega, dtype=float)
         node_w = np.where(free_count > 0, wsum / np.maximum(free_count, 1), 1.0)
     else:
         node_w = np.ones(free_count.shape)

@@ -877,6 +877,19 @@ def prune_sets(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set
 
 
 # -- from trees to a plan ----------------------------------------------------------------------------
+def tree_setup(instance: Instance, variant: str | None, prefer: str | None, seed: int | None,
+               rooted: bool | None) -> tuple[str, str, int, Decomposition, list, dict[str, float]]:
+    """What both tree methods start from: the options (instance defaults filled in), the decomposition,
+    the roots and the timings dict with the decomposition's time."""
+    variant = variant or instance.variant
+    prefer = prefer or instance.prefer
+    seed = instance.seed if seed is None else seed
+    t = time.perf_counter()
+    decomp = decompose(instance.grid, instance.sensor, variant, prefer, seed)
+    timings = {"decompose": time.perf_counter() - t}
+    return variant, prefer, seed, decomp, roots_of(instance, decomp, rooted), timings
+
+
 def roots_of(instance: Instance, decomp: Decomposition, rooted: bool | None) -> list:
     """Root mega-cell per robot (its start's), or ``[None] * k`` for the unrooted cover.
 
@@ -954,14 +967,7 @@ def forest_method(instance: Instance, *, progress: Progress = no_progress, roote
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at robot ``i``'s start
     mega-cell.  ``meta["makespan_mcpp"]`` is the heaviest tree's node weight (MIP-MCPP unit).
     """
-    variant = variant or instance.variant
-    prefer = prefer or instance.prefer
-    seed = instance.seed if seed is None else seed
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
-    decomp = decompose(instance.grid, instance.sensor, variant, prefer, seed)
-    timings["decompose"] = time.perf_counter() - t
-    roots = roots_of(instance, decomp, rooted)
+    variant, prefer, seed, decomp, roots, timings = tree_setup(instance, variant, prefer, seed, rooted)
     t = time.perf_counter()
     cover = forest_cover(decomp.graph, roots, seed=seed, rounds=rounds, time_limit=time_limit, progress=progress)
     timings["trees"] = time.perf_counter() - t

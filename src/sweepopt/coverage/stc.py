@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import heapq
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
@@ -22,7 +22,7 @@ from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..types import Cell
 from .decompose import Decomposition, decompose
-from .split import build_paths, equal_cuts, parts_of, step_costs
+from .split import assign_parts, build_paths, equal_cuts, parts_of, step_costs
 from .tour import circumnavigate, tour_cells
 
 __all__ = ["Tour", "stc_tours", "stc_tour", "spanning_tree", "allocate", "heuristic_cover", "REGION_POLICIES"]
@@ -169,7 +169,6 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
         if n < len(tours):
             if regions == "all":
                 raise _too_few(n, tours)
-            keep = list(range(n))  # tours are sorted largest first within components; take the longest
             keep = sorted(range(len(tours)), key=lambda i: -tours[i].length)[:n]
         else:
             keep = list(range(len(tours)))
@@ -216,8 +215,6 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
         cycles.append(tr.cells.tolist())
         rstarts = [starts[r] for r in robots] if starts is not None else None
         if rstarts is not None:
-            from .split import assign_parts
-
             assign = assign_parts(tr.grid, rstarts, [tuple(map(int, p[0])) for p in parts])
         else:
             assign = list(range(len(robots)))

@@ -31,8 +31,7 @@ from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
-from .decompose import decompose
-from .forest import TreeCover, check_request, cover_from_sets, cover_plan, forest_cover, prune_sets, roots_of
+from .forest import TreeCover, check_request, cover_from_sets, cover_plan, forest_cover, prune_sets, tree_setup
 
 __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover", "solve_treecover",
            "milp_cover", "trivial_bound"]
@@ -449,16 +448,9 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, time_lim
     InfeasibleError
         When the request has no cover (a component of the graph without a robot).
     """
-    variant = variant or instance.variant
-    prefer = prefer or instance.prefer
-    seed = instance.seed if seed is None else seed
     time_limit = instance.time_limit if time_limit is None else time_limit
     gap = instance.gap if gap is None else gap
-    timings: dict[str, float] = {}
-    t = time.perf_counter()
-    decomp = decompose(instance.grid, instance.sensor, variant, prefer, seed)
-    timings["decompose"] = time.perf_counter() - t
-    roots = roots_of(instance, decomp, rooted)
+    variant, prefer, seed, decomp, roots, timings = tree_setup(instance, variant, prefer, seed, rooted)
     t = time.perf_counter()
     res = solve_treecover(decomp.graph, roots, objective=objective, time_limit=time_limit, gap=gap, seed=seed,
                           ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start, threads=threads,

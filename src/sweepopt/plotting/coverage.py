@@ -10,7 +10,7 @@ import numpy as np
 from ..grid import GridMap
 from ..plan import Plan
 from ..sensor import footprints
-from ._common import OBSTACLE, RED, SENSED, figure_axes, frame_axes, line_width, map_image, robot_colours
+from ._common import OBSTACLE, RED, SENSED, figure_axes, frame_axes, line_width, map_image, robot_colours  # noqa: F401  (colours re-exported)
 
 __all__ = ["plot_map", "plot_coverage", "save_figure", "robot_colours"]
 

@@ -13,7 +13,7 @@ import warnings
 from typing import Any
 
 from ..errors import SolverError
-from .highs import _new_highs
+from .highs import _new_highs, highs_options
 from .result import SolveResult
 
 __all__ = ["solve_cvxpy", "CVXPY_STATUS"]
@@ -52,18 +52,12 @@ def solve_cvxpy(problem: Any, *, time_limit: float | None = None, gap: float | N
     if not isinstance(problem, cp.Problem):
         raise SolverError(f"the cvxpy backend solves cvxpy.Problem objects, got {type(problem).__name__}")
     _new_highs()  # silence HiGHS's one-off banner before cvxpy builds its own Highs object
-    opts: dict[str, Any] = dict(options or {})
-    if time_limit is not None:
-        opts["time_limit"] = float(time_limit)
-    if gap is not None:
-        opts["mip_rel_gap"] = float(gap)
+    opts: dict[str, Any] = {**dict(options or {}),
+                            **highs_options(time_limit=time_limit, gap=gap, threads=threads, seed=seed)}
     if threads is not None:
-        opts["threads"] = int(threads)
         import highspy
 
         highspy.Highs.resetGlobalScheduler(True)  # see solve_highs: one global pool per thread count
-    if seed is not None:
-        opts["random_seed"] = int(seed)
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():  # a limited run is labelled in the result, not warned about

@@ -119,10 +119,10 @@ def _load(h: Any, model: LinearModel) -> None:
         raise SolverError(f"HiGHS refused model {a.name!r} ({a.c.size} columns, {a.row_lb.size} rows)")
 
 
-def _set_options(h: Any, *, time_limit: float | None, gap: float | None, threads: int | None,
-                 seed: int | None, output: bool, options: dict | None) -> list[str]:
-    notes = []
-    opts: dict[str, Any] = {"output_flag": bool(output)}
+def highs_options(*, time_limit: float | None, gap: float | None, threads: int | None,
+                  seed: int | None) -> dict[str, Any]:
+    """HiGHS option names for the solver arguments that are given (shared by both backends)."""
+    opts: dict[str, Any] = {}
     if time_limit is not None:
         opts["time_limit"] = float(time_limit)
     if gap is not None:
@@ -131,6 +131,14 @@ def _set_options(h: Any, *, time_limit: float | None, gap: float | None, threads
         opts["threads"] = int(threads)
     if seed is not None:
         opts["random_seed"] = int(seed)
+    return opts
+
+
+def _set_options(h: Any, *, time_limit: float | None, gap: float | None, threads: int | None,
+                 seed: int | None, output: bool, options: dict | None) -> list[str]:
+    notes = []
+    opts: dict[str, Any] = {"output_flag": bool(output),
+                            **highs_options(time_limit=time_limit, gap=gap, threads=threads, seed=seed)}
     opts.update(options or {})
     highspy = _highspy()
     for key, value in opts.items():
