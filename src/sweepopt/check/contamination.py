@@ -31,9 +31,45 @@ from scipy import ndimage
 from ..grid import GridMap
 from ..sensor import Sensor, footprints
 
-__all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps"]
+__all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread",
+           "cleared_unseen"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)  # 4-connectivity
+
+
+def spread(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev: np.ndarray,
+           s_next: np.ndarray) -> np.ndarray:
+    """``C_{t+1}`` from ``C_t``, ``S_t`` and ``S_{t+1}`` (flat bool arrays of length H*W): the rule itself.
+
+    Every cell of ``P = F \\ (S_t ∩ S_{t+1})`` 4-connected within ``P`` to a cell of ``C_t``, minus
+    ``S_{t+1}``.  Planners that must keep a line (the sweep executor) call this function, so that they
+    and the checker apply one rule.
+
+    >>> f = np.ones(4, bool)
+    >>> c = np.array([0, 0, 0, 1], bool)
+    >>> s0 = np.array([0, 1, 1, 0], bool); s1 = np.array([1, 1, 0, 0], bool)
+    >>> spread(f, (1, 4), c, s0, s1).astype(int).tolist()    # (0, 2) is seen only at t: it lets C in
+    [0, 0, 1, 1]
+    """
+    if not c_prev.any():
+        return c_prev.copy()
+    passable = free & ~(s_prev & s_next)
+    lab, n = ndimage.label(passable.reshape(shape), structure=_CROSS)
+    labels = lab.ravel()
+    keep = np.zeros(n + 1, dtype=bool)
+    keep[labels[c_prev]] = True
+    keep[0] = False
+    return keep[labels] & ~s_next
+
+
+def cleared_unseen(free: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Cells clear and not seen at a step: the area behind the line (flat bool arrays).
+
+    ``C_t`` is a union of components of ``F \\ S_t``, so these cells are never next to ``C_t``: a step
+    that contaminates one of them has broken the line; one that contaminates only cells seen at ``t``
+    is a flicker at the line's edge.
+    """
+    return free & ~c & ~s
 
 
 @dataclass(frozen=True, eq=False)
