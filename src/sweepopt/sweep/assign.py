@@ -1,0 +1,217 @@
+"""Robot-to-zone assignment: integer robot flows over the zone graph (a MILP solved with HiGHS).
+
+The model (``models/sweep-assignment.md``) decides, for every active zone ``v`` of the zone graph
+(:mod:`.zonegraph`), how many robots ``h_v`` hold it when the line stands on its line, and how the
+robots of one line go on to the next:
+
+* ``h_v >= need_v`` (the zone is covered) and ``h_v <= width_v + o_v``, where ``o_v >= 0`` robots wait
+  behind the line in the zone (a door narrower than the robots that pass it);
+* ``x_uv >= 0`` integer robots go from zone ``u`` of line ``k`` to zone ``v`` of line ``k + 1``:
+  along an edge of the zone graph (the zone continues, splits or merges) or, as a *transfer*, to a zone
+  they do not touch: robots freed where a zone ends, or spare where it narrows, travel behind the line
+  to where a zone will need them;
+* flow conservation: ``sum_v x_uv = h_u`` for every zone below which the sweep goes on,
+  ``sum_u x_uv = h_v`` for every zone of a line after the first; the first line holds the team,
+  ``sum h = N``.
+
+Minimise total travel: a transfer costs its distance in the zone graph (``1 + |centre shift|`` per
+edge, a proxy of the steps behind the line), a continuation its centre shift, a robot waiting behind
+a narrow zone ``overflow_cost`` per line.  The constraint matrix is a network matrix with node
+capacities, so the LP optimum is integral; the model is solved as a MILP all the same, and the
+result carries HiGHS's status, bound and gap.
+
+The least team for which the model is feasible is the largest sum of needs over the lines' active
+zones: :func:`assignment_bound`.  It is at least the row-scan count restricted to what the line
+reaches, and it is what a line sweep of the zone graph needs; pockets (inactive zones) are cleared by
+robots the line can spare (:mod:`.solver`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from ..errors import TooFewRobotsError
+from ..solve import solve
+from ..solve.model import LinearModel
+from ..solve.result import SolveResult
+from .zonegraph import ZoneGraph
+
+__all__ = ["Assignment", "assign_robots", "assignment_bound", "zone_distances", "MAX_PAIRS"]
+
+MAX_PAIRS = 400
+"""Lines with more zone pairs than this get transfers to the nearest ``NEAREST`` zones only."""
+
+NEAREST = 8
+
+
+@dataclass(frozen=True, eq=False)
+class Assignment:
+    """Robots per active zone, flows between lines, and the solver's account.
+
+    ``holds[v]`` is ``h_v`` for every active node ``v``; ``flows[(u, v)]`` the robots going from ``u``
+    to ``v`` (continuations and transfers, non-zero only); ``transfers`` those between zones that do
+    not touch, with their distance; ``behind[v]`` robots waiting behind zone ``v`` (``o_v``).
+    """
+
+    robots: int
+    holds: dict
+    flows: dict
+    transfers: list[tuple[tuple[int, int], tuple[int, int], int, float]]
+    behind: dict
+    solver: SolveResult
+    size: dict
+
+    @property
+    def travel(self) -> float:
+        """The objective's transfer part: robots times distance in the zone graph."""
+        return float(sum(n * d for _, _, n, d in self.transfers))
+
+    def summary(self) -> dict:
+        return {
+            "robots": self.robots,
+            "status": self.solver.status,
+            "objective": self.solver.objective,
+            "bound": self.solver.bound,
+            "gap": self.solver.gap,
+            "time": round(self.solver.time, 4),
+            "transfers": int(sum(n for *_, n, _ in self.transfers)),
+            "transfer_travel": round(self.travel, 2),
+            "waiting_behind": int(sum(self.behind.values())),
+            **self.size,
+        }
+
+
+def assignment_bound(zg: ZoneGraph) -> tuple[int, int]:
+    """``(robots, line)``: the least team the assignment model admits, and the line that sets it."""
+    best, line = 0, zg.first
+    for k in range(zg.first, zg.last + 1):
+        need = zg.need(k)
+        if need > best:
+            best, line = need, k
+    return best, line
+
+
+def _centre(d: dict) -> float:
+    return (d["start"] + d["end"]) / 2.0
+
+
+def zone_distances(zg: ZoneGraph, sources: list) -> tuple[np.ndarray, dict]:
+    """Zone-graph distances from ``sources`` to every node: ``(matrix, index of node)``.
+
+    An edge between overlapping zones of consecutive lines costs ``1 + |centre shift|``.
+    """
+    nodes = list(zg.graph.nodes)
+    index = {v: i for i, v in enumerate(nodes)}
+    rows, cols, vals = [], [], []
+    for u, v in zg.graph.edges:
+        a, b = zg.graph.nodes[u], zg.graph.nodes[v]
+        rows.append(index[u])
+        cols.append(index[v])
+        vals.append(1.0 + abs(_centre(a) - _centre(b)))
+    m = sp.csr_matrix((vals, (rows, cols)), shape=(len(nodes), len(nodes)))
+    d = dijkstra(m, directed=False, indices=[index[s] for s in sources])
+    return np.atleast_2d(d), index
+
+
+def assign_robots(zg: ZoneGraph, robots: int, *, time_limit: float | None = None,
+                  overflow_cost: float = 2.0) -> Assignment:
+    """Solve the robot-to-zone assignment for a team of ``robots`` (see the module docstring).
+
+    Raises :class:`TooFewRobotsError` naming the line whose active zones need more robots than the
+    team has.
+
+    >>> import numpy as np
+    >>> from sweepopt.sweep.zonegraph import zone_graph
+    >>> comp = np.ones((4, 9), bool); comp[2:, 3] = False      # a wall starts at column 3
+    >>> a = assign_robots(zone_graph(comp, 1), 3)
+    >>> a.solver.status, [a.holds[(k, j)] for k, j in sorted(a.holds)]
+    ('optimal', [3, 3, 1, 2, 1, 2])
+    """
+    bound, line = assignment_bound(zg)
+    if robots < bound:
+        zones = [zg.graph.nodes[v] for v in zg.active_on(line)]
+        needs = " + ".join(str(d["need"]) for d in zones)
+        raise TooFewRobotsError(
+            f"{robots} robots cannot hold line {line}: its {len(zones)} zone{'s' if len(zones) != 1 else ''} "
+            f"need {needs} = {bound} robots")
+    g = zg.graph
+    active = [v for v in g.nodes if g.nodes[v]["active"]]
+    m = LinearModel("sweep-assignment")
+    need = np.array([g.nodes[v]["need"] for v in active], float)
+    width = np.array([g.nodes[v]["width"] for v in active], float)
+    h = m.add_vars("h", active, lb=need, ub=robots, integer=True)
+    o = m.add_vars("o", active, lb=0, ub=robots, cost=overflow_cost)
+    col_h = dict(zip(active, h))
+    col_o = dict(zip(active, o))
+    by_line: dict[int, list] = {}
+    for v in active:
+        by_line.setdefault(v[0], []).append(v)
+    dist, index = zone_distances(zg, active)
+    row_of = {v: i for i, v in enumerate(active)}
+    edges: list[tuple] = []
+    costs: list[float] = []
+    for k in sorted(by_line):
+        nxt = by_line.get(k + 1)
+        if not nxt:
+            continue
+        here = by_line[k]
+        touch = {(u, v) for u in here for v in g.successors(u) if v in col_h}
+        pairs = set(touch)
+        if len(here) * len(nxt) <= MAX_PAIRS:
+            pairs.update((u, v) for u in here for v in nxt)
+        else:
+            for u in here:
+                near = sorted(nxt, key=lambda v: dist[row_of[u], index[v]])[:NEAREST]
+                pairs.update((u, v) for v in near)
+            for v in nxt:
+                near = sorted(here, key=lambda u: dist[row_of[u], index[v]])[:NEAREST]
+                pairs.update((u, v) for u in near)
+        for u, v in sorted(pairs):
+            a, b = g.nodes[u], g.nodes[v]
+            if (u, v) in touch:
+                c = 0.01 * abs(_centre(a) - _centre(b))
+            else:
+                d = dist[row_of[u], index[v]]
+                c = float(d) if np.isfinite(d) else float(abs(_centre(a) - _centre(b)) + 1) * 4
+            edges.append((u, v))
+            costs.append(c)
+    x = m.add_vars("x", [(u[0], u[1], v[1]) for u, v in edges], lb=0, ub=robots, integer=True, cost=costs)
+    out_of: dict = {}
+    into: dict = {}
+    for col, (u, v) in zip(x, edges):
+        out_of.setdefault(u, []).append(col)
+        into.setdefault(v, []).append(col)
+    for v in active:
+        k = v[0]
+        # capacity: robots beyond the zone's cells wait behind it
+        m.add_row({int(col_h[v]): 1.0, int(col_o[v]): -1.0}, ub=float(g.nodes[v]["width"]), name=f"cap_{k}_{v[1]}")
+        if by_line.get(k + 1):
+            cols = out_of.get(v, [])
+            m.add_row({int(col_h[v]): 1.0, **{int(c): -1.0 for c in cols}}, lb=0, ub=0, name=f"out_{k}_{v[1]}")
+        if k > zg.first and by_line.get(k - 1):
+            cols = into.get(v, [])
+            m.add_row({int(col_h[v]): 1.0, **{int(c): -1.0 for c in cols}}, lb=0, ub=0, name=f"in_{k}_{v[1]}")
+    first = by_line.get(zg.first, [])
+    m.add_row({int(col_h[v]): 1.0 for v in first}, lb=robots, ub=robots, name="team")
+    res = solve(m, time_limit=time_limit)
+    size = {"columns": m.num_cols, "rows": m.num_rows, "integer_columns": int(len(h) + len(x))}
+    if not res.has_solution:
+        raise TooFewRobotsError(f"the robot-to-zone assignment for {robots} robots is {res.status}: "
+                                f"{res.message or 'no flow of robots covers every line'}")
+    vals = np.round(np.asarray(res.values)).astype(int)
+    holds = {v: int(vals[col_h[v]]) for v in active}
+    behind = {v: int(max(0, holds[v] - g.nodes[v]["width"])) for v in active if holds[v] > g.nodes[v]["width"]}
+    flows = {}
+    transfers = []
+    for col, (u, v), c in zip(x, edges, costs):
+        if vals[col] > 0:
+            flows[(u, v)] = int(vals[col])
+            if not g.has_edge(u, v):
+                transfers.append((u, v, int(vals[col]), float(c)))
+    del width
+    return Assignment(robots=robots, holds=holds, flows=flows, transfers=transfers, behind=behind,
+                      solver=res, size=size)

@@ -1,0 +1,326 @@
+"""The line keeper: robots advanced step by step under the checker's contamination rule.
+
+The plan to execute is a list of *roles*: per role, the stops it must take in order (a stop is a cell,
+and optionally the earliest step at which the role may leave it, from the timing LP).  Robots are
+identical, so a role is not bound to a robot: at every step each robot moves one cell along a shortest
+path towards its role's next stop, and where two robots get in each other's way (one stands on the
+other's next cell) they exchange roles, as in goal swapping for unlabelled multi-robot path finding
+(TSWAP).  The one that was in the way then carries on with the other's stops, so nobody has to pass
+anybody in a corridor one cell wide.
+
+Of the moves wanted at a step, the executor makes a subset that
+
+* is conflict-free: no two robots on one cell, no two swapping cells (a robot may follow another into
+  the cell it leaves), and
+* keeps the line: contamination, spread by the checker's own rule
+  (:func:`sweepopt.check.contamination.spread`), reaches no cell that is clear and unseen at the step
+  (:func:`sweepopt.check.contamination.cleared_unseen`), i.e. nothing behind the line.  Cells seen at
+  the step and lost at the next (flickers at the line's edge) may be contaminated again.
+
+A rejected move is *held back*: the robot waits.  Waiting is always safe (nothing spreads when no
+footprint changes), so holding never makes a plan less secure; the risk is stalling, when no wanted
+move keeps the line.  Then the least harmful single move is *forced* and recorded in
+:attr:`Execution.forced`, so that the plan completes and the checker can say where the line gave way.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..check.contamination import cleared_unseen, spread
+from ..grid import GridMap
+from ..paths.astar import astar
+from ..sensor import Sensor, footprints
+from ..types import Cell
+
+__all__ = ["Execution", "LineKeeper", "execute"]
+
+
+@dataclass
+class Execution:
+    """What :func:`execute` did.
+
+    ``paths[i]`` is robot ``i``'s cell per step (waits included); ``holds`` counts moves held back to
+    keep the line, ``blocked`` moves held for a conflict, ``swaps`` role exchanges; ``forced`` lists
+    ``(step, robot, cells)`` for every move made although it let contamination behind the line (``cells``
+    of it), empty for a plan secure by construction; ``stalled`` is True when the executor gave up
+    (``max_steps`` reached or every robot blocked); ``arrivals[r]`` the step at which role ``r`` reached
+    each of its stops.
+    """
+
+    paths: list[list[Cell]]
+    arrivals: list[list[int]]
+    holds: int = 0
+    blocked: int = 0
+    swaps: int = 0
+    forced: list[tuple[int, int, int]] = field(default_factory=list)
+    phase_ends: list[int] = field(default_factory=list)
+    stalled: bool = False
+    hurried: bool = False
+    steps: int = 0
+
+
+class LineKeeper:
+    """Sensed counts and contamination of a team on one (frame) grid, updated move by move."""
+
+    def __init__(self, grid: GridMap, sensor: Sensor, cells: Sequence[Cell]) -> None:
+        self.grid = grid
+        self.shape = grid.shape
+        self.free = grid.free.ravel().copy()
+        self.fp = footprints(grid, sensor)
+        self.counts = np.zeros(self.free.size, dtype=np.int32)
+        self.pos = [(int(r), int(c)) for r, c in cells]
+        for cell in self.pos:
+            self.counts[self.fp.footprint(cell)] += 1
+        self.seen = self.counts > 0
+        self.contaminated = self.free & ~self.seen
+
+    def trial(self, moves: dict[int, Cell]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(counts, seen, contaminated)`` after ``moves`` (robot -> cell), without applying them."""
+        counts = self.counts.copy()
+        for i, cell in moves.items():
+            counts[self.fp.footprint(self.pos[i])] -= 1
+            counts[self.fp.footprint(cell)] += 1
+        seen = counts > 0
+        return counts, seen, spread(self.free, self.shape, self.contaminated, self.seen, seen)
+
+    guard: np.ndarray | None = None
+    """Optional flat mask of cells that must not be contaminated again (the area behind the line)."""
+
+    def breach(self, contaminated_next: np.ndarray) -> np.ndarray:
+        """Cells behind the line that ``contaminated_next`` would contaminate again.
+
+        Behind the line: clear and unseen now, and the clear cells of :attr:`guard`.
+        """
+        behind = cleared_unseen(self.free, self.contaminated, self.seen)
+        if self.guard is not None:
+            behind |= self.guard & ~self.contaminated
+        return contaminated_next & behind
+
+    def safe(self, moves: dict[int, Cell]):
+        """The trial state of ``moves`` if they keep the line, else None."""
+        st = self.trial(moves)
+        return None if self.breach(st[2]).any() else st
+
+    def apply(self, moves: dict[int, Cell], state: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
+        self.counts, self.seen, self.contaminated = state
+        for i, cell in moves.items():
+            self.pos[i] = cell
+
+
+def _conflict_free(pos: Sequence[Cell], wanted: dict[int, Cell]) -> dict[int, Cell]:
+    """The largest subset of ``wanted`` moves, found by holding robots, with no shared cell or swap."""
+    moves = dict(wanted)
+    where = {c: i for i, c in enumerate(pos)}
+    while True:
+        dest: dict[Cell, int] = {}
+        bad: set[int] = set()
+        for i, c in moves.items():
+            if c in dest:
+                bad.add(i)
+            else:
+                dest[c] = i
+        for i, c in moves.items():
+            if i in bad:
+                continue
+            j = where.get(c)
+            if j is not None and j != i and (j not in moves or j in bad or moves[j] == pos[i]):
+                bad.add(i)
+        if not bad:
+            return moves
+        for i in bad:
+            moves.pop(i, None)
+
+
+class _Legs:
+    """Shortest legs between cells, cached: every cell of a leg knows its next one towards the target."""
+
+    def __init__(self, grid: GridMap) -> None:
+        self.grid = grid
+        self._next: dict[tuple[Cell, Cell], Cell] = {}
+
+    def next_cell(self, here: Cell, target: Cell) -> Cell:
+        if here == target:
+            return here
+        step = self._next.get((here, target))
+        if step is None:
+            path = astar(self.grid, here, target)
+            for u, v in zip(path, path[1:]):
+                self._next[(u, target)] = v
+            step = self._next[(here, target)]
+        return step
+
+
+def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Sequence[Sequence[Cell]], *,
+            guards: Callable[[int], np.ndarray | None] | None = None, max_steps: int | None = None, deadline: Callable[[], bool] | None = None) -> Execution:
+    """Bring the robots through ``phases`` of target cells, holding back moves that would break the line.
+
+    Parameters
+    ----------
+    grid, sensor
+        The (frame) grid and the sensor.
+    starts
+        Robot ``i`` starts on ``starts[i]``.
+    phases
+        Per phase, one target cell per robot (distinct); robots are identical, so a phase is a set: at
+        its start robots are matched to its cells (least total distance), and where two get in each
+        other's way they exchange targets.  A phase ends when every target is taken.
+    guards
+        ``guards(p)``: a flat mask of the cells that phase ``p`` must keep clear besides those clear and
+        unseen (for a line sweep: the lines already passed), or None.
+    max_steps
+        Give up (``stalled``) after this many steps; default ``50 * phases + 20 * (height + width)``.
+    deadline
+        Called once a step; once it returns True the remaining phases are walked without holds
+        (the plan comes back sooner, and the checker says whether it is secure).
+
+    Examples
+    --------
+    Two robots at range 1 sweep a 6-wide room, line by line: the line holds by construction.
+
+    >>> import numpy as np
+    >>> g = GridMap(np.zeros((4, 6), bool))
+    >>> ex = execute(g, Sensor(1), [(0, 1), (0, 4)], [[(r, 1), (r, 4)] for r in range(1, 4)])
+    >>> len(ex.paths[0]), ex.forced, ex.phase_ends
+    (4, [], [1, 2, 3])
+    """
+    n = len(starts)
+    keeper = LineKeeper(grid, sensor, starts)
+    legs = _Legs(grid)
+    paths: list[list[Cell]] = [[keeper.pos[i]] for i in range(n)]
+    out = Execution(paths=paths, arrivals=[])
+    limit = max_steps if max_steps is not None else 50 * len(phases) + 20 * (grid.height + grid.width)
+    hurry = False
+    t = 0
+    for p, targets in enumerate(phases):
+        keeper.guard = guards(p) if guards is not None else None
+        goal = _match(keeper.pos, targets)
+        streak = 0
+        while any(keeper.pos[i] != goal[i] for i in range(n)):
+            if t >= limit:
+                out.stalled = True
+                break
+            if deadline is not None and not hurry and deadline():
+                hurry = out.hurried = True
+            out.swaps += _swap_goals(keeper.pos, goal, legs)
+            wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
+            moves = _conflict_free(keeper.pos, wanted)
+            out.blocked += len(wanted) - len(moves)
+            state = keeper.trial(moves) if moves else None
+            if moves and not hurry and keeper.breach(state[2]).any():
+                before = len(moves)
+                moves, state = _greedy_safe(keeper, moves)
+                out.holds += before - len(moves)
+            if not moves:
+                streak += 1
+                if streak > 1:
+                    moves, state = _least_harm(keeper, wanted)
+                    if not moves:
+                        out.stalled = True
+                        break
+                    (i, _), = moves.items()
+                    out.forced.append((t + 1, i, int(keeper.breach(state[2]).sum())))
+            if moves:
+                streak = 0
+                keeper.apply(moves, state)
+            for i in range(n):
+                paths[i].append(keeper.pos[i])
+            t += 1
+        out.phase_ends.append(t)
+        if out.stalled:
+            break
+    out.steps = t
+    return out
+
+
+def _swap_goals(pos: list[Cell], goal: list[Cell], legs: "_Legs") -> int:
+    """Goal swapping (TSWAP): exchange targets where robots would wait on each other for ever.
+
+    A robot whose next cell holds a robot already on its target takes that target (the other one
+    takes over the rest of its way); robots that wait on each other in a cycle (two head-on, or more
+    round a block) pass their targets on along the cycle.  Returns the number of exchanges.
+    """
+    n = len(pos)
+    where = {c: i for i, c in enumerate(pos)}
+    swaps = 0
+    for i in range(n):
+        for _ in range(n):  # a robot may swap more than once, but never for ever
+            if pos[i] == goal[i]:
+                break
+            j = where.get(legs.next_cell(pos[i], goal[i]))
+            if j is None:
+                break
+            if pos[j] == goal[j]:
+                goal[i], goal[j] = goal[j], goal[i]
+                swaps += 1
+                continue
+            # follow the chain of robots each waiting on the next one's cell
+            chain = [i, j]
+            while True:
+                a = chain[-1]
+                if pos[a] == goal[a]:
+                    break
+                b = where.get(legs.next_cell(pos[a], goal[a]))
+                if b is None or b in chain[1:]:
+                    break
+                if b == i:
+                    chain.append(b)
+                    break
+                chain.append(b)
+            if chain[-1] == i and len(chain) > 2:
+                cyc = chain[:-1]
+                goals = [goal[a] for a in cyc]
+                for a, g in zip(cyc, goals[1:] + goals[:1]):
+                    goal[a] = g
+                swaps += 1
+                continue
+            break
+    return swaps
+
+
+def _match(pos: Sequence[Cell], targets: Sequence[Cell]) -> list[Cell]:
+    """Target per robot: least total Manhattan distance (robots are identical)."""
+    from scipy.optimize import linear_sum_assignment
+
+    p = np.asarray(pos)
+    q = np.asarray(targets)
+    cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    goal = [None] * len(pos)
+    for r, c in zip(rows, cols):
+        goal[r] = (int(q[c][0]), int(q[c][1]))
+    return goal
+
+
+def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell]):
+    """A safe, conflict-free subset of ``moves``: robots furthest behind first, each kept if still safe."""
+    order = sorted(moves, key=lambda i: (keeper.pos[i][0], i))
+    kept: dict[int, Cell] = {}
+    state = None
+    for i in order:
+        cand = dict(kept)
+        cand[i] = moves[i]
+        if _conflict_free(keeper.pos, cand) != cand:
+            continue
+        st = keeper.safe(cand)
+        if st is not None:
+            kept, state = cand, st
+    return kept, state
+
+
+def _least_harm(keeper: LineKeeper, wanted: dict[int, Cell]):
+    """The single conflict-free move that lets the fewest cells behind the line be contaminated."""
+    best = None
+    for i, c in sorted(wanted.items()):
+        if _conflict_free(keeper.pos, {i: c}) != {i: c}:
+            continue
+        st = keeper.trial({i: c})
+        k = int(keeper.breach(st[2]).sum())
+        if best is None or k < best[0]:
+            best = (k, {i: c}, st)
+    if best is None:
+        return {}, None
+    return best[1], best[2]
