@@ -93,12 +93,13 @@ class LineKeeper:
     def breach(self, contaminated_next: np.ndarray) -> np.ndarray:
         """Cells behind the line that ``contaminated_next`` would contaminate again.
 
-        Behind the line: clear and unseen now, and the clear cells of :attr:`guard`.
+        Behind the line: the clear cells of :attr:`guard` when it is set (the zones cleared so far:
+        cells ahead of the line may be lost and seen again as robots walk there), else every cell
+        clear and not seen now.
         """
-        behind = cleared_unseen(self.free, self.contaminated, self.seen)
         if self.guard is not None:
-            behind |= self.guard & ~self.contaminated
-        return contaminated_next & behind
+            return contaminated_next & self.guard & ~self.contaminated
+        return contaminated_next & cleared_unseen(self.free, self.contaminated, self.seen)
 
     def safe(self, moves: dict[int, Cell]):
         """The trial state of ``moves`` if they keep the line, else None."""
@@ -205,7 +206,11 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                 break
             if deadline is not None and not hurry and deadline():
                 hurry = out.hurried = True
-            out.swaps += _swap_goals(keeper.pos, goal, legs)
+            for _ in range(n):  # until no robot waits on one that stands on its target
+                k = _swap_goals(keeper.pos, goal, legs)
+                out.swaps += k
+                if not k:
+                    break
             wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
             moves = _conflict_free(keeper.pos, wanted)
             out.blocked += len(wanted) - len(moves)

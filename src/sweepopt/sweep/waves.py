@@ -80,21 +80,22 @@ def clearing_waves(zg: ZoneGraph) -> Waves:
     cleared: set = set()
     waves: list[Wave] = []
 
-    def guards() -> tuple:
-        return tuple(sorted(v for v in cleared if any(u not in cleared for u in und.neighbors(v))))
+    def guards(new) -> tuple:
+        """Cleared zones next to one not cleared, and the zones this wave clears (seen once at least)."""
+        return tuple(sorted(set(new) | {v for v in cleared if any(u not in cleared for u in und.neighbors(v))}))
 
     for k in range(zg.first, zg.last + 1):
         new = [v for v in zg.active_on(k) if v not in cleared]
         if not new:
             continue
         cleared.update(new)
-        waves.append(Wave("line", k, 0, tuple(new), guards()))
+        waves.append(Wave("line", k, 0, tuple(new), guards(new)))
         front = {u for v in new for u in und.neighbors(v) if u not in cleared and not g.nodes[u]["active"]}
         depth = 0
         while front:
             depth += 1
             cleared.update(front)
-            waves.append(Wave("pocket", k, depth, tuple(sorted(front)), guards()))
+            waves.append(Wave("pocket", k, depth, tuple(sorted(front)), guards(front)))
             front = {u for v in front for u in und.neighbors(v) if u not in cleared and not g.nodes[u]["active"]}
     needs = [w.need(zg) for w in waves]
     b = max(needs, default=0)
