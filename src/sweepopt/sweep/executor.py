@@ -36,7 +36,10 @@ from ..paths.astar import astar
 from ..sensor import Sensor, footprints
 from ..types import Cell
 
-__all__ = ["Execution", "LineKeeper", "execute"]
+__all__ = ["Execution", "LineKeeper", "execute", "TRANSIT"]
+
+TRANSIT = 2
+"""A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it."""
 
 
 @dataclass
@@ -101,15 +104,52 @@ class LineKeeper:
             return contaminated_next & self.guard & ~self.contaminated
         return contaminated_next & cleared_unseen(self.free, self.contaminated, self.seen)
 
-    def safe(self, moves: dict[int, Cell]):
-        """The trial state of ``moves`` if they keep the line, else None."""
+    def safe(self, moves: dict[int, Cell], transit: "_Transit | None" = None):
+        """The trial state of ``moves`` if they keep the line, else None.
+
+        With ``transit``, the moves must also keep the line as well without the robots in transit
+        (far from their targets) as with them: a guard may not leave its post to a passer-by.
+        """
         st = self.trial(moves)
-        return None if self.breach(st[2]).any() else st
+        if self.breach(st[2]).any():
+            return None
+        if transit is not None and not transit.ok(self, moves):
+            return None
+        return st
+
 
     def apply(self, moves: dict[int, Cell], state: tuple[np.ndarray, np.ndarray, np.ndarray]) -> None:
         self.counts, self.seen, self.contaminated = state
         for i, cell in moves.items():
             self.pos[i] = cell
+
+
+class _Transit:
+    """The line as it stands without the robots in transit, to judge who may leave a post."""
+
+    def __init__(self, keeper: "LineKeeper", robots: set[int]) -> None:
+        self.robots = robots
+        base = keeper.counts.copy()
+        for i in robots:
+            base[keeper.fp.footprint(keeper.pos[i])] -= 1
+        self.base = base
+        self.seen = base > 0
+        c = spread(keeper.free, keeper.shape, keeper.contaminated, self.seen, self.seen)
+        self.lost = keeper.breach(c)
+
+    def ok(self, keeper: "LineKeeper", moves: dict[int, Cell]) -> bool:
+        after = self.base.copy()
+        moved = False
+        for i, cell in moves.items():
+            if i in self.robots:
+                continue
+            after[keeper.fp.footprint(keeper.pos[i])] -= 1
+            after[keeper.fp.footprint(cell)] += 1
+            moved = True
+        if not moved:
+            return True
+        c = spread(keeper.free, keeper.shape, keeper.contaminated, self.seen, after > 0)
+        return not (keeper.breach(c) & ~self.lost).any()
 
 
 def _conflict_free(pos: Sequence[Cell], wanted: dict[int, Cell]) -> dict[int, Cell]:
@@ -215,10 +255,14 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
             moves = _conflict_free(keeper.pos, wanted)
             out.blocked += len(wanted) - len(moves)
             state = keeper.trial(moves) if moves else None
-            if moves and not hurry and keeper.breach(state[2]).any():
-                before = len(moves)
-                moves, state = _greedy_safe(keeper, moves)
-                out.holds += before - len(moves)
+            if moves and not hurry:
+                far = {i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0])
+                       + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
+                transit = _Transit(keeper, far) if far else None
+                if keeper.breach(state[2]).any() or (transit is not None and not transit.ok(keeper, moves)):
+                    before = len(moves)
+                    moves, state = _greedy_safe(keeper, moves, transit)
+                    out.holds += before - len(moves)
             if not moves:
                 streak += 1
                 if streak > 1:
@@ -300,7 +344,7 @@ def _match(pos: Sequence[Cell], targets: Sequence[Cell]) -> list[Cell]:
     return goal
 
 
-def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell]):
+def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell], transit: _Transit | None = None):
     """A safe, conflict-free subset of ``moves``: robots furthest behind first, each kept if still safe."""
     order = sorted(moves, key=lambda i: (keeper.pos[i][0], i))
     kept: dict[int, Cell] = {}
@@ -310,7 +354,7 @@ def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell]):
         cand[i] = moves[i]
         if _conflict_free(keeper.pos, cand) != cand:
             continue
-        st = keeper.safe(cand)
+        st = keeper.safe(cand, transit)
         if st is not None:
             kept, state = cand, st
     return kept, state
