@@ -9,7 +9,7 @@ import pytest
 
 from sweepopt import GridMap, Plan, PlanFormatError, Sensor, check, read_plan, write_plan
 from sweepopt.check.chain import (DIRECTIONS, broken_lines, grid_index, line_gaps, lines_of, runs)
-from sweepopt.errors import InstanceError
+from sweepopt.errors import InstanceError, UnknownOptionError
 
 
 def sweep_plan(paths, R, shape, **meta) -> Plan:
@@ -91,7 +91,7 @@ def test_every_direction_on_a_corridor(direction):
     path = [[k, 1] if vertical else [1, k] for k in along]
     r = check(sweep_plan([path], R, shape, direction=direction), g)
     assert r.valid and r["direction"] == direction
-    assert r["line_axis"] == ("row" if vertical else "col")
+    assert r["line_axis"] == ("row" if vertical else "column")
     # one more lane column/row makes it insecure; the first event is on the first line of the sweep
     wide = (L, 4) if vertical else (4, L)
     g2 = GridMap(np.zeros(wide, bool))
@@ -107,7 +107,7 @@ def test_sweep_frame_helpers():
     assert lines_of([(2, 3)], (10, 4), "left-to-right").tolist() == [3]
     assert lines_of([(2, 3)], (10, 4), "bottom-to-top").tolist() == [7]
     assert runs([1, 1, 0, 0, 1]) == [(0, 1), (4, 4)]
-    with pytest.raises(InstanceError, match="direction must be one of"):
+    with pytest.raises(UnknownOptionError, match="unknown direction 'sideways'; valid: top-to-bottom"):
         lines_of([(0, 0)], (3, 3), "sideways")
 
 

@@ -43,6 +43,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InstanceError
+from .frame import DIRECTIONS  # the four sweep directions, defined once
 from .grid import GridMap
 from .io.maps import load_map
 from .sensor import Sensor
@@ -59,7 +60,6 @@ __all__ = [
 
 VARIANTS = ("basic", "improved")
 PREFERENCES = ("none", "horizontal", "vertical")
-DIRECTIONS = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
 
 
 def _is_number(value: Any) -> bool:

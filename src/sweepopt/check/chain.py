@@ -1,20 +1,10 @@
-"""The sweep frame and the paper's per-line chain diagnostic.
+"""The paper's per-line chain diagnostic, on the shared sweep frame.
 
-A sweep moves a line of robots across the map in one of four directions.  The *lines* are the grid
-rows (vertical sweeps) or the grid columns (horizontal sweeps); line ``k`` is the ``k``-th line the sweep
-crosses from where it starts:
-
-================  ==============  ======================
-direction         line ``k`` is   along the line
-================  ==============  ======================
-top-to-bottom     row ``k``       columns
-bottom-to-top     row ``H-1-k``   columns
-left-to-right     column ``k``    rows
-right-to-left     column ``W-1-k`` rows
-================  ==============  ======================
-
-Positions *along* a line are always given as grid indices (the column of a row line, the row of a
-column line), never flipped.
+A sweep moves a line of robots across the map in one of four directions; the lines, their axis and
+their order are those of :mod:`sweepopt.frame` (the module the planners use too), re-exported here:
+line ``k`` is the ``k``-th line the sweep crosses from where it starts, a map row (``"row"``) for
+vertical sweeps and a map column (``"column"``) for horizontal ones.  Positions *along* a line are
+always grid indices (the column of a row line, the row of a column line), never flipped.
 
 The chain rule of the paper (neighbouring robots' ranges touch or meet one obstacle; the end robots reach
 the border) says, on one line, that every free cell of the line is sensed.  :func:`line_gaps` returns the
@@ -31,8 +21,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..errors import InstanceError
+from ..frame import DIRECTIONS, check_direction, grid_index, line_axis, line_values, lines_of, n_lines
 from ..grid import GridMap
-from ..instance import DIRECTIONS  # the four sweep directions, named once; top-to-bottom is the default
 from ..sensor import Sensor, footprints
 
 __all__ = [
@@ -47,48 +37,6 @@ __all__ = [
     "line_gaps",
     "broken_lines",
 ]
-
-
-
-def check_direction(direction: str) -> str:
-    """Return ``direction`` if it is one of :data:`DIRECTIONS`, else raise :class:`InstanceError`."""
-    if direction not in DIRECTIONS:
-        raise InstanceError(f"direction must be one of {', '.join(DIRECTIONS)}, got {direction!r}")
-    return direction
-
-
-def line_axis(direction: str) -> str:
-    """``"row"`` when the lines are grid rows (vertical sweeps), ``"col"`` otherwise."""
-    return "row" if check_direction(direction) in ("top-to-bottom", "bottom-to-top") else "col"
-
-
-def n_lines(shape: tuple[int, int], direction: str) -> int:
-    """How many lines the sweep crosses on a map of ``shape`` (H, W)."""
-    return shape[0] if line_axis(direction) == "row" else shape[1]
-
-
-def grid_index(line: int, shape: tuple[int, int], direction: str) -> int:
-    """Grid row (or column) of sweep-frame line ``line``; the map is the inverse of itself.
-
-    >>> grid_index(0, (10, 4), "bottom-to-top"), grid_index(1, (10, 4), "right-to-left")
-    (9, 2)
-    """
-    n = n_lines(shape, direction)
-    return n - 1 - int(line) if direction in ("bottom-to-top", "right-to-left") else int(line)
-
-
-def lines_of(cells: npt.ArrayLike, shape: tuple[int, int], direction: str) -> np.ndarray:
-    """Sweep-frame line of each cell of ``cells`` (..., 2) as ``(row, col)``."""
-    c = np.asarray(cells, dtype=np.int64)
-    along = c[..., 0] if line_axis(direction) == "row" else c[..., 1]
-    n = n_lines(shape, direction)
-    return n - 1 - along if direction in ("bottom-to-top", "right-to-left") else along
-
-
-def line_values(mask: npt.NDArray, line: int, direction: str) -> np.ndarray:
-    """The 1-D slice of an (H, W) array on sweep-frame line ``line`` (indexed along the line by grid index)."""
-    k = grid_index(line, mask.shape, direction)
-    return mask[k, :] if line_axis(direction) == "row" else mask[:, k]
 
 
 def runs(flags: npt.ArrayLike) -> list[tuple[int, int]]:

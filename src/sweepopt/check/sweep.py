@@ -30,7 +30,8 @@ from ..errors import PlanFormatError
 from ..grid import GridMap
 from ..plan import Plan
 from ..sensor import footprints
-from .chain import DIRECTIONS, line_axis, line_gaps, lines_of, runs
+from ..frame import DIRECTIONS, line_axis, lines_of
+from .chain import line_gaps, runs
 from .contamination import Recontamination, simulate
 from .moves import MAX_LISTED, conflicts, move_counts, step_violations
 from .report import Report, Violation
@@ -72,7 +73,7 @@ def _where(cells: np.ndarray, shape: tuple[int, int], direction: str, limit: int
     axis = line_axis(direction)
     lines = lines_of(cells, shape, direction)
     along = cells[:, 1] if axis == "row" else cells[:, 0]
-    other = "cols" if axis == "row" else "rows"
+    other = "columns" if axis == "row" else "rows"
     parts = []
     uniq = sorted(set(int(k) for k in lines))
     for k in uniq[:limit]:
