@@ -11,6 +11,8 @@ from sweepopt import GridMap, Plan, PlanFormatError, Sensor, check, read_plan, w
 from sweepopt.check.chain import (DIRECTIONS, broken_lines, grid_index, line_gaps, lines_of, runs)
 from sweepopt.errors import InstanceError, UnknownOptionError
 
+from .test_sweepcheck_contamination import two_robot_sweep
+
 
 def sweep_plan(paths, R, shape, **meta) -> Plan:
     return Plan("sweep", tuple(paths), Sensor(R), shape, meta=meta)
@@ -36,18 +38,30 @@ def test_too_wide_corridor_names_rows_and_cells():
     assert not r.valid and not r["secure"]
     for row in range(6):
         assert [row, 2 * R + 1] in r["contaminated_cells"]
-    first = r["first_recontamination"]
-    assert first["step"] == R + 1 and first["rows"] == [0] and first["lines"] == [0]
-    assert first["robots"] == [0]
-    assert first["gaps"] == {"0": [[0, 2 * R + 1]]}  # row 0 unsensed after the robot moved on
-    kinds = [v.kind for v in r.violations]
-    assert kinds.count("contaminated") == 1 and "recontamination" in kinds
-    v = next(v for v in r.violations if v.kind == "recontamination")
-    assert v.time == R + 1 and v.rows == (0,)
-    assert "line 0 (row 0)" in v.message and "robot 0" in v.message
-    end = next(v for v in r.violations if v.kind == "contaminated")
+    # the line never forms (the far column is never seen): what the robot leaves behind was seen at the
+    # step before, so these are flickers by the checker's rule, and the end state is the violation
+    assert r["breaches"] == 0 and r["first_recontamination"] is None
+    flick = r["first_flicker"]
+    assert flick["step"] == R + 1 and flick["rows"] == [0] and flick["lines"] == [0]
+    assert r["flickers"] == r["recontaminations"] > 0
+    assert [v.kind for v in r.violations] == ["contaminated"]
+    end = r.violations[0]
     assert set(end.rows) == set(range(6)) and "still contaminated" in end.message
-    assert r["broken_lines"][0] == {"step": R + 1, "line": 0, "gaps": [[0, 2 * R + 1]]}
+
+
+def test_a_gap_in_the_line_names_line_robot_and_gaps():
+    R, j = 1, 5
+    g, pos = two_robot_sweep(R, 18, wait_at=j, delay=2 * R + 1)
+    r = check(sweep_plan([pos[:, i].tolist() for i in range(2)], R, g.shape), g)
+    assert not r.valid and r["breaches"] >= 1
+    first = r["first_recontamination"]
+    assert first["step"] == j + 2 * R + 2 and first["robots"] == [0]
+    k = j + R + 1  # robot 0's rear row passed robot 1's front row: the gap opens on this line
+    assert [k, 2 * R] in first["breach"] and k in first["breach_lines"]
+    assert first["gaps"][str(k)] == [[0, 2 * R]]  # robot 0's half of the line, unseen
+    v = next(v for v in r.violations if v.kind == "recontamination")
+    assert v.time == first["step"] and f"line {k} (row {k})" in v.message and "robot 0" in v.message
+    assert {"step": first["step"], "line": k, "gaps": [[0, 2 * R]]} in r["broken_lines"]
 
 
 def test_waiting_and_distance_counts():
@@ -97,8 +111,8 @@ def test_every_direction_on_a_corridor(direction):
     g2 = GridMap(np.zeros(wide, bool))
     r2 = check(sweep_plan([path], R, wide, direction=direction), g2)
     assert not r2.valid
-    assert r2["first_recontamination"]["lines"] == [0]
-    assert r2["first_recontamination"]["step"] == R + 1
+    assert r2["first_flicker"]["lines"] == [0]
+    assert r2["first_flicker"]["step"] == R + 1
 
 
 def test_sweep_frame_helpers():

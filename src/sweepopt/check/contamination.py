@@ -5,18 +5,26 @@
 * ``C_0 = F \\ S_0``;
 * ``C_{t+1}`` is every cell of ``P_t = F \\ (S_t ∩ S_{t+1})`` that is 4-connected within ``P_t`` to a cell
   of ``C_t``, minus ``S_{t+1}`` (the intruder is arbitrarily fast; a cell blocks only if it is seen at
-  both ends of the step);
+  both ends of the step): :func:`spread`, the one rule that the checker and the planners share;
 * a *recontamination* is a cell outside ``C_t`` that is in ``C_{t+1}``;
 * the sweep is *secure* when ``C_T`` is empty.
 
-Each step labels ``P_t`` once with :func:`scipy.ndimage.label` and keeps the labels that meet ``C_t``.
-Two shortcuts keep it exact: nothing spreads once ``C_t`` is empty, and ``C_{t+1} = C_t`` when
-``S_{t+1} = S_t`` (``C_t`` is then already a union of components of ``F \\ S_t``).
+**Two kinds of recontamination.**  ``C_t`` is a union of components of ``F \\ S_t`` (true at ``t = 0`` and
+kept by the rule), so every free cell next to ``C_t`` is seen at ``t``, and contamination leaves ``C_t``
+only through ``D_t = S_t \\ S_{t+1}``, the cells seen at ``t`` and not at ``t + 1``.  An event is a
+**breach** when some newly contaminated cell was clear and unseen at ``t`` (:func:`cleared_unseen`):
+it lies behind the line, and contamination reached it through a gap.  Otherwise it is a **flicker**:
+only cells of ``D_t`` at the line's edge were lost, cells the line sweeps again.
 
-Where the line gave way (the *breach*): every clear cell next to ``C_t`` is in ``S_t``, so contamination
-leaves ``C_t`` only through cells seen at ``t`` and not at ``t + 1``.  The breach of an event is those
-cells, next to ``C_t``, in a component of ``P_t`` that reaches a recontaminated cell; the robots that
-saw them at ``t`` are the ones that opened the gap.
+**Replay.**  Footprints are computed once per distinct cell of the plan (one vectorised call) and kept
+as a table; a step updates per-cell sensor counts for the robots that moved only.  The same invariant
+gives an exact shortcut: when no cell of ``D_t`` is next to ``C_t``, nothing can spread and ``C_{t+1} =
+C_t \\ S_{t+1}``; only the other steps label ``P_t`` (:func:`spread`).  Nothing is done at a step where no
+robot moves, nor once ``C_t`` is empty.
+
+Where the line gave way: the *gate* of an event (:attr:`Recontamination.breach`) is the cells of ``D_t``
+next to ``C_t`` in a component of ``P_t`` that reaches a recontaminated cell; the robots that saw them at
+``t`` are the ones that opened the gap.  The gate is worked out only for the events kept in detail.
 """
 
 from __future__ import annotations
@@ -32,7 +40,7 @@ from ..grid import GridMap
 from ..sensor import Sensor, footprints
 
 __all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread",
-           "cleared_unseen"]
+           "cleared_unseen", "BREACH", "FLICKER"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)  # 4-connectivity
 
@@ -72,6 +80,12 @@ def cleared_unseen(free: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray
     return free & ~c & ~s
 
 
+
+BREACH = "breach"
+FLICKER = "flicker"
+_KIND_CODE = {FLICKER: 1, BREACH: 2}
+
+
 @dataclass(frozen=True, eq=False)
 class Recontamination:
     """One recontamination event: cells cleared before ``step`` that are contaminated at ``step``.
@@ -84,16 +98,20 @@ class Recontamination:
     cells : ndarray, shape (k, 2)
         Every recontaminated cell, ``(row, col)``, in row-major order.
     breach : ndarray, shape (m, 2)
-        Cells seen at ``step - 1`` and not at ``step``, next to the contamination, through which it
-        spread: where the line was broken.
+        The gate: cells seen at ``step - 1`` and not at ``step``, next to the contamination, through
+        which it spread (where the line was broken, for a breach; the line's edge, for a flicker).
     robots : tuple of int
-        Robots whose footprint at ``step - 1`` held a breach cell.
+        Robots whose footprint at ``step - 1`` held a gate cell.
+    kind : str
+        ``"breach"`` (a cell clear and unseen at ``step - 1``, behind the line, was reached) or
+        ``"flicker"`` (only cells seen at ``step - 1`` were lost).
     """
 
     step: int
     cells: np.ndarray
     breach: np.ndarray
     robots: tuple[int, ...]
+    kind: str = BREACH
 
     @property
     def rows(self) -> tuple[int, ...]:
@@ -112,11 +130,13 @@ class Contamination:
     new_counts : ndarray, shape (T + 1,)
         Recontaminated cells at each step (0 at step 0).
     events : tuple of Recontamination
-        The first ``max_events`` recontamination events, in time order.
+        The events kept in detail (see :func:`simulate`), in time order.
     final : ndarray of bool, shape (H, W)
         ``C_T``: the cells still contaminated at the end.
     masks : ndarray of bool, shape (T + 1, H, W), or None
         Every ``C_t``, when ``keep_masks=True``.
+    kinds : ndarray of int8, shape (T + 1,), or None
+        Per step: 0 no event, 1 a flicker, 2 a breach (every event, kept in detail or not).
     """
 
     counts: np.ndarray
@@ -124,6 +144,7 @@ class Contamination:
     events: tuple[Recontamination, ...]
     final: np.ndarray
     masks: np.ndarray | None = None
+    kinds: np.ndarray | None = None
 
     @property
     def secure(self) -> bool:
@@ -136,9 +157,32 @@ class Contamination:
         return int((self.new_counts > 0).sum())
 
     @property
+    def breach_steps(self) -> np.ndarray:
+        """Every step at which a breach happened."""
+        return np.flatnonzero(self.kinds == _KIND_CODE[BREACH])
+
+    @property
+    def flicker_steps(self) -> np.ndarray:
+        """Every step at which only a flicker happened."""
+        return np.flatnonzero(self.kinds == _KIND_CODE[FLICKER])
+
+    @property
+    def n_breaches(self) -> int:
+        return int(len(self.breach_steps))
+
+    @property
+    def n_flickers(self) -> int:
+        return int(len(self.flicker_steps))
+
+    @property
     def first(self) -> Recontamination | None:
-        """The first recontamination event, or None."""
+        """The first recontamination event kept in detail, or None."""
         return self.events[0] if self.events else None
+
+    @property
+    def first_breach(self) -> Recontamination | None:
+        """The first breach kept in detail, or None."""
+        return next((ev for ev in self.events if ev.kind == BREACH), None)
 
     @property
     def last_step(self) -> int:
@@ -156,38 +200,159 @@ def sensed_steps(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike, chunk:
             yield s + k, masks[k]
 
 
-def _core(grid: GridMap, sensor: Sensor, positions: np.ndarray
-          ) -> Iterator[tuple[int, np.ndarray, np.ndarray, np.ndarray | None, np.ndarray | None, np.ndarray | None]]:
-    """Yield ``(t, C_t, S_t, C_{t-1}, S_{t-1}, labels of P_{t-1})`` as flat arrays (None at t = 0).
+class _FootprintTable:
+    """The footprint of every distinct cell of a plan, computed in one vectorised call (CSR layout)."""
 
-    ``labels`` is None when it was not needed (no spread computed).
+    def __init__(self, grid: GridMap, sensor: Sensor, flat_positions: np.ndarray) -> None:
+        w = grid.width
+        self.cells, self.index = np.unique(flat_positions, return_inverse=True)
+        self.index = self.index.reshape(flat_positions.shape)
+        owner, target = footprints(grid, sensor).pairs(np.stack([self.cells // w, self.cells % w], axis=1))
+        if len(owner) > 1 and (np.diff(owner) < 0).any():
+            order = np.argsort(owner, kind="stable")
+            owner, target = owner[order], target[order]
+        self.target = target
+        self.start = np.searchsorted(owner, np.arange(len(self.cells) + 1))
+
+    def gather(self, ids: np.ndarray) -> np.ndarray:
+        """Flat cells sensed from the distinct cells ``ids`` (with repetition where footprints overlap)."""
+        lo, hi = self.start[ids], self.start[ids + 1]
+        lens = hi - lo
+        total = int(lens.sum())
+        if total == 0:
+            return self.target[:0]
+        offs = np.repeat(lo - np.cumsum(lens) + lens, lens) + np.arange(total)
+        return self.target[offs]
+
+
+def _neighbours(idx: np.ndarray, shape: tuple[int, int]) -> np.ndarray:
+    """The 4-neighbours on the map of flat cells ``idx``, as flat indices (no wrapping at row ends)."""
+    h, w = shape
+    col = idx % w
+    parts = (idx[idx >= w] - w, idx[idx < (h - 1) * w] + w, idx[col > 0] - 1, idx[col < w - 1] + 1)
+    return np.concatenate(parts)
+
+
+_FLOOD_ROUNDS = 12
+"""Frontier rounds a local flood may take before :func:`spread` labels the whole map instead."""
+
+
+def _flood(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev: np.ndarray,
+           s_next: np.ndarray, lost: np.ndarray) -> np.ndarray | None:
+    """The cells that :func:`spread` adds to ``C_t``, found from the cells lost next to it, or None.
+
+    Exact by the invariant of the module docstring: ``C_t`` spreads only into cells of ``D_t`` (``lost``)
+    next to it and on through ``P_t \\ C_t``.  Returns the flat cells of ``P_t \\ C_t`` so reached (some
+    may be in ``S_{t+1}``), or None when the flood is still growing after ``_FLOOD_ROUNDS`` rounds (a
+    wide breach: the caller labels the map instead).
     """
-    free = grid.free.ravel()
+    # a lost cell seeds the flood if one of its neighbours is contaminated
+    k = len(lost)
+    h, w = shape
+    col = lost % w
+    has = np.zeros(k, dtype=bool)
+    for ok, d in ((lost >= w, -w), (lost < (h - 1) * w, w), (col > 0, -1), (col < w - 1, 1)):
+        j = np.flatnonzero(ok)
+        has[j[c_prev[lost[j] + d]]] = True
+    frontier = np.unique(lost[has])
+    if not len(frontier):
+        return frontier
+    reached = [frontier]
+    mark = np.zeros(free.shape, dtype=bool)
+    mark[frontier] = True
+    for _ in range(_FLOOD_ROUNDS):
+        cand = _neighbours(frontier, shape)
+        cand = cand[free[cand] & ~(s_prev[cand] & s_next[cand]) & ~c_prev[cand] & ~mark[cand]]
+        if not len(cand):
+            return np.concatenate(reached)
+        frontier = np.unique(cand)
+        mark[frontier] = True
+        reached.append(frontier)
+    return None
+
+
+@dataclass
+class _Step:
+    """What the replay knows after step ``t``.  ``c`` and ``s`` are the replay's own arrays: copy to keep.
+
+    ``c_prev``, ``s_prev`` and ``labelled`` are set only at a step where :func:`spread` was applied (the
+    only steps at which cells can be recontaminated), with ``added``, the flat cells of ``C_{t+1} \\ C_t``.
+    """
+
+    t: int
+    c: np.ndarray
+    s: np.ndarray
+    n_contaminated: int
+    c_prev: np.ndarray | None = None
+    s_prev: np.ndarray | None = None
+    labelled: bool = False
+    added: np.ndarray | None = None
+
+
+def _replay(grid: GridMap, sensor: Sensor, positions: np.ndarray) -> Iterator[_Step]:
+    """Step through the contamination rule (module docstring), exactly, with the shortcuts it allows."""
     h, w = grid.shape
-    c_prev = s_prev = p_prev = None
-    for t, s in sensed_steps(grid, sensor, positions):
-        labels = None
-        if t == 0:
-            c = free & ~s
-        elif not c_prev.any():
-            c = c_prev
-        elif np.array_equal(p_prev, positions[t]) or np.array_equal(s, s_prev):
-            c = c_prev
+    size = h * w
+    free = grid.free.ravel()
+    n_steps, n = positions.shape[:2]
+    if n_steps == 0:
+        return
+    flat = positions[..., 0] * w + positions[..., 1]
+    table = _FootprintTable(grid, sensor, flat)
+    ids = table.index
+    moved = ids[1:] != ids[:-1]  # (T, N): robot i changes cell between steps t and t + 1
+    any_moved = moved.any(axis=1)
+    # near[k]: flat neighbours of cell k (wrapping at row ends is a harmless false alarm, see below)
+    shifts = np.array([-w, -1, 1, w], dtype=np.int64)
+
+    counts = np.bincount(table.gather(ids[0]), minlength=size).astype(np.int32)
+    s = counts > 0
+    c = free & ~s
+    n_c = int(np.count_nonzero(c))
+    yield _Step(0, c, s, n_c)
+    for t in range(1, n_steps):
+        if not n_c or not any_moved[t - 1]:
+            yield _Step(t, c, s, n_c)  # nothing spreads: C empty, or S_{t+1} = S_t
+            continue
+        who = np.flatnonzero(moved[t - 1])
+        old = table.gather(ids[t - 1, who])
+        new = table.gather(ids[t, who])
+        s_prev = s.copy()
+        np.add.at(counts, np.concatenate([old, new]), np.repeat(np.array([-1, 1], np.int32), [len(old), len(new)]))
+        s[old] = counts[old] > 0
+        s[new] = True
+        lost = old[~s[old]]  # D_t = S_t \ S_{t+1}: only old footprint cells can leave S
+        # Exact shortcut: C_t is a union of components of F \ S_t, so it can spread only through a cell
+        # of D_t next to it.  A false neighbour (across a row end) only costs a label, never exactness.
+        touching = False
+        if len(lost):
+            nb = (lost[:, None] + shifts[None, :]).ravel()
+            nb = nb[(nb >= 0) & (nb < size)]
+            touching = bool(c[nb].any())
+        if not touching:
+            hit = new[c[new]]
+            if len(hit):
+                c[hit] = False
+                n_c = int(np.count_nonzero(c))
+            yield _Step(t, c, s, n_c)
+            continue
+        c_prev = c
+        reached = _flood(free, (h, w), c_prev, s_prev, s, lost)
+        if reached is None:
+            c = spread(free, (h, w), c_prev, s_prev, s)
+            added = np.flatnonzero(c & ~c_prev)
         else:
-            passable = free & ~(s_prev & s)
-            lab, n = ndimage.label(passable.reshape(h, w), structure=_CROSS)
-            labels = lab.ravel()
-            keep = np.zeros(n + 1, dtype=bool)
-            keep[labels[c_prev]] = True
-            keep[0] = False
-            c = keep[labels] & ~s
-        yield t, c, s, c_prev, s_prev, labels
-        c_prev, s_prev, p_prev = c, s, positions[t]
+            c = c_prev.copy()
+            added = reached[~s[reached]]  # reached cells lie outside C_t; those seen at t + 1 stay clear
+            c[added] = True
+            c[new] = False
+        n_c = int(np.count_nonzero(c))
+        yield _Step(t, c, s, n_c, c_prev=c_prev, s_prev=s_prev, labelled=True, added=added)
 
 
 def iter_contamination(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike
                        ) -> Iterator[tuple[int, np.ndarray, np.ndarray]]:
-    """Yield ``(t, contaminated (H, W), sensed (H, W))`` step by step, storing nothing.
+    """Yield ``(t, contaminated (H, W), sensed (H, W))`` step by step (fresh arrays, the plan's masks not stored).
 
     >>> g = GridMap(np.zeros((1, 4), bool))
     >>> [int(c.sum()) for _, c, _ in iter_contamination(g, Sensor(1), [[(0, 1)], [(0, 2)]])]
@@ -195,19 +360,22 @@ def iter_contamination(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike
     """
     pos = np.asarray(positions, dtype=np.int64)
     shape = grid.shape
-    for t, c, s, *_ in _core(grid, sensor, pos):
-        yield t, c.reshape(shape), s.reshape(shape)
+    for st in _replay(grid, sensor, pos):
+        yield st.t, st.c.reshape(shape).copy(), st.s.reshape(shape).copy()
 
 
-def _breach(grid: GridMap, sensor: Sensor, positions: np.ndarray, t: int, new: np.ndarray,
-            c_prev: np.ndarray, s_prev: np.ndarray, s: np.ndarray, labels: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
-    """Breach cells and responsible robots of the event at step ``t`` (flat arrays in, (m, 2) out)."""
+def _gate(grid: GridMap, sensor: Sensor, positions: np.ndarray, t: int, new: np.ndarray,
+          c_prev: np.ndarray, s_prev: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Gate cells and responsible robots of the event at step ``t`` (flat arrays in, (m, 2) out)."""
     h, w = grid.shape
+    free = grid.free.ravel()
+    lab, _ = ndimage.label((free & ~(s_prev & s)).reshape(h, w), structure=_CROSS)
+    labels = lab.ravel()
     near = ndimage.binary_dilation(c_prev.reshape(h, w), structure=_CROSS).ravel()
     hit = np.zeros(labels.max() + 1, dtype=bool)
     hit[labels[new]] = True
     hit[0] = False
-    cand = s_prev & ~s & grid.free.ravel() & near & ~c_prev & hit[labels]
+    cand = s_prev & ~s & free & near & ~c_prev & hit[labels]
     flat = np.flatnonzero(cand)
     owner, target = footprints(grid, sensor).pairs(positions[t - 1])
     robots = [int(i) for i in np.unique(owner[cand[target]])]
@@ -216,7 +384,7 @@ def _breach(grid: GridMap, sensor: Sensor, positions: np.ndarray, t: int, new: n
 
 
 def simulate(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike, *, keep_masks: bool = False,
-             max_events: int = 100) -> Contamination:
+             max_events: int = 100, max_breaches: int = 0, max_flickers: int = 0) -> Contamination:
     """Simulate contamination over a sweep's positions.
 
     Parameters
@@ -227,8 +395,11 @@ def simulate(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike, *, keep_ma
         Robot cells per step (as :meth:`sweepopt.plan.Plan.positions`); assumed legal (free cells).
     keep_masks : bool
         Keep every step's contaminated mask in :attr:`Contamination.masks` (for figures).
-    max_events : int
-        Keep the details (cells, breach, robots) of at most this many events; all are counted.
+    max_events, max_breaches, max_flickers : int
+        Which events are kept in detail (cells, gate, robots): an event is kept when it is one of the
+        first ``max_events`` events, one of the first ``max_breaches`` breaches or one of the first
+        ``max_flickers`` flickers.
+        Every event is counted and classified (:attr:`Contamination.kinds`) whatever these are.
 
     Returns
     -------
@@ -246,26 +417,38 @@ def simulate(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike, *, keep_ma
     pos = np.asarray(positions, dtype=np.int64)
     h, w = grid.shape
     n_steps = len(pos)
+    free = grid.free.ravel()
     counts = np.zeros(n_steps, dtype=np.int64)
     new_counts = np.zeros(n_steps, dtype=np.int64)
+    kinds = np.zeros(n_steps, dtype=np.int8)
     masks = np.zeros((n_steps, h, w), dtype=bool) if keep_masks else None
     events: list[Recontamination] = []
-    c = np.zeros(h * w, dtype=bool)
-    for t, c, s, c_prev, s_prev, labels in _core(grid, sensor, pos):
-        counts[t] = int(c.sum())
+    seen = {BREACH: 0, FLICKER: 0}  # events of each kind before the current one
+    extra = {BREACH: max_breaches, FLICKER: max_flickers}
+    c = free & False
+    for st in _replay(grid, sensor, pos):
+        t, c = st.t, st.c
+        counts[t] = st.n_contaminated
         if masks is not None:
             masks[t] = c.reshape(h, w)
-        if labels is None:
+        if not st.labelled:
             continue
-        new = c & ~c_prev
-        k = int(new.sum())
+        added = st.added
+        k = len(added)
         if not k:
             continue
         new_counts[t] = k
-        if len(events) < max_events:
-            flat = np.flatnonzero(new)
+        behind = cleared_unseen(free[added], st.c_prev[added], st.s_prev[added])
+        kind = BREACH if behind.any() else FLICKER
+        kinds[t] = _KIND_CODE[kind]
+        detail = seen[BREACH] + seen[FLICKER] < max_events or seen[kind] < extra[kind]
+        seen[kind] += 1
+        if detail:
+            new = np.zeros(h * w, dtype=bool)
+            new[added] = True
+            flat = np.flatnonzero(new)  # row-major order
             cells = np.stack([flat // w, flat % w], axis=1)
-            breach, robots = _breach(grid, sensor, pos, t, new, c_prev, s_prev, s, labels)
-            events.append(Recontamination(step=t, cells=cells, breach=breach, robots=robots))
+            gate, robots = _gate(grid, sensor, pos, t, new, st.c_prev, st.s_prev, st.s)
+            events.append(Recontamination(step=t, cells=cells, breach=gate, robots=robots, kind=kind))
     return Contamination(counts=counts, new_counts=new_counts, events=tuple(events),
-                         final=c.reshape(h, w).copy(), masks=masks)
+                         final=c.reshape(h, w).copy(), masks=masks, kinds=kinds)

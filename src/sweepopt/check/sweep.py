@@ -9,17 +9,22 @@ Metrics (plain names, JSON-ready):
   (waits before each robot's last step), ``distances`` and ``waiting`` per robot;
 * ``contaminated_end`` (count) and ``contaminated_cells`` (``[r, c]``, at most ``MAX_CELLS``;
   ``contaminated_cells_truncated`` says when the list was cut);
-* ``recontaminations``: number of steps at which cleared cells were contaminated again;
-* ``first_recontamination``: ``{step, cells, n_cells, rows, lines, breach, breach_lines, robots, gaps}``
-  or None;
-* ``broken_lines``: per recorded event, the sweep-frame lines through its breach with their unsensed
-  runs at that step (``[{step, line, gaps}]``, from :mod:`.chain`);
+* ``recontaminations``: number of steps at which cleared cells were contaminated again (DESIGN.md's
+  definition: every event), split into ``breaches`` (a cell clear and unseen at the step before, behind
+  the line, was reached through a gap) and ``flickers`` (only cells seen at the step before, at the
+  line's edge, were lost; the line sweeps them again), see :mod:`.contamination`;
+* ``first_recontamination``: the first *breach*, ``{step, cells, n_cells, rows, lines, breach,
+  breach_lines, robots, gaps}``, or None;
+* ``first_flicker``: ``{step, cells, n_cells, rows, lines}`` of the first flicker, or None;
+* ``broken_lines``: per breach recorded in detail, the sweep-frame lines through its gate with their
+  unsensed runs at that step (``[{step, line, gaps}]``, from :mod:`.chain`);
 * ``direction`` (``plan.meta["direction"]``, default ``top-to-bottom``) and ``line_axis`` (``row`` or
-  ``col``): ``lines`` are counted in the sweep frame, ``rows`` are grid rows.
+  ``column``, :mod:`sweepopt.frame`): ``lines`` are counted in the sweep frame, ``rows`` are grid rows.
 
-Violations: one ``recontamination`` per recorded event (time, robots that opened the gap, cells, grid
-rows, a message naming where the line broke) and one ``contaminated`` for what is left at the end, plus
-the move and conflict violations of :mod:`.moves`.
+Violations: one ``recontamination`` per breach recorded in detail (the first :data:`MAX_EVENTS`: time,
+robots that opened the gap, cells, grid rows, a message naming where the line broke; the rest are
+counted) and one ``contaminated`` for what is left at the end, plus the move and conflict violations of
+:mod:`.moves`.  Flickers are not violations: a secure sweep may have many.
 """
 
 from __future__ import annotations
@@ -32,7 +37,7 @@ from ..plan import Plan
 from ..sensor import footprints
 from ..frame import DIRECTIONS, line_axis, lines_of
 from .chain import line_gaps, runs
-from .contamination import Recontamination, simulate
+from .contamination import BREACH, FLICKER, Recontamination, simulate
 from .moves import MAX_LISTED, conflicts, move_counts, step_violations
 from .report import Report, Violation
 
@@ -41,8 +46,8 @@ __all__ = ["check_sweep", "wait_counts", "MAX_CELLS", "MAX_EVENTS"]
 MAX_CELLS = 5000
 """Longest ``contaminated_cells`` list written into a report."""
 
-MAX_EVENTS = 100
-"""Recontamination events recorded in detail (all are counted)."""
+MAX_EVENTS = 10
+"""Breaches recorded in detail (every event is counted and classified)."""
 
 
 def wait_counts(paths: tuple[np.ndarray, ...]) -> list[int]:
@@ -83,6 +88,18 @@ def _where(cells: np.ndarray, shape: tuple[int, int], direction: str, limit: int
     if len(uniq) > limit:
         parts.append(f"and {len(uniq) - limit} more lines")
     return "; ".join(parts)
+
+
+def _flicker_record(ev: Recontamination | None, shape: tuple[int, int], direction: str) -> dict | None:
+    if ev is None:
+        return None
+    return {
+        "step": ev.step,
+        "cells": [[int(r), int(c)] for r, c in ev.cells[:MAX_LISTED]],
+        "n_cells": int(len(ev.cells)),
+        "rows": list(ev.rows),
+        "lines": sorted(set(int(k) for k in lines_of(ev.cells, shape, direction))),
+    }
 
 
 def _event_record(ev: Recontamination, grid: GridMap, plan: Plan, pos: np.ndarray, direction: str
@@ -145,18 +162,19 @@ def check_sweep(plan: Plan, grid: GridMap) -> Report:
     }
     if not legal:
         metrics.update(secure=False, conflicts=None, swaps=None, contaminated_end=None, contaminated_cells=[],
-                       recontaminations=None, first_recontamination=None, broken_lines=[])
+                       recontaminations=None, breaches=None, flickers=None, first_recontamination=None,
+                       first_flicker=None, broken_lines=[])
         return Report(kind="sweep", valid=False, metrics=metrics, violations=tuple(violations))
 
     pos = plan.positions()
     n_vertex, n_swap, conf = conflicts(pos, grid.width)
     violations += conf
-    cont = simulate(grid, plan.sensor, pos, max_events=MAX_EVENTS)
+    cont = simulate(grid, plan.sensor, pos, max_events=0, max_breaches=MAX_EVENTS, max_flickers=1)
     first = None
     broken: list[dict] = []
-    for j, ev in enumerate(cont.events):
+    for ev in (e for e in cont.events if e.kind == BREACH):
         record, b, viol = _event_record(ev, grid, plan, pos, direction)
-        if j == 0:
+        if first is None:
             first = record
         if len(broken) < MAX_LISTED:
             broken.extend(b[: MAX_LISTED - len(broken)])
@@ -176,7 +194,11 @@ def check_sweep(plan: Plan, grid: GridMap) -> Report:
         contaminated_cells=[[int(r), int(c)] for r, c in left[:MAX_CELLS]],
         contaminated_cells_truncated=bool(len(left) > MAX_CELLS),
         recontaminations=cont.n_events,
+        breaches=cont.n_breaches,
+        flickers=cont.n_flickers,
         first_recontamination=first,
+        first_flicker=_flicker_record(next((e for e in cont.events if e.kind == FLICKER), None), grid.shape,
+                                      direction),
         broken_lines=broken,
     )
     valid = bool(cont.secure and n_vertex == 0 and n_swap == 0)
