@@ -145,6 +145,11 @@ def format_report(report: dict | Report, title: str = "") -> str:
         if isinstance(v, float):
             v = f"{v:.4g}"
         lines.append(f"  {k}: {v}")
+    flicker = d.get("first_flicker")
+    if isinstance(flicker, dict):
+        n = flicker.get("n_cells", 0)
+        lines.append(f"  first flicker at step {flicker.get('step')}: {n} cell{'s' if n != 1 else ''} seen at the step "
+                     f"before lost at the line's edge (flickers are not violations)")
     viol = d.get("violations") or []
     if viol:
         lines.append(f"  violations ({len(viol)} listed):")
