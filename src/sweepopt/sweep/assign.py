@@ -117,101 +117,106 @@ def zone_distances(zg: ZoneGraph, sources: list) -> tuple[np.ndarray, dict]:
     return np.atleast_2d(d), index
 
 
-def assign_robots(zg: ZoneGraph, robots: int, *, time_limit: float | None = None,
+def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, time_limit: float | None = None,
                   overflow_cost: float = 2.0) -> Assignment:
     """Solve the robot-to-zone assignment for a team of ``robots`` (see the module docstring).
 
-    Raises :class:`TooFewRobotsError` naming the line whose active zones need more robots than the
-    team has.
+    ``layers`` lists, stage after stage, the zones that must be held (default: the active zones of
+    each line); consecutive stages are joined by continuations (the same zone, or zones that touch)
+    and transfers.  The keys of :attr:`Assignment.holds` are ``(stage, zone)``.
+
+    Raises :class:`TooFewRobotsError` naming the stage whose zones need more robots than the team has.
 
     >>> import numpy as np
     >>> from sweepopt.sweep.zonegraph import zone_graph
     >>> comp = np.ones((4, 9), bool); comp[2:, 3] = False      # a wall starts at column 3
     >>> a = assign_robots(zone_graph(comp, 1), 3)
-    >>> a.solver.status, [a.holds[(k, j)] for k, j in sorted(a.holds)]
+    >>> a.solver.status, [a.holds[s, v] for s, v in sorted(a.holds)]
     ('optimal', [3, 3, 1, 2, 1, 2])
     """
-    bound, line = assignment_bound(zg)
-    if robots < bound:
-        zones = [zg.graph.nodes[v] for v in zg.active_on(line)]
-        needs = " + ".join(str(d["need"]) for d in zones)
-        raise TooFewRobotsError(
-            f"{robots} robots cannot hold line {line}: its {len(zones)} zone{'s' if len(zones) != 1 else ''} "
-            f"need {needs} = {bound} robots")
     g = zg.graph
-    active = [v for v in g.nodes if g.nodes[v]["active"]]
+    if layers is None:
+        layers = [zg.active_on(k) for k in range(zg.first, zg.last + 1)]
+        layers = [lay for lay in layers if lay]
+    needs = [sum(g.nodes[v]["need"] for v in lay) for lay in layers]
+    worst = int(np.argmax(needs)) if needs else 0
+    if needs and robots < needs[worst]:
+        zones = [g.nodes[v] for v in layers[worst]]
+        lines = sorted({d["line"] for d in zones})
+        where = f"line {lines[0]}" if len(lines) == 1 else f"stage {worst} (lines {lines[0]}-{lines[-1]})"
+        raise TooFewRobotsError(
+            f"{robots} robots cannot hold {where}: its {len(zones)} zone{'s' if len(zones) != 1 else ''} "
+            f"need {' + '.join(str(d['need']) for d in zones)} = {needs[worst]} robots")
     m = LinearModel("sweep-assignment")
-    need = np.array([g.nodes[v]["need"] for v in active], float)
-    width = np.array([g.nodes[v]["width"] for v in active], float)
-    h = m.add_vars("h", active, lb=need, ub=robots, integer=True)
-    o = m.add_vars("o", active, lb=0, ub=robots, cost=overflow_cost)
-    col_h = dict(zip(active, h))
-    col_o = dict(zip(active, o))
-    by_line: dict[int, list] = {}
-    for v in active:
-        by_line.setdefault(v[0], []).append(v)
-    dist, index = zone_distances(zg, active)
-    row_of = {v: i for i, v in enumerate(active)}
+    keys = [(s, v) for s, lay in enumerate(layers) for v in lay]
+    need = np.array([g.nodes[v]["need"] for _, v in keys], float)
+    h = m.add_vars("h", [(s, v[0], v[1]) for s, v in keys], lb=need, ub=robots, integer=True)
+    o = m.add_vars("o", [(s, v[0], v[1]) for s, v in keys], lb=0, ub=robots, cost=overflow_cost)
+    col_h = dict(zip(keys, h))
+    col_o = dict(zip(keys, o))
+    nodes = sorted({v for _, v in keys})
+    dist, index = zone_distances(zg, nodes)
+    row_of = {v: i for i, v in enumerate(nodes)}
     edges: list[tuple] = []
     costs: list[float] = []
-    for k in sorted(by_line):
-        nxt = by_line.get(k + 1)
-        if not nxt:
-            continue
-        here = by_line[k]
-        touch = {(u, v) for u in here for v in g.successors(u) if v in col_h}
+    for s in range(len(layers) - 1):
+        here, nxt = layers[s], layers[s + 1]
+        nxt_set = set(nxt)
+        touch = {(u, v) for u in here for v in ([u] if u in nxt_set else []) + list(g.successors(u))
+                 + list(g.predecessors(u)) if v in nxt_set}
         pairs = set(touch)
         if len(here) * len(nxt) <= MAX_PAIRS:
             pairs.update((u, v) for u in here for v in nxt)
         else:
             for u in here:
-                near = sorted(nxt, key=lambda v: dist[row_of[u], index[v]])[:NEAREST]
-                pairs.update((u, v) for v in near)
+                pairs.update((u, v) for v in sorted(nxt, key=lambda v: dist[row_of[u], index[v]])[:NEAREST])
             for v in nxt:
-                near = sorted(here, key=lambda u: dist[row_of[u], index[v]])[:NEAREST]
-                pairs.update((u, v) for u in near)
+                pairs.update((u, v) for u in sorted(here, key=lambda u: dist[row_of[u], index[v]])[:NEAREST])
         for u, v in sorted(pairs):
             a, b = g.nodes[u], g.nodes[v]
             if (u, v) in touch:
                 c = 0.01 * abs(_centre(a) - _centre(b))
             else:
                 d = dist[row_of[u], index[v]]
-                c = float(d) if np.isfinite(d) else float(abs(_centre(a) - _centre(b)) + 1) * 4
-            edges.append((u, v))
+                c = float(d) if np.isfinite(d) else 4.0 * (abs(_centre(a) - _centre(b)) + abs(u[0] - v[0]) + 1)
+            edges.append((s, u, v))
             costs.append(c)
-    x = m.add_vars("x", [(u[0], u[1], v[1]) for u, v in edges], lb=0, ub=robots, integer=True, cost=costs)
+    x = m.add_vars("x", [(s, u[0], u[1], v[0], v[1]) for s, u, v in edges], lb=0, ub=robots, integer=True,
+                   cost=costs)
     out_of: dict = {}
     into: dict = {}
-    for col, (u, v) in zip(x, edges):
-        out_of.setdefault(u, []).append(col)
-        into.setdefault(v, []).append(col)
-    for v in active:
-        k = v[0]
+    for col, (s, u, v) in zip(x, edges):
+        out_of.setdefault((s, u), []).append(col)
+        into.setdefault((s + 1, v), []).append(col)
+    last = len(layers) - 1
+    for key in keys:
+        s, v = key
+        tag = f"{s}_{v[0]}_{v[1]}"
         # capacity: robots beyond the zone's cells wait behind it
-        m.add_row({int(col_h[v]): 1.0, int(col_o[v]): -1.0}, ub=float(g.nodes[v]["width"]), name=f"cap_{k}_{v[1]}")
-        if by_line.get(k + 1):
-            cols = out_of.get(v, [])
-            m.add_row({int(col_h[v]): 1.0, **{int(c): -1.0 for c in cols}}, lb=0, ub=0, name=f"out_{k}_{v[1]}")
-        if k > zg.first and by_line.get(k - 1):
-            cols = into.get(v, [])
-            m.add_row({int(col_h[v]): 1.0, **{int(c): -1.0 for c in cols}}, lb=0, ub=0, name=f"in_{k}_{v[1]}")
-    first = by_line.get(zg.first, [])
-    m.add_row({int(col_h[v]): 1.0 for v in first}, lb=robots, ub=robots, name="team")
+        m.add_row({int(col_h[key]): 1.0, int(col_o[key]): -1.0}, ub=float(g.nodes[v]["width"]), name=f"cap_{tag}")
+        if s < last:
+            m.add_row({int(col_h[key]): 1.0, **{int(c): -1.0 for c in out_of.get(key, [])}}, lb=0, ub=0,
+                      name=f"out_{tag}")
+        if s > 0:
+            m.add_row({int(col_h[key]): 1.0, **{int(c): -1.0 for c in into.get(key, [])}}, lb=0, ub=0,
+                      name=f"in_{tag}")
+    if layers:
+        m.add_row({int(col_h[(0, v)]): 1.0 for v in layers[0]}, lb=robots, ub=robots, name="team")
     res = solve(m, time_limit=time_limit)
-    size = {"columns": m.num_cols, "rows": m.num_rows, "integer_columns": int(len(h) + len(x))}
+    size = {"columns": m.num_cols, "rows": m.num_rows, "integer_columns": int(len(h) + len(x)),
+            "stages": len(layers)}
     if not res.has_solution:
         raise TooFewRobotsError(f"the robot-to-zone assignment for {robots} robots is {res.status}: "
-                                f"{res.message or 'no flow of robots covers every line'}")
+                                f"{res.message or 'no flow of robots holds every stage'}")
     vals = np.round(np.asarray(res.values)).astype(int)
-    holds = {v: int(vals[col_h[v]]) for v in active}
-    behind = {v: int(max(0, holds[v] - g.nodes[v]["width"])) for v in active if holds[v] > g.nodes[v]["width"]}
+    holds = {key: int(vals[col_h[key]]) for key in keys}
+    behind = {key: holds[key] - g.nodes[key[1]]["width"] for key in keys if holds[key] > g.nodes[key[1]]["width"]}
     flows = {}
     transfers = []
-    for col, (u, v), c in zip(x, edges, costs):
+    for col, (s, u, v), c in zip(x, edges, costs):
         if vals[col] > 0:
-            flows[(u, v)] = int(vals[col])
-            if not g.has_edge(u, v):
+            flows[(s, u, v)] = int(vals[col])
+            if u != v and not g.has_edge(u, v) and not g.has_edge(v, u):
                 transfers.append((u, v, int(vals[col]), float(c)))
-    del width
     return Assignment(robots=robots, holds=holds, flows=flows, transfers=transfers, behind=behind,
                       solver=res, size=size)

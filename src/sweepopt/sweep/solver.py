@@ -1,0 +1,231 @@
+"""The sweep's solver method (``method="milp"``): a line kept by construction.
+
+1. The zone graph of the swept area in the sweep frame (:mod:`.zonegraph`).
+2. The clearing order: line after line, each line's pockets cleared from their opening before the
+   line moves on; the guards each stage needs (:mod:`.waves`).  The largest need is the
+   *assignment bound*, reported beside the row-scan count.
+3. The robot-to-zone assignment, a MILP solved by HiGHS (:mod:`.assign`): robots per guard and stage,
+   transfers between zones behind the line at least travel.
+4. Stops: cells per stage that see every guard's run (:mod:`.stops`).
+5. The executor (:mod:`.executor`): robots walk from stage to stage, any robot taking any stop;
+   a move that would let contamination into what is already clear, by the checker's own rule, is held
+   back.  A plan is secure by construction unless a move had to be forced (recorded, and the checker
+   then says where the line gave way).
+6. The checker judges the whole plan.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..check import check
+from ..errors import InfeasibleError, InstanceError, TooFewRobotsError
+from ..frame import DIRECTIONS, Frame, check_direction
+from ..instance import Instance
+from ..plan import Plan
+from ..progress import Progress, no_progress
+from .assign import assign_robots
+from .executor import execute
+from .setup import swept_component
+from .stops import wave_stops
+from .waves import Waves, clearing_waves
+from .zonegraph import ZoneGraph, zone_graph
+from .zones import min_robots
+
+__all__ = ["sweep_milp", "plan_bounds", "best_direction", "SweepBounds"]
+
+
+class SweepBounds:
+    """The two team bounds of one direction: the row scan and the assignment (waves) bound."""
+
+    def __init__(self, direction: str, row_scan, zg: ZoneGraph, waves: Waves, frame: Frame) -> None:
+        self.direction = direction
+        self.row_scan = row_scan
+        self.zone_graph = zg
+        self.waves = waves
+        self.frame = frame
+
+    @property
+    def assignment(self) -> int:
+        return self.waves.bound
+
+    def bound_line(self) -> dict:
+        """Where the assignment bound is set: the stage, its line (in map terms) and its guards."""
+        w = self.waves[self.waves.bound_wave] if len(self.waves) else None
+        if w is None:
+            return {}
+        return {"stage": self.waves.bound_wave, "kind": w.kind, self.frame.axis: self.frame.map_line(w.line),
+                "guards": len(w.guards)}
+
+    def to_dict(self) -> dict:
+        return {"direction": self.direction, "row_scan": self.row_scan.count, "assignment": self.assignment,
+                "stages": len(self.waves), "zones": self.zone_graph.graph.number_of_nodes(),
+                "events": self.zone_graph.events(), "assignment_set_by": self.bound_line()}
+
+
+def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = None) -> SweepBounds:
+    """Zone graph, waves and both bounds of ``instance`` swept in ``direction``."""
+    grid, sensor = instance.grid, instance.sensor
+    frame = Frame(direction, grid.shape)
+    fgrid = frame.grid(grid)
+    seeds = None if starts is None else [frame.to_frame_cell(c) for c in starts]
+    comp = swept_component(fgrid.free, seeds)
+    zg = zone_graph(comp, sensor.range)
+    return SweepBounds(direction, min_robots(grid, sensor, direction), zg, clearing_waves(zg), frame)
+
+
+def best_direction(instance: Instance) -> SweepBounds:
+    """The direction (of four) whose sweep needs the fewest robots (ties: row scan, then fewer stages)."""
+    cands = [plan_bounds(instance, d, instance.starts) for d in DIRECTIONS]
+    return min(cands, key=lambda b: (b.assignment, b.row_scan.count, len(b.waves), DIRECTIONS.index(b.direction)))
+
+
+def _team(robots, bounds: SweepBounds, instance: Instance) -> int:
+    if robots is None:
+        return len(instance.starts) if instance.starts is not None else bounds.assignment
+    if isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1:
+        raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
+    return int(robots)
+
+
+def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str | None = None,
+               time_limit: float | None = None, progress: Progress | None = None, **_ignored) -> Plan:
+    """Plan a security sweep with the solver layer (see the module docstring).
+
+    Parameters
+    ----------
+    instance : Instance
+        Map, sensor (range ``R >= 1``), optional ``starts`` / ``goals`` (map cells), ``direction``.
+    robots : int, optional
+        Team size; default: one per given start, else the assignment bound.
+    direction : str, optional
+        One of the four directions, or ``best``: the one that needs the fewest robots.
+    time_limit : float, optional
+        Seconds for the whole plan; when it runs short, the remaining stages are walked without
+        holding moves back, and the plan comes back checked (``meta["stopped"] = "time"``).
+
+    Raises
+    ------
+    InfeasibleError
+        At ``R = 0``.
+    TooFewRobotsError
+        When the team is smaller than the assignment bound (the message names the line).
+    """
+    t0 = time.perf_counter()
+    progress = progress or no_progress
+    if not isinstance(instance, Instance):
+        raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
+    if instance.sensor.range == 0:
+        raise InfeasibleError(
+            "sensor.range is 0: at R = 0 a moving robot never blocks the intruder (a cell blocks only if it is "
+            "seen at both ends of a step), so no sweep is secure; use a range of 1 or more")
+    if time_limit is not None and not time_limit > 0:
+        raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
+    direction = instance.direction if direction is None else direction
+    if direction == "best":
+        bounds = best_direction(instance)
+    else:
+        bounds = plan_bounds(instance, check_direction(direction), instance.starts)
+    direction = bounds.direction
+    n = _team(robots, bounds, instance)
+    for what in ("starts", "goals"):
+        cells = getattr(instance, what)
+        if cells is not None and len(cells) != n:
+            raise InstanceError(f"{what}: the instance gives {len(cells)} cells for {n} robots; give one per robot "
+                                f"or none")
+    zg, waves, frame = bounds.zone_graph, bounds.waves, bounds.frame
+    if len(waves) == 0:
+        raise InstanceError("the map has no free cell to sweep")
+    grid, sensor = instance.grid, instance.sensor
+    if n < waves.bound:
+        w = waves[waves.bound_wave]
+        raise TooFewRobotsError(
+            f"{n} robots are too few for a {direction} sweep at R = {sensor.range}: at {frame.axis} "
+            f"{frame.map_line(w.line)} ({'the line' if w.kind == 'line' else 'a pocket it opens'}) "
+            f"{len(w.guards)} zones must be held at once, needing {w.need(zg)} robots; use {waves.bound} or more")
+    timings = {"bounds": time.perf_counter() - t0}
+    progress("sweep assignment", 0, 1)
+    t1 = time.perf_counter()
+    layers = [w.guards for w in waves]
+    keep = [p for p, lay in enumerate(layers) if lay]
+    remaining = None if time_limit is None else max(1.0, time_limit - (t1 - t0))
+    assignment = assign_robots(zg, n, [layers[p] for p in keep],
+                               time_limit=None if remaining is None else 0.3 * remaining)
+    holds = {(keep[s], v): k for (s, v), k in assignment.holds.items()}
+    fgrid = frame.grid(grid)
+    comp = zone_cells(zg, fgrid.shape)
+    stops = wave_stops(zg, waves, holds, n, comp)
+    timings["assignment"] = time.perf_counter() - t1
+    progress("sweep assignment", 1, 1)
+
+    t2 = time.perf_counter()
+    phases = list(stops.cells)
+    if instance.starts is not None:
+        starts = [frame.to_frame_cell(c) for c in instance.starts]
+    else:
+        starts = list(phases[0])
+        phases = phases[1:]
+    # phase p keeps clear what the stage before it cleared (nothing before the first stage)
+    guard_of = ([None] + list(stops.cleared[:-1])) if instance.starts is not None else list(stops.cleared[:-1])
+    if instance.goals is not None:
+        phases.append([frame.to_frame_cell(c) for c in instance.goals])
+        guard_of.append(stops.cleared[-1])
+    deadline = None
+    if time_limit is not None:
+        stop_at = t0 + 0.85 * time_limit
+
+        def deadline() -> bool:
+            return time.perf_counter() > stop_at
+
+    def guards(p: int):
+        progress("sweep stages", p, len(phases))
+        return guard_of[p] if p < len(guard_of) else None
+
+    ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline)
+    progress("sweep stages", len(phases), len(phases))
+    timings["execute"] = time.perf_counter() - t2
+    t3 = time.perf_counter()
+    paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
+    sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
+                  "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))
+    plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
+                method="milp", sync=sync, meta={"direction": direction})
+    report = check(plan, grid)
+    timings["check"] = time.perf_counter() - t3
+    timings["total"] = time.perf_counter() - t0
+    stopped = "time" if ex.hurried else ("stalled" if ex.stalled else ("secure" if report["secure"] else "forced"))
+    meta = {
+        "direction": direction,
+        "robots": n,
+        "min_robots": bounds.row_scan.count,
+        "bounds": {"row_scan": bounds.row_scan.count, "assignment": waves.bound,
+                   "assignment_set_by": bounds.bound_line()},
+        "zone_graph": {"zones": zg.graph.number_of_nodes(), "edges": zg.graph.number_of_edges(),
+                       "events": zg.events()},
+        "stages": len(waves),
+        "assignment": assignment.summary(),
+        "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced),
+                     "forced_steps": [int(t) for t, _, _ in ex.forced[:20]], "stalled": ex.stalled,
+                     "hurried": ex.hurried, "steps": ex.steps},
+        "stopped": stopped,
+        "unreachable_cells": int(grid.free.sum() - zg_cells(zg)),
+        "timings": {k: round(v, 4) for k, v in timings.items()},
+    }
+    return Plan(kind="sweep", paths=plan.paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
+                method="milp", sync=sync, meta=meta, report=report)
+
+
+def zone_cells(zg: ZoneGraph, shape: tuple[int, int]) -> np.ndarray:
+    """Frame-shaped mask of the cells of the zone graph's zones (the swept area)."""
+    out = np.zeros(shape, dtype=bool)
+    for _, d in zg.graph.nodes(data=True):
+        out[d["line"], d["start"]: d["end"] + 1] = True
+    return out
+
+
+def zg_cells(zg: ZoneGraph) -> int:
+    """Free cells in the zone graph's zones."""
+    return int(sum(d["width"] for _, d in zg.graph.nodes(data=True)))
