@@ -26,6 +26,7 @@ move keeps the line.  Then the least harmful single move is *forced* and recorde
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+import heapq
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +38,9 @@ from ..sensor import Sensor, footprints
 from ..types import Cell
 
 __all__ = ["Execution", "LineKeeper", "execute", "TRANSIT"]
+
+AHEAD_COST = 4.0
+"""Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`_Legs`)."""
 
 TRANSIT = 2
 """A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it."""
@@ -61,6 +65,8 @@ class Execution:
     swaps: int = 0
     forced: list[tuple[int, int, int]] = field(default_factory=list)
     phase_ends: list[int] = field(default_factory=list)
+    breaches: list[list[Cell]] = field(default_factory=list)
+    released: int = 0
     stalled: bool = False
     hurried: bool = False
     steps: int = 0
@@ -177,22 +183,63 @@ def _conflict_free(pos: Sequence[Cell], wanted: dict[int, Cell]) -> dict[int, Ce
 
 
 class _Legs:
-    """Shortest legs between cells, cached: every cell of a leg knows its next one towards the target."""
+    """Cheapest legs between cells, cached: every cell of a leg knows its next one towards the target.
+
+    A step onto a cell of ``cleared`` (the area behind the line) costs 1, any other step
+    ``AHEAD_COST``: robots go round behind the line rather than through what is still contaminated, so
+    that they reach a post from the side the line holds.  Set :attr:`cleared` anew for each stage.
+    """
 
     def __init__(self, grid: GridMap) -> None:
         self.grid = grid
+        self.free = grid.free
+        self.cleared: np.ndarray | None = None
         self._next: dict[tuple[Cell, Cell], Cell] = {}
+
+    def set_cleared(self, mask: np.ndarray | None) -> None:
+        self.cleared = None if mask is None else mask.reshape(self.grid.shape)
+        self._next.clear()
 
     def next_cell(self, here: Cell, target: Cell) -> Cell:
         if here == target:
             return here
         step = self._next.get((here, target))
         if step is None:
-            path = astar(self.grid, here, target)
+            path = self._path(here, target)
             for u, v in zip(path, path[1:]):
                 self._next[(u, target)] = v
             step = self._next[(here, target)]
         return step
+
+    def _path(self, start: Cell, goal: Cell) -> list[Cell]:
+        if self.cleared is None:
+            return astar(self.grid, start, goal)
+        h, w = self.grid.shape
+        free, cleared = self.free, self.cleared
+        gr, gc = goal
+        dist = {start: 0.0}
+        parent: dict[Cell, Cell] = {}
+        heap = [(abs(start[0] - gr) + abs(start[1] - gc), 0.0, start)]
+        while heap:
+            _, d, u = heapq.heappop(heap)
+            if u == goal:
+                break
+            if d > dist[u]:
+                continue
+            r, c = u
+            for v in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+                if 0 <= v[0] < h and 0 <= v[1] < w and free[v]:
+                    nd = d + (1.0 if cleared[v] else AHEAD_COST)
+                    if nd < dist.get(v, 1e18):
+                        dist[v] = nd
+                        parent[v] = u
+                        heapq.heappush(heap, (nd + abs(v[0] - gr) + abs(v[1] - gc), nd, v))
+        if goal not in parent and goal != start:
+            return astar(self.grid, start, goal)
+        path = [goal]
+        while path[-1] != start:
+            path.append(parent[path[-1]])
+        return path[::-1]
 
 
 def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Sequence[Sequence[Cell]], *,
@@ -238,6 +285,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     t = 0
     for p, targets in enumerate(phases):
         keeper.guard = guards(p) if guards is not None else None
+        legs.set_cleared(keeper.guard)
         goal = _match(keeper.pos, targets)
         streak = 0
         while any(keeper.pos[i] != goal[i] for i in range(n)):
@@ -271,7 +319,12 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                         out.stalled = True
                         break
                     (i, _), = moves.items()
-                    out.forced.append((t + 1, i, int(keeper.breach(state[2]).sum())))
+                    bad = np.flatnonzero(keeper.breach(state[2]))
+                    if len(bad):
+                        out.forced.append((t + 1, i, int(len(bad))))
+                        out.breaches.append([(int(b // grid.width), int(b % grid.width)) for b in bad[:10]])
+                    else:
+                        out.released += 1
             if moves:
                 streak = 0
                 keeper.apply(moves, state)

@@ -207,8 +207,10 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
                        "events": zg.events()},
         "stages": len(waves),
         "assignment": assignment.summary(),
-        "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced),
-                     "forced_steps": [int(t) for t, _, _ in ex.forced[:20]], "stalled": ex.stalled,
+        "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released,
+                     "forced_steps": [int(t) for t, _, _ in ex.forced[:20]],
+                     "forced_cells": [list(map(list, frame.to_map_cells(np.asarray(b)).tolist())) if b else []
+                                      for b in ex.breaches[:5]], "stalled": ex.stalled,
                      "hurried": ex.hurried, "steps": ex.steps},
         "stopped": stopped,
         "unreachable_cells": int(grid.free.sum() - zg_cells(zg)),
