@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from .zonegraph import ZoneGraph
 
-__all__ = ["Wave", "Waves", "clearing_waves"]
+__all__ = ["Wave", "Waves", "clearing_waves", "least_team"]
 
 
 @dataclass(frozen=True)
@@ -59,16 +59,92 @@ class Waves:
         return self.waves[i]
 
 
-def clearing_waves(zg: ZoneGraph) -> Waves:
+class _Search:
+    """Cleared zones and, per zone, how many of its neighbours are not cleared (guards: count > 0)."""
+
+    def __init__(self, zg: ZoneGraph) -> None:
+        self.zg = zg
+        self.und = zg.graph.to_undirected(as_view=True)
+        self.need = {v: d["need"] for v, d in zg.graph.nodes(data=True)}
+        self.cleared: set = set()
+        self.open = {v: self.und.degree(v) for v in zg.graph.nodes}  # uncleared neighbours
+        self.guard_need = 0
+        self.guards: set = set()
+
+    def cost(self, new) -> int:
+        """The guards' need once ``new`` is cleared (new zones count as guards for their wave)."""
+        new = set(new)
+        total = self.guard_need
+        released = set()
+        for v in new:
+            for u in self.und.neighbors(v):
+                if u in self.guards and u not in released:
+                    left = self.open[u] - sum(1 for x in self.und.neighbors(u) if x in new)
+                    if left == 0:
+                        released.add(u)
+                        total -= self.need[u]
+        return total + sum(self.need[v] for v in new)
+
+    def clear(self, new) -> tuple:
+        new = set(new)
+        self.cleared |= new
+        for v in new:
+            for u in self.und.neighbors(v):
+                self.open[u] -= 1
+        for v in new:
+            self.guards.add(v)
+        for v in list(self.guards):
+            if self.open[v] == 0 and v not in new:
+                self.guards.discard(v)
+        self.guard_need = sum(self.need[v] for v in self.guards)
+        out = tuple(sorted(self.guards))
+        # zones cleared with no neighbour left open are guards for this wave only
+        for v in new:
+            if self.open[v] == 0:
+                self.guards.discard(v)
+        self.guard_need = sum(self.need[v] for v in self.guards)
+        return out
+
+    def pocket_fronts(self) -> list[set]:
+        """Per pocket (connected set of open inactive zones next to the cleared area): its next zones."""
+        g = self.zg.graph
+        front = {u for v in self.guards for u in self.und.neighbors(v)
+                 if u not in self.cleared and not g.nodes[u]["active"]}
+        groups: list[set] = []
+        seen: set = set()
+        for u in sorted(front):
+            if u in seen:
+                continue
+            # the pocket of u: open inactive zones reachable from u
+            comp, stack = {u}, [u]
+            while stack:
+                x = stack.pop()
+                for y in self.und.neighbors(x):
+                    if y not in comp and y not in self.cleared and not g.nodes[y]["active"]:
+                        comp.add(y)
+                        stack.append(y)
+            part = front & comp
+            seen |= part
+            groups.append(part)
+        return groups
+
+
+def clearing_waves(zg: ZoneGraph, budget: int | None = None, step: str = "front") -> Waves:
     """The waves of the line sweep of ``zg`` with its pockets (see the module docstring).
+
+    With ``budget`` (a team size), a pocket is cleared as soon as its next wave fits the team beside
+    the guards already standing, else it waits (its opening stays guarded) while the line moves on;
+    without, every pocket is cleared as soon as the line opens it.  ``step`` is how much of a pocket
+    one wave clears: its whole front (``front``, fewer waves) or the one zone of all fronts whose
+    clearing needs the fewest guards (``zone``, fewer robots where pockets are wide).
 
     >>> import numpy as np
     >>> from sweepopt.sweep.zonegraph import zone_graph
     >>> comp = np.array([[1, 1, 1, 1, 1, 1, 1],
-    ...                  [1, 1, 0, 1, 0, 1, 1],     # column 3 is a pocket below row 0's obstacle?
+    ...                  [1, 1, 0, 1, 0, 1, 1],
     ...                  [1, 1, 0, 1, 0, 1, 1],
     ...                  [1, 1, 1, 1, 1, 1, 1]], bool)
-    >>> comp[0, 3] = False                          # ... now it is: (1, 3) is reached only from below
+    >>> comp[0, 3] = False                          # (1, 3) and (2, 3) are reached only from below
     >>> w = clearing_waves(zone_graph(comp, 1))
     >>> [(x.kind, x.line, len(x.cleared)) for x in w]
     [('line', 0, 2), ('line', 1, 2), ('line', 2, 2), ('line', 3, 1), ('pocket', 3, 1), ('pocket', 3, 1)]
@@ -76,27 +152,66 @@ def clearing_waves(zg: ZoneGraph) -> Waves:
     3
     """
     g = zg.graph
-    und = g.to_undirected(as_view=True)
-    cleared: set = set()
+    st = _Search(zg)
     waves: list[Wave] = []
+    depth: dict = {}
 
-    def guards(new) -> tuple:
-        """Cleared zones next to one not cleared, and the zones this wave clears (seen once at least)."""
-        return tuple(sorted(set(new) | {v for v in cleared if any(u not in cleared for u in und.neighbors(v))}))
+    def pockets(k: int, limit: int | None) -> None:
+        while True:
+            fronts = st.pocket_fronts()
+            if not fronts:
+                return
+            if step == "zone":
+                fronts = [{u} for f in fronts for u in sorted(f)]
+            costs = [st.cost(f) for f in fronts]
+            j = min(range(len(fronts)), key=lambda i: costs[i])
+            if limit is not None and costs[j] > limit:
+                return
+            f = fronts[j]
+            key = min(f)
+            d = depth.get(key, 0) + 1
+            guards = st.clear(f)
+            for u in f:
+                for y in st.und.neighbors(u):
+                    depth.setdefault(y, d)
+            waves.append(Wave("pocket", k, d, tuple(sorted(f)), guards))
 
     for k in range(zg.first, zg.last + 1):
-        new = [v for v in zg.active_on(k) if v not in cleared]
+        new = [v for v in zg.active_on(k) if v not in st.cleared]
         if not new:
             continue
-        cleared.update(new)
-        waves.append(Wave("line", k, 0, tuple(new), guards(new)))
-        front = {u for v in new for u in und.neighbors(v) if u not in cleared and not g.nodes[u]["active"]}
-        depth = 0
-        while front:
-            depth += 1
-            cleared.update(front)
-            waves.append(Wave("pocket", k, depth, tuple(sorted(front)), guards(front)))
-            front = {u for v in front for u in und.neighbors(v) if u not in cleared and not g.nodes[u]["active"]}
+        if budget is not None and st.cost(new) > budget:
+            pockets(k - 1, budget)  # make room first where a pocket's wave would release guards
+        guards = st.clear(new)
+        waves.append(Wave("line", k, 0, tuple(new), guards))
+        pockets(k, budget)
+    pockets(zg.last, None)
     needs = [w.need(zg) for w in waves]
     b = max(needs, default=0)
     return Waves(tuple(waves), b, needs.index(b) if needs else 0)
+
+
+STEPS = ("front", "zone")
+
+
+def least_team(zg: ZoneGraph, low: int | None = None) -> Waves:
+    """The waves of the smallest budget for which :func:`clearing_waves` keeps within it.
+
+    Searches budgets from ``low`` (default: the largest need of a line's active zones) up to the
+    bound of the eager order, by bisection, for both pocket steps; the smaller team wins (then the
+    fewer waves).
+    """
+    floor = max(low or 0, max((zg.need(k) for k in range(zg.first, zg.last + 1)), default=0))
+    found = []
+    for step in STEPS:
+        eager = clearing_waves(zg, step=step)
+        lo, hi, best = floor, eager.bound, eager
+        while lo < hi:
+            mid = (lo + hi) // 2
+            w = clearing_waves(zg, budget=mid, step=step)
+            if w.bound <= mid:
+                best, hi = w, w.bound
+            else:
+                lo = mid + 1
+        found.append(best)
+    return min(found, key=lambda w: (w.bound, len(w)))
