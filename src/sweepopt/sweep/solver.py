@@ -31,7 +31,7 @@ from .assign import assign_robots
 from .executor import execute
 from .setup import swept_component
 from .stops import wave_stops
-from .waves import Waves, clearing_waves
+from .waves import STEPS, Waves, clearing_waves, least_team
 from .zonegraph import ZoneGraph, zone_graph
 from .zones import min_robots
 
@@ -48,9 +48,12 @@ class SweepBounds:
         self.waves = waves
         self.frame = frame
 
+    least: int | None = None
+
     @property
     def assignment(self) -> int:
-        return self.waves.bound
+        """The least team of the clearing order (the waves actually used may use more robots)."""
+        return self.least if self.least is not None else self.waves.bound
 
     def bound_line(self) -> dict:
         """Where the assignment bound is set: the stage, its line (in map terms) and its guards."""
@@ -66,15 +69,28 @@ class SweepBounds:
                 "events": self.zone_graph.events(), "assignment_set_by": self.bound_line()}
 
 
-def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = None) -> SweepBounds:
-    """Zone graph, waves and both bounds of ``instance`` swept in ``direction``."""
+def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = None,
+                robots: int | None = None) -> SweepBounds:
+    """Zone graph, waves and both bounds of ``instance`` swept in ``direction``.
+
+    The waves are those of the least team (:func:`.waves.least_team`); with ``robots``, those that
+    use the team as well as it allows (pockets cleared as soon as they fit), when it is enough.
+    """
     grid, sensor = instance.grid, instance.sensor
     frame = Frame(direction, grid.shape)
     fgrid = frame.grid(grid)
     seeds = None if starts is None else [frame.to_frame_cell(c) for c in starts]
     comp = swept_component(fgrid.free, seeds)
     zg = zone_graph(comp, sensor.range)
-    return SweepBounds(direction, min_robots(grid, sensor, direction), zg, clearing_waves(zg), frame)
+    least = least_team(zg)
+    waves = least
+    if robots is not None and robots > least.bound:
+        fits = [w for w in (clearing_waves(zg, budget=robots, step=s) for s in STEPS) if w.bound <= robots]
+        if fits:
+            waves = min(fits, key=len)
+    out = SweepBounds(direction, min_robots(grid, sensor, direction), zg, waves, frame)
+    out.least = least.bound
+    return out
 
 
 def best_direction(instance: Instance) -> SweepBounds:
@@ -124,11 +140,14 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             "seen at both ends of a step), so no sweep is secure; use a range of 1 or more")
     if time_limit is not None and not time_limit > 0:
         raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
+    if robots is not None and (isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1):
+        raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
     direction = instance.direction if direction is None else direction
     if direction == "best":
         bounds = best_direction(instance)
     else:
-        bounds = plan_bounds(instance, check_direction(direction), instance.starts)
+        bounds = plan_bounds(instance, check_direction(direction), instance.starts,
+                             robots if robots is not None else None)
     direction = bounds.direction
     n = _team(robots, bounds, instance)
     for what in ("starts", "goals"):
