@@ -33,11 +33,12 @@ def test_min_robots_json_and_direction(capsys):
 
 def test_sweep_secure_exits_0_and_writes_outputs(tmp_path, capsys):
     out, png, gif = tmp_path / "s.json", tmp_path / "s.png", tmp_path / "s.gif"
-    code = main(["sweep", TEE, "--range", "1", "--out", str(out), "--plot", str(png), "--animate", str(gif)])
+    code = main(["sweep", TEE, "--range", "1", "--method", "heuristic", "--out", str(out), "--plot", str(png),
+                 "--animate", str(gif)])
     text = capsys.readouterr().out
     assert code == 0
     assert "SECURE sweep top-to-bottom, R = 1" in text
-    assert "robots: 5 (row-scan bound 5)" in text
+    assert "robots: 5 (row-scan bound 5, assignment bound 5" in text and "method heuristic" in text
     assert "repair rounds:" in text and "mission time:" in text and "waiting:" in text
     assert out.exists() and png.stat().st_size > 0 and gif.read_bytes()[:3] == b"GIF"
     plan = read_plan(out)
@@ -47,7 +48,8 @@ def test_sweep_secure_exits_0_and_writes_outputs(tmp_path, capsys):
 
 
 def test_sweep_json_payload(capsys):
-    assert main(["sweep", ROOM, "--range", "1", "--robots", "6", "--direction", "bottom-to-top", "--json"]) == 0
+    assert main(["sweep", ROOM, "--range", "1", "--robots", "6", "--direction", "bottom-to-top", "--json",
+                 "--method", "heuristic"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["robots"] == 6 and d["min_robots"] == 5 and d["direction"] == "bottom-to-top"
     assert d["report"]["secure"] is True and isinstance(d["rounds"], list)
@@ -56,7 +58,7 @@ def test_sweep_json_payload(capsys):
 def test_sweep_not_secure_exits_1(tmp_path, capsys):
     pocket = tmp_path / "pocket.txt"
     pocket.write_text("......#.\n......#.\n......##\n........\n")
-    assert main(["sweep", str(pocket), "--range", "1", "--max-rounds", "1"]) == 1
+    assert main(["sweep", str(pocket), "--range", "1", "--max-rounds", "1", "--method", "heuristic"]) == 1
     out = capsys.readouterr().out
     assert "NOT SECURE" in out and "unreachable free cells" in out
 
@@ -65,7 +67,7 @@ def test_sweep_bad_input_exits_2_with_one_line(capsys):
     assert main(["sweep", TEE, "--range", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and "R = 0 a moving robot never blocks" in err
-    assert main(["sweep", TEE, "--range", "1", "--robots", "2"]) == 2
+    assert main(["sweep", TEE, "--range", "1", "--robots", "2", "--method", "heuristic"]) == 2
     err = capsys.readouterr().err
     assert "too few" in err and "row 1" in err and "--robots 5" in err
     assert main(["sweep", str(MAPS / "missing.txt")]) == 2

@@ -10,7 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import sweepopt
-from sweepopt import GridMap, Instance, Sensor, check, load_instance, read_plan, sweep, write_plan
+from sweepopt import GridMap, Instance, Sensor, check, load_instance, read_plan, write_plan
 from sweepopt.errors import InfeasibleError, InstanceError, NoPathError, TooFewRobotsError, UnknownOptionError
 from sweepopt.instance import DIRECTIONS
 
@@ -18,6 +18,11 @@ from .conftest import INSTANCES
 from .strategies import grids
 
 MAPS = INSTANCES / "maps"
+
+
+def sweep(instance, **options):
+    """The paper's pipeline (this file's subject), through the dispatcher."""
+    return sweepopt.sweep(instance, "heuristic", **options)
 
 
 def inst(name: str, radius: int = 1, **kw) -> Instance:

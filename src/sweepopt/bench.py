@@ -74,7 +74,7 @@ def run_case(case: Case) -> dict[str, Any]:
         else:
             from .sweep import sweep
 
-            plan = sweep(inst)
+            plan = sweep(inst, case.method, robots=case.robots)
         rep = plan.report or {}
         row.update(valid=rep.get("valid"), makespan=rep.get("makespan", rep.get("mission_time")),
                    coverage=rep.get("coverage"), secure=rep.get("secure"), lower_bound=rep.get("lower_bound"),

@@ -107,7 +107,7 @@ class Plan:
             "paths": [p.tolist() for p in self.paths],
             "sync": list(self.sync),
             "meta": self.meta,
-            "report": self.report,
+            "report": self.report.to_dict() if hasattr(self.report, "to_dict") else self.report,  # a checker Report
         }
 
     @classmethod

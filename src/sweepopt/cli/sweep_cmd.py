@@ -1,4 +1,4 @@
-"""``sweepopt sweep INSTANCE``: plan a security sweep, check it, repair it, write plan and figures."""
+"""``sweepopt sweep INSTANCE``: plan a security sweep with a method, check it, write plan and figures."""
 
 from __future__ import annotations
 
@@ -6,21 +6,34 @@ import argparse
 from pathlib import Path
 
 from ..instance import DIRECTIONS
-from ..sweep import sweep
+from ..sweep import DEFAULT_METHOD, METHODS, plan_bounds, sweep
 from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
+
+__all__ = ["add_parser", "run", "report_lines"]
+
+DEFAULT_TIME_LIMIT = 300.0
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("sweep", help="plan a security sweep (line of robots), check and repair it",
-                       description="The paper's multi-robot line sweep: lanes, sync lines, cooperative A*, the "
-                                   "exact contamination checker and the repair loop.  Exit code 0 when the sweep "
-                                   "is secure, 1 when the plan is not, 2 on bad input.")
-    add_instance_args(p, robots_help="team size (default: the row-scan minimum)")
-    p.add_argument("--direction", "-d", choices=DIRECTIONS, help="sweep direction (default: the instance's)")
-    p.add_argument("--max-rounds", type=int, help="repair rounds at most (default: the instance's)")
-    p.add_argument("--time-limit", type=float, default=300.0,
-                   help="seconds for the repair loop: no new round starts after it (default: 300)")
+    p = sub.add_parser("sweep", help="plan a security sweep (line of robots) and check it",
+                       description="A multi-robot line sweep, judged by the exact contamination checker.  Methods: "
+                                   "milp (default: zone graph, robot-to-zone assignment MILP, a line kept by "
+                                   "construction), heuristic (the paper's sync lines, cooperative A* and repair "
+                                   "loop), best (both; the checker's best is kept).  Exit code 0 when the sweep is "
+                                   "secure, 1 when the plan is not, 2 on bad input.")
+    add_instance_args(p, robots_help="team size (default: the method's bound: milp the assignment bound, "
+                                     "heuristic the row scan)")
+    p.add_argument("--method", "-m", default=DEFAULT_METHOD,
+                   help=f"{', '.join(METHODS.keys())} (default: {DEFAULT_METHOD})")
+    p.add_argument("--direction", "-d", choices=DIRECTIONS + ("best",),
+                   help="sweep direction, or best: the one that needs the fewest robots (default: the instance's)")
+    p.add_argument("--max-rounds", type=int, help="heuristic: repair rounds at most (default: the instance's)")
+    p.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT,
+                   help=f"seconds for the whole plan, any method; the best plan found by then comes back, "
+                        f"labelled (default: {DEFAULT_TIME_LIMIT:g}; the heuristic finishes the repair round "
+                        f"under way)")
     p.add_argument("--animate", type=Path, help="write a GIF of the contaminated area step by step")
+    p.add_argument("--plot-zones", type=Path, help="write a figure of the zone graph over the map (PNG)")
     p.set_defaults(run=run)
 
 
@@ -30,39 +43,104 @@ def _plot(plan, path, grid) -> None:
     save_sweep_figure(plot_sweep(plan, grid), path)
 
 
+def _fmt(v) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def _gap(g) -> str:
+    return "-" if g is None else f"{max(float(g), 0.0):.2%}"
+
+
+def _set_by(where: dict) -> str:
+    if not where:
+        return ""
+    axis = next((k for k in ("row", "column") if k in where), None)
+    what = "the line" if where.get("kind") == "line" else "a pocket it opens"
+    return f" at {axis} {where[axis]} ({what}, stage {where.get('stage')})" if axis else ""
+
+
+def report_lines(plan, inst) -> list[str]:
+    """The sweep-specific lines of the text report (the checker's lines follow them)."""
+    rep, meta = plan.report, plan.meta
+    bounds = meta.get("bounds") or {}
+    secure = bool(rep.get("valid"))
+    lines = [
+        f"{inst.name}: {'SECURE' if secure else 'NOT SECURE'} sweep {meta.get('direction')}, R = {inst.sensor.range}, "
+        f"method {plan.method}",
+        f"  robots: {plan.n_robots} (row-scan bound {bounds.get('row_scan', meta.get('min_robots'))}, assignment "
+        f"bound {_fmt(bounds.get('assignment'))}{_set_by(bounds.get('assignment_set_by') or {})})",
+        f"  mission time: {rep.get('mission_time')}, distance: {rep.get('total_distance')}, "
+        f"waiting: {rep.get('total_waiting')}",
+    ]
+    a = meta.get("assignment")
+    if a:
+        lines.append(f"  assignment MILP: {a.get('columns')} columns ({a.get('integer_columns')} integer), "
+                     f"{a.get('rows')} rows, {a.get('stages')} stages; status {a.get('status')}, "
+                     f"{_fmt(a.get('time'))} s, gap {_gap(a.get('gap'))}, transfers {a.get('transfers')}")
+    ex = meta.get("executor")
+    if ex:
+        lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
+                     + (f" (first at steps {ex['forced_steps'][:5]})" if ex.get("forced_steps") else "")
+                     + (", stalled" if ex.get("stalled") else "") + (", hurried (time)" if ex.get("hurried") else ""))
+    if "rounds" in meta:
+        lines.append(f"  repair rounds: {len(meta['rounds'])}, sync lines: {meta.get('sync_lines')}")
+    lines.append(f"  stopped: {meta.get('stopped')}")
+    if meta.get("unreachable_cells"):
+        lines.append(f"  unreachable free cells (not in the robots' area): {meta['unreachable_cells']}")
+    cands = meta.get("candidates")
+    if cands:
+        lines.append(f"  candidates (chosen: {meta.get('chosen')}):")
+        head = ["method", "secure", "robots", "direction", "T", "distance", "waiting", "stopped", "seconds"]
+        keys = ["method", "secure", "robots", "direction", "mission_time", "total_distance", "total_waiting",
+                "stopped", "seconds"]
+        table = [head] + [[("yes" if r["secure"] else "NO") if k == "secure" else _fmt(r.get(k)) for k in keys]
+                          for r in cands]
+        widths = [max(len(row[j]) for row in table) for j in range(len(head))]
+        for row in table:
+            lines.append("    " + "  ".join(c.rjust(w) if j else c.ljust(w) for j, (c, w) in enumerate(zip(row, widths))))
+        for r in cands:
+            if r.get("error"):
+                lines.append(f"    {r['method']}: {r['error']}")
+    return lines
+
+
 def run(args: argparse.Namespace) -> int:
-    inst = instance_from_args(args, direction=args.direction, max_rounds=args.max_rounds)
+    inst = instance_from_args(args, max_rounds=args.max_rounds)  # the heuristic reads max_rounds from it
+    METHODS.check(args.method)
     bar = progress_bar(args)
     try:
-        plan = sweep(inst, robots=args.robots, time_limit=args.time_limit, progress=bar)
+        plan = sweep(inst, args.method, robots=args.robots, direction=args.direction, time_limit=args.time_limit,
+                     progress=bar)
     finally:
         bar.close()
     written = write_outputs(args, plan, plot=lambda pl, path: _plot(pl, path, inst.grid))
+    if args.plot_zones:
+        from ..plotting.sweep import save_sweep_figure
+        from ..plotting.zonegraph import plot_zone_graph
+
+        save_sweep_figure(plot_zone_graph(plan_bounds(inst, plan.meta["direction"], inst.starts), inst.grid),
+                          args.plot_zones)
+        written.append(str(args.plot_zones))
     if args.animate:
         from ..plotting.sweep import animate_sweep
 
         animate_sweep(plan, inst.grid, args.animate)
         written.append(str(args.animate))
-    rep = dict(plan.report)
+    rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
-    rounds = meta.get("rounds", [])
-    payload = {"instance": inst.name, "method": plan.method, "robots": plan.n_robots,
-               "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
-               "direction": meta.get("direction"), "rounds": rounds, "sync": list(plan.sync),
-               "report": rep, "timings": meta.get("timings", {}), "written": written}
-    secure = bool(rep.get("secure"))
-    verdict = "SECURE" if secure and rep.get("valid") else "NOT SECURE"
-    lines = [
-        f"{inst.name}: {verdict} sweep {meta.get('direction')}, R = {inst.sensor.range}",
-        f"  robots: {plan.n_robots} (row-scan bound {meta.get('min_robots')})",
-        f"  repair rounds: {len(rounds)}, sync lines: {meta.get('sync_lines')}"
-        + (f", stopped: {meta['stopped']}" if meta.get("stopped") and not secure else ""),
-        f"  mission time: {rep.get('mission_time')}, distance: {rep.get('total_distance')}, "
-        f"waiting: {rep.get('total_waiting')}",
-    ]
-    if meta.get("unreachable_cells"):
-        lines.append(f"  unreachable free cells (not in the robots' area): {meta['unreachable_cells']}")
-    text = "\n".join(lines) + "\n" + format_report(rep)
+    keep = ("bounds", "assignment", "executor", "zone_graph", "stages", "stopped", "rounds", "sync_lines",
+            "candidates", "chosen", "unreachable_cells", "direction_chosen_by")
+    payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
+               "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
+               "direction": meta.get("direction"), "mission_time": rep.get("mission_time"),
+               "total_distance": rep.get("total_distance"), "total_waiting": rep.get("total_waiting"),
+               **{k: meta[k] for k in keep if k in meta}, "sync": list(plan.sync), "report": rep,
+               "timings": meta.get("timings", {}), "written": written}
+    text = "\n".join(report_lines(plan, inst)) + "\n" + format_report(rep)
     text += footer(meta.get("timings", {}), written)
     emit(args, payload, text)
     return 0 if rep.get("valid") else 1

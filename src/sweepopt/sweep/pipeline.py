@@ -1,6 +1,6 @@
 """The security sweep pipeline: set-up, sync lines, cooperative A*, the checker and the repair loop.
 
-``sweep(instance)`` follows the paper's part 2, in the top-to-bottom frame of :mod:`.frame`:
+``heuristic_sweep(instance)`` (``sweep(instance, method="heuristic")``) follows the paper's part 2, in the top-to-bottom frame of :mod:`.frame`:
 
 1. the row-scan bound (:func:`.zones.min_robots`) sets the default team and rejects a smaller one;
 2. starts and goals per lane (:mod:`.setup`);
@@ -52,7 +52,7 @@ from .repair import line_positions
 from .setup import SweepSetup, make_setup
 from .zones import MinRobots, min_robots, row_zones
 
-__all__ = ["sweep", "SyncLine"]
+__all__ = ["heuristic_sweep", "SyncLine"]
 
 MAX_EVENTS = 400
 """Recontamination events examined per repair round."""
@@ -547,9 +547,9 @@ def _leftover_lines(final: np.ndarray, component: np.ndarray, fpos: np.ndarray, 
 
 # -- the pipeline ------------------------------------------------------------------------------------
 
-def sweep(instance: Instance, *, robots: int | None = None, direction: str | None = None,
-          max_rounds: int | None = None, spacing: int | None = None, lines_at: str = "zones",
-          time_limit: float | None = None, batch: int = 1, progress: Progress | None = None) -> Plan:
+def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction: str | None = None,
+                    max_rounds: int | None = None, spacing: int | None = None, lines_at: str = "zones",
+                    time_limit: float | None = None, batch: int = 1, progress: Progress | None = None) -> Plan:
     """Plan a security sweep of ``instance`` with the paper's heuristic, checked and repaired.
 
     Parameters
@@ -600,7 +600,7 @@ def sweep(instance: Instance, *, robots: int | None = None, direction: str | Non
     >>> import numpy as np
     >>> from sweepopt import GridMap, Instance, Sensor
     >>> corridor = GridMap(np.zeros((8, 3), bool))
-    >>> plan = sweep(Instance(grid=corridor, sensor=Sensor(1)))
+    >>> plan = heuristic_sweep(Instance(grid=corridor, sensor=Sensor(1)))
     >>> plan.n_robots, plan.report["valid"], plan.report["mission_time"]
     (1, True, 7)
 
