@@ -338,12 +338,16 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     return out
 
 
-def _swap_goals(pos: list[Cell], goal: list[Cell], legs: "_Legs") -> int:
+def _swap_goals(pos: list[Cell], goal: list[Cell], legs: "_Legs", tags: list | None = None,
+                rank: list | None = None) -> int:
     """Goal swapping (TSWAP): exchange targets where robots would wait on each other for ever.
 
     A robot whose next cell holds a robot already on its target takes that target (the other one
     takes over the rest of its way); robots that wait on each other in a cycle (two head-on, or more
-    round a block) pass their targets on along the cycle.  Returns the number of exchanges.
+    round a block) pass their targets on along the cycle.  ``tags`` (one per robot, such as its role)
+    are exchanged with the targets.  Where two robots head for one cell (roles of different stages)
+    and one stands on it, the one standing takes the tag of lower ``rank`` (the earlier stage), so it
+    is the one that arrives.  Returns the number of exchanges.
     """
     n = len(pos)
     where = {c: i for i, c in enumerate(pos)}
@@ -355,8 +359,18 @@ def _swap_goals(pos: list[Cell], goal: list[Cell], legs: "_Legs") -> int:
             j = where.get(legs.next_cell(pos[i], goal[i]))
             if j is None:
                 break
+            if pos[j] == goal[j] and goal[i] == goal[j]:
+                if tags is not None and rank is not None and rank[i] < rank[j]:
+                    tags[i], tags[j] = tags[j], tags[i]
+                    rank[i], rank[j] = rank[j], rank[i]
+                    swaps += 1
+                break
             if pos[j] == goal[j]:
                 goal[i], goal[j] = goal[j], goal[i]
+                if rank is not None:
+                    rank[i], rank[j] = rank[j], rank[i]
+                if tags is not None:
+                    tags[i], tags[j] = tags[j], tags[i]
                 swaps += 1
                 continue
             # follow the chain of robots each waiting on the next one's cell
@@ -377,8 +391,24 @@ def _swap_goals(pos: list[Cell], goal: list[Cell], legs: "_Legs") -> int:
                 goals = [goal[a] for a in cyc]
                 for a, g in zip(cyc, goals[1:] + goals[:1]):
                     goal[a] = g
+                for lst in (tags, rank):
+                    if lst is not None:
+                        rot = [lst[a] for a in cyc]
+                        for a, tg in zip(cyc, rot[1:] + rot[:1]):
+                            lst[a] = tg
                 swaps += 1
                 continue
+            z = chain[-1]
+            if len(chain) >= 3 and pos[z] == goal[z] and goal[chain[-2]] == goal[z]:
+                # the chain queues behind two robots bound for one cell: the first of it takes over
+                # the goal of the one it waits on, which goes the first one's way instead
+                j = chain[1]
+                if legs.next_cell(pos[j], goal[i]) != pos[i]:
+                    goal[i], goal[j] = goal[j], goal[i]
+                    for lst in (tags, rank):
+                        if lst is not None:
+                            lst[i], lst[j] = lst[j], lst[i]
+                    swaps += 1
             break
     return swaps
 

@@ -22,7 +22,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..check import check
-from ..errors import InfeasibleError, InstanceError, TooFewRobotsError
+from ..errors import InfeasibleError, InstanceError, TooFewRobotsError, UnknownOptionError
 from ..frame import DIRECTIONS, Frame, check_direction
 from ..instance import Instance
 from ..plan import Plan
@@ -107,8 +107,16 @@ def _team(robots, bounds: SweepBounds, instance: Instance) -> int:
     return int(robots)
 
 
+PACINGS = ("auto", "relay", "stages")
+"""How the executor paces the robots: ``relay`` (each waits only for the chain around it, timed by
+the LP of :mod:`.timing`), ``stages`` (every robot waits for the whole team at every stage), or
+``auto`` (relay, then stages if the relay's plan is not secure and time is left; the checker's better
+plan is kept: secure first, then the shorter mission)."""
+
+
 def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str | None = None,
-               time_limit: float | None = None, progress: Progress | None = None, **_ignored) -> Plan:
+               time_limit: float | None = None, progress: Progress | None = None, pacing: str = "auto",
+               **_ignored) -> Plan:
     """Plan a security sweep with the solver layer (see the module docstring).
 
     Parameters
@@ -203,17 +211,48 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         progress("sweep stages", p, len(phases))
         return guard_of[p] if p < len(guard_of) else None
 
-    ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline)
-    progress("sweep stages", len(phases), len(phases))
-    timings["execute"] = time.perf_counter() - t2
-    t3 = time.perf_counter()
-    paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
     sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
                   "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))
-    plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
-                method="milp", sync=sync, meta={"direction": direction})
-    report = check(plan, grid)
-    timings["check"] = time.perf_counter() - t3
+
+    def run(mode: str):
+        timing = None
+        if mode == "relay":
+            from .timing import execute_roles, links, roles, timing_lp, zone_index
+
+            route = roles(starts, phases)
+            ids, nodes = zone_index(zg, fgrid.shape)
+            stage_guards = [w.guards for w in waves]
+            if instance.starts is not None:
+                stage_guards = [()] + stage_guards
+            link, zone_at = links(zg, route, stage_guards, ids, nodes)
+            timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining)
+            release = timing.depart if timing.solver.has_solution else None
+            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=deadline)
+        else:
+            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline)
+        t3 = time.perf_counter()
+        paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
+        plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
+                    method="milp", sync=sync, meta={"direction": direction})
+        report = check(plan, grid)
+        timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
+        return {"mode": mode, "ex": ex, "timing": timing, "plan": plan, "report": report}
+
+    def better(x, y):
+        kx = (not x["report"]["secure"], x["report"]["mission_time"])
+        ky = (not y["report"]["secure"], y["report"]["mission_time"])
+        return x if kx <= ky else y
+
+    tried = []
+    first = "relay" if pacing in ("auto", "relay") else "stages"
+    tried.append(run(first))
+    if pacing == "auto" and not tried[0]["report"]["secure"] and (
+            time_limit is None or time.perf_counter() - t0 < 0.45 * time_limit):
+        tried.append(run("stages"))
+    chosen = tried[0] if len(tried) == 1 else better(*tried)
+    ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
+    progress("sweep stages", len(phases), len(phases))
+    timings["execute"] = time.perf_counter() - t2 - timings.get("check", 0.0)
     timings["total"] = time.perf_counter() - t0
     stopped = "time" if ex.hurried else ("stalled" if ex.stalled else ("secure" if report["secure"] else "forced"))
     meta = {
@@ -226,6 +265,10 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
                        "events": zg.events()},
         "stages": len(waves),
         "assignment": assignment.summary(),
+        "timing": None if timing is None else timing.summary(),
+        "pacing": chosen["mode"],
+        "paced": [{"pacing": x["mode"], "secure": bool(x["report"]["secure"]),
+                   "mission_time": x["report"]["mission_time"], "forced": len(x["ex"].forced)} for x in tried],
         "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released,
                      "forced_steps": [int(t) for t, _, _ in ex.forced[:20]],
                      "forced_cells": [list(map(list, frame.to_map_cells(np.asarray(b)).tolist())) if b else []

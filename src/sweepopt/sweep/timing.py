@@ -1,0 +1,291 @@
+"""Sync-point timing: robots wait only where a chain needs it (an LP, and the executor that follows it).
+
+The stages of a sweep (:mod:`.waves`, :mod:`.stops`) give sets of stops.  Chaining them by least
+distance (:func:`roles`) turns them into *roles*: per role a stop on every stage.  On a stage, role
+``r`` is *linked* to the roles whose stops lie on its zone or on a zone next to it (zone-graph
+neighbours): the footprints that form the chain of the line around it.
+
+**The timing LP** (``models/sweep-timing.md``): arrival ``a[r, p]`` and departure ``d[r, p]`` of role
+``r`` at stage ``p``::
+
+    d[r, p] >= a[r, p]                       a role leaves a stop after reaching it
+    a[r, p+1] >= d[r, p] + len[r, p]         legs take their length (Manhattan steps)
+    d[r, p] >= a[s, p]   for s linked to r   leave only once the chain around you stands
+    M >= a[r, P]                             mission time
+
+minimise ``M`` (weighted by the number of roles, so that it comes first), then the total waiting
+``sum(d - a)``.  It is a longest-path problem written as an LP and solved with HiGHS; its optimum is
+a lower bound on the mission time of these stops (robots never meet, nothing is held back).
+
+**The relay executor** (:func:`execute_roles`) walks the roles with the robots.  A role leaves its
+stop of stage ``p`` only when every role linked to it has reached its own stop of stage ``p``, and not
+before the LP's departure time; the zone it leaves is *protected* from then on: at that moment its
+run is seen whole, so it is clear, and no later move may contaminate it again (the checker's rule,
+as in :mod:`.executor`).  Robots exchange roles where they would wait on each other.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+import numpy as np
+
+from ..solve import solve
+from ..solve.model import LinearModel
+from ..solve.result import SolveResult
+from ..types import Cell
+from .executor import Execution, LineKeeper, _conflict_free, _greedy_safe, _least_harm, _Legs, _swap_goals, _Transit, TRANSIT
+from .zonegraph import ZoneGraph
+
+__all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing"]
+
+
+def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]]) -> list[list[Cell]]:
+    """Chain the stages' stops into roles: role ``i`` starts on ``starts[i]``; stage after stage, the
+    roles are matched to the next stage's stops at least total Manhattan distance."""
+    from scipy.optimize import linear_sum_assignment
+
+    cur = [tuple(map(int, c)) for c in starts]
+    out = [[c] for c in cur]
+    for cells in stages:
+        q = np.asarray(cells, dtype=np.int64)
+        p = np.asarray(cur, dtype=np.int64)
+        cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
+        r, c = linear_sum_assignment(cost)
+        nxt = list(cur)
+        for i, j in zip(r, c):
+            nxt[i] = (int(q[j][0]), int(q[j][1]))
+        for i in range(len(cur)):
+            out[i].append(nxt[i])
+        cur = nxt
+    return out
+
+
+def zone_index(zg: ZoneGraph, shape: tuple[int, int]) -> tuple[np.ndarray, list]:
+    """``(ids, nodes)``: per frame cell the index of its zone in ``nodes`` (-1 outside any zone)."""
+    ids = np.full(shape, -1, dtype=np.int64)
+    nodes = list(zg.graph.nodes)
+    for i, v in enumerate(nodes):
+        d = zg.graph.nodes[v]
+        ids[d["line"], d["start"]: d["end"] + 1] = i
+    return ids, nodes
+
+
+def links(zg: ZoneGraph, route: list[list[Cell]], guards: Sequence[Sequence], ids: np.ndarray, nodes: list
+          ) -> tuple[list[list[list[int]]], np.ndarray]:
+    """``(links, zone_at)``: ``links[p][r]`` the roles linked to role ``r`` at stage ``p`` (route index
+    ``p``; ``guards[p]`` the zones held then), ``zone_at[r, p]`` the held zone role ``r`` stands on (-1:
+    none, it waits behind)."""
+    und = zg.graph.to_undirected(as_view=True)
+    index = {v: i for i, v in enumerate(nodes)}
+    n = len(route)
+    out = []
+    zone_at = np.full((n, len(route[0])), -1, dtype=np.int64)
+    for p in range(len(route[0])):
+        gset = None if p >= len(guards) else {index[v] for v in guards[p]}
+        zone_of = [int(ids[route[r][p]]) for r in range(n)]
+        by_zone: dict[int, list[int]] = {}
+        for r, z in enumerate(zone_of):
+            if z >= 0 and (gset is None or z in gset):
+                by_zone.setdefault(z, []).append(r)
+        stage = []
+        for r, z in enumerate(zone_of):
+            if z < 0 or z not in by_zone:
+                stage.append([])
+                continue
+            zone_at[r, p] = z
+            near = set(by_zone[z])
+            for u in und.neighbors(nodes[z]):
+                near.update(by_zone.get(index[u], ()))
+            near.discard(r)
+            stage.append(sorted(near))
+        out.append(stage)
+    return out, zone_at
+
+
+class Timing:
+    """The timing LP's answer: departures per role and stage, mission time (a bound) and waiting."""
+
+    def __init__(self, solver: SolveResult, depart: np.ndarray, arrive: np.ndarray, size: dict) -> None:
+        self.solver = solver
+        self.depart = depart
+        self.arrive = arrive
+        self.size = size
+
+    @property
+    def mission_time(self) -> float:
+        return float(self.arrive[:, -1].max()) if self.arrive.size else 0.0
+
+    @property
+    def waiting(self) -> float:
+        return float((self.depart - self.arrive).sum())
+
+    def summary(self) -> dict:
+        return {"status": self.solver.status, "mission_time_bound": round(self.mission_time, 2),
+                "waiting": round(self.waiting, 2), "time": round(self.solver.time, 4), **self.size}
+
+
+def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limit: float | None = None) -> Timing:
+    """Solve the timing LP (see the module docstring) for the roles' ``route`` and ``link`` sets."""
+    n = len(route)
+    stages = len(route[0])
+    m = LinearModel("sweep-timing")
+    a = m.add_vars("a", [(r, p) for r in range(n) for p in range(stages)], lb=0)
+    d = m.add_vars("d", [(r, p) for r in range(n) for p in range(stages)], lb=0, cost=1.0)
+    A = a.reshape(n, stages)
+    D = d.reshape(n, stages)
+    mt = m.add_var("mission_time", lb=0, cost=float(n * stages + 1))
+    m.set_cost(a, -1.0)  # waiting = d - a
+    rows, cols, vals, lbs = [], [], [], []
+    k = 0
+
+    def row(entries, lb):
+        nonlocal k
+        for c, v in entries:
+            rows.append(k)
+            cols.append(int(c))
+            vals.append(v)
+        lbs.append(lb)
+        k += 1
+
+    for r in range(n):
+        row([(A[r, 0], 1.0)], 0.0)
+        for p in range(stages):
+            row([(D[r, p], 1.0), (A[r, p], -1.0)], 0.0)
+            if p + 1 < stages:
+                (r0, c0), (r1, c1) = route[r][p], route[r][p + 1]
+                row([(A[r, p + 1], 1.0), (D[r, p], -1.0)], float(abs(r0 - r1) + abs(c0 - c1)))
+            for s in link[p][r]:
+                row([(D[r, p], 1.0), (A[s, p], -1.0)], 0.0)
+        row([(mt, 1.0), (A[r, stages - 1], -1.0)], 0.0)
+    m.add_rows_coo(rows, cols, vals, lb=np.asarray(lbs), ub=np.full(len(lbs), np.inf), prefix="t")
+    res = solve(m, time_limit=time_limit)
+    size = {"columns": m.num_cols, "rows": m.num_rows}
+    if not res.has_solution:
+        z = np.zeros((n, stages))
+        return Timing(res, z, z, size)
+    x = np.asarray(res.values)
+    return Timing(res, x[D], x[A], size)
+
+
+def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[int]]], ids: np.ndarray,
+                  zone_at: np.ndarray,
+                  *, release: np.ndarray | None = None, deadline: Callable[[], bool] | None = None,
+                  max_steps: int | None = None) -> Execution:
+    """Walk the roles' routes with the robots (see the module docstring); ``route[r][0]`` are the starts."""
+    n = len(route)
+    stages = len(route[0])
+    keeper = LineKeeper(grid, sensor, [route[r][0] for r in range(n)])
+    keeper.guard = np.zeros(grid.height * grid.width, dtype=bool)
+    ids_flat = ids.ravel()
+    protected_zone = np.zeros(int(ids.max()) + 2, dtype=bool)
+    legs = _Legs(grid)
+    role = list(range(n))  # role of robot i (robot i starts on role i's first stop)
+    k = [0] * n  # per role: index of the stop it heads for (or stands on)
+    arrived = [[-1] * stages for _ in range(n)]
+    for r in range(n):
+        arrived[r][0] = 0
+    paths: list[list[Cell]] = [[keeper.pos[i]] for i in range(n)]
+    out = Execution(paths=paths, arrivals=[])
+    total = sum(abs(a[0] - b[0]) + abs(a[1] - b[1]) for rt in route for a, b in zip(rt, rt[1:]))
+    limit = max_steps if max_steps is not None else 6 * total + 20 * stages + 20 * (grid.height + grid.width)
+    hurry = False
+    t = 0
+    streak = 0
+
+    def protect(r: int, p: int) -> None:
+        z = int(zone_at[r, p])
+        if z >= 0 and not protected_zone[z]:
+            protected_zone[z] = True
+            keeper.guard |= ids_flat == z
+            fresh[0] = True
+
+    fresh = [False]
+
+    def advance() -> None:
+        """Let every role that stands on its stop and may leave move its target on."""
+        changed = True
+        while changed:
+            changed = False
+            for i in range(n):
+                r = role[i]
+                p = k[r]
+                if p >= stages - 1 or keeper.pos[i] != route[r][p]:
+                    continue
+                if arrived[r][p] < 0:
+                    arrived[r][p] = t
+                if not hurry:
+                    if any(arrived[s][p] < 0 for s in link[p][r]):
+                        continue
+                    if release is not None and t < release[r, p] - 1e-9:
+                        continue
+                protect(r, p)
+                k[r] = p + 1
+                if route[r][p + 1] == keeper.pos[i]:
+                    arrived[r][p + 1] = t
+                changed = True
+
+    def goal_list() -> list[Cell]:
+        return [route[role[i]][k[role[i]]] for i in range(n)]
+
+    advance()
+    while any(k[r] < stages - 1 or keeper.pos[i] != route[r][k[r]] for i, r in enumerate(role)):
+        if t >= limit:
+            out.stalled = True
+            break
+        if deadline is not None and not hurry and deadline():
+            hurry = out.hurried = True
+        if fresh[0]:
+            legs.set_cleared(keeper.guard)
+            fresh[0] = False
+        goal = goal_list()
+        rank = [k[role[i]] for i in range(n)]
+        for _ in range(n):  # a goal exchange is a role exchange
+            c = _swap_goals(keeper.pos, goal, legs, tags=role, rank=rank)
+            if not c:
+                break
+            out.swaps += c
+        advance()  # a robot may now stand on its (new) role's stop
+        goal = goal_list()
+        wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
+        moves = _conflict_free(keeper.pos, wanted)
+        out.blocked += len(wanted) - len(moves)
+        state = keeper.trial(moves) if moves else None
+        if moves and not hurry:
+            far = {i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
+            transit = _Transit(keeper, far) if far else None
+            if keeper.breach(state[2]).any() or (transit is not None and not transit.ok(keeper, moves)):
+                before_n = len(moves)
+                moves, state = _greedy_safe(keeper, moves, transit)
+                out.holds += before_n - len(moves)
+        if not moves and wanted:
+            streak += 1
+            if streak > 2:
+                moves, state = _least_harm(keeper, wanted)
+                if not moves:
+                    out.stalled = True
+                    break
+                bad = np.flatnonzero(keeper.breach(state[2]))
+                if len(bad):
+                    (i, _), = moves.items()
+                    out.forced.append((t + 1, i, int(len(bad))))
+                    out.breaches.append([(int(b // grid.width), int(b % grid.width)) for b in bad[:10]])
+                else:
+                    out.released += 1
+        elif not wanted and release is None:
+            out.stalled = True  # every role waits on another's arrival: cannot happen, but never loop
+            break
+        if moves:
+            streak = 0
+            keeper.apply(moves, state)
+        for i in range(n):
+            paths[i].append(keeper.pos[i])
+        t += 1
+        for i in range(n):
+            r = role[i]
+            if keeper.pos[i] == route[r][k[r]] and arrived[r][k[r]] < 0:
+                arrived[r][k[r]] = t
+        advance()
+    out.steps = t
+    return out
