@@ -84,9 +84,9 @@ def run_row(path: Path, k: int, limit: float, seed: int) -> dict:
     out["valid"] = bool(rep["valid"] and rep["coverage"] == 1.0)
     out["milp"] = mcpp_unit(rep)
     out["predicted"] = m.meta["makespan_mcpp"]
-    s = m.meta["solver"]
-    out.update(status=s["status"], bound=s["bound"], gap=s["gap"], time=s["time"], nodes=s["nodes"],
-               lp=m.meta["bounds"]["lp"], trivial=m.meta["bounds"]["trivial"], source=m.meta["source"])
+    s = m.solver
+    out.update(status=s.status, bound=s.bound, gap=s.gap, time=s.time, nodes=s.nodes,
+               lp=s.bounds.get("lp"), trivial=s.bounds.get("trivial"), source=m.meta["source"])
     return out
 
 

@@ -49,7 +49,8 @@ def test_file_format_fields(tmp_path):
     assert d["map"] == {"source": "m.txt", "height": 2, "width": 3}
     assert d["sensor"] == {"range": 1, "shape": "square", "occlusion": True}
     assert d["paths"] == [[[0, 0], [0, 1], [0, 2]], [[1, 0]]]
-    assert d["report"] == {"valid": True}
+    assert d["report"] == {"kind": "coverage", "valid": True, "violations": []}
+    assert d["solver"] is None
 
 
 def test_numpy_values_in_meta_are_written_as_plain_json(tmp_path):

@@ -281,7 +281,7 @@ def test_unknown_regions_policy():
 def test_unknown_variant_and_preference_as_options():
     with pytest.raises(InstanceError, match="unknown variant"):
         cover(open_instance(4, 4, robots=1), variant="fancy")
-    with pytest.raises(InstanceError, match="unknown edge preference"):
+    with pytest.raises(InstanceError, match="unknown prefer 'diagonal'"):
         cover(open_instance(4, 4, robots=1), prefer="diagonal")
 
 

@@ -24,7 +24,7 @@ def test_milp_proves_the_published_floor_small_optima(mcpp_dir, k, optimum):
                                   robots=k, time_limit=60.0)
     plan = sweepopt.cover(inst, "milp")
     assert plan.report["valid"] and plan.report["complete"]
-    assert plan.meta["solver"]["status"] == "optimal"
+    assert plan.solver.status == "optimal"
     assert mcpp_summary(inst, plan)["makespan"] == pytest.approx(optimum)
 
 

@@ -48,7 +48,7 @@ def test_no_starts_matches_the_equal_split_and_is_proven():
     plan = sweepopt.cover(inst, "split-milp")
     assert plan.report["valid"] and plan.report["complete"]
     assert plan.report["makespan"] == heur.report["makespan"] == math.ceil(36 / 3) - 1
-    assert plan.meta["solver"]["status"] == "optimal"
+    assert plan.solver.status == "optimal"
     assert plan.method == "split-milp"
 
 
@@ -91,7 +91,8 @@ def test_far_apart_starts_beat_the_equal_split():
     assert plan.report["makespan"] < heur.report["makespan"]
     split = plan.meta["split"]
     assert split["makespan"] == plan.report["makespan"]  # the model's makespan is the checker's
-    assert split["global_bound"] <= split["makespan"]
+    assert plan.solver.bound <= split["makespan"]
+    assert plan.solver.bounds["trivial"] <= plan.solver.bound
 
 
 def test_patrol_offsets_point_at_each_part():
@@ -105,7 +106,7 @@ def test_patrol_offsets_point_at_each_part():
         travel = int(d[tuple(cycle[off])])
         assert tuple(path[travel]) == tuple(cycle[off])
     assert plan.report["worst_revisit"] is not None
-    assert plan.meta["trees"] and plan.meta["solver"]["backend"] == "highs"
+    assert plan.meta["trees"] and plan.solver.backend == "highs"
 
 
 def test_weighted_objective_is_the_weighted_makespan():
@@ -125,10 +126,10 @@ def test_tiny_time_limit_still_gives_a_labelled_checked_plan():
     inst = open_instance(8, 8, robots=4, starts=starts)
     plan = sweepopt.cover(inst, "split-milp", time_limit=0.01)
     assert plan.report["valid"] and plan.report["complete"]
-    solver = plan.meta["solver"]
-    assert solver["status"] in ("feasible", "optimal")
-    if solver["status"] == "feasible":
-        assert solver["bound"] <= solver["objective"]
+    solver = plan.solver
+    assert solver.status in ("feasible", "optimal")
+    if solver.status == "feasible":
+        assert solver.bound <= solver.objective
     assert plan.report["makespan"] <= plan.meta["split"]["equal_makespan"]
 
 
@@ -138,7 +139,7 @@ def test_thinned_candidates_report_an_all_cuts_bound():
     plan = sweepopt.cover(inst, "split-milp", candidates=10, refine=1)
     split = plan.meta["split"]
     assert split["stride"] > 1 and split["bound_scope"] == "candidate cut points only"
-    assert plan.meta["solver"]["bound"] <= plan.report["makespan"]
+    assert plan.solver.bound <= plan.report["makespan"]
     assert plan.report["valid"] and plan.report["complete"]
 
 

@@ -238,10 +238,10 @@ def test_milp_plan_passes_the_checker_with_full_coverage(side_r):
     plan = sweepopt.cover(inst, method="milp", time_limit=10)
     rep = plan.report
     assert rep["valid"] and rep["coverage"] == 1.0
-    assert plan.meta["solver"]["status"] == "optimal"
+    assert plan.solver.status == "optimal"
     assert plan.meta["makespan_mcpp"] == 5  # 10 mega-cells, 2 robots, trees of 5
     assert rep["makespan"] == 4 * s * 5  # closed tour of 4 sub-cells per mega-cell, s moves each
-    assert plan.meta["bounds"]["trivial"] == 5
+    assert plan.solver.bounds["trivial"] == 5
     assert len(plan.meta["patrol"]["cycles"]) == 2 and rep["worst_revisit"] is not None
 
 
@@ -278,7 +278,7 @@ def test_published_floor_small_k2_optimum(mcpp_dir):
     inst = sweepopt.load_instance(mcpp_dir / "mip-mcpp/instances/floor_small-5x10-k4.istc.json", robots=2)
     plan = sweepopt.cover(inst, method="milp", time_limit=30)
     assert plan.report["valid"] and plan.report["coverage"] == 1.0
-    assert plan.meta["solver"]["status"] == "optimal"
+    assert plan.solver.status == "optimal"
     assert mcpp_makespan(inst, plan) == 25.0  # REFERENCE.md: MIP optimum 25 (tau 24)
 
 

@@ -6,6 +6,7 @@ Read an instance, plan it, check it::
     inst = sweepopt.load_instance(sweepopt.bundled_instance("default"))
     plan = sweepopt.cover(inst)              # checked: plan.report holds the checker's figures
     report = sweepopt.check(plan, inst.grid)  # the same checker, again, by hand
+    plan.report == report                     # one Report type; plan.solver: a SolveResult or None
 """
 
 from ._version import __version__
@@ -14,8 +15,11 @@ from .errors import (
     InfeasibleError,
     InstanceError,
     MapFormatError,
+    ModelError,
     NoPathError,
     PlanFormatError,
+    RegistrationError,
+    ResultFormatError,
     SolverError,
     SweepoptError,
     TooFewRobotsError,
@@ -28,13 +32,13 @@ from .paths import astar
 from .plan import Plan, read_plan, write_plan
 from .sensor import Sensor, footprints
 from .types import Cell
+from .coverage import cover
+from .registry import methods
+from .results import SolveResult
+from .sweep import min_robots, sweep
+from ._assemble import assemble as _assemble
 
-# -- planners (one line each) --
-from .coverage import cover  # noqa: E402  (coverage pipeline)
-from .sweep import sweep, min_robots  # noqa: E402  (security sweep pipeline)
-from .io import mcpp as _mcpp  # noqa: E402,F401  (registers the .istc.json / .mcpp loaders; not in io/__init__: instance.py imports io)
-from .coverage import split_milp as _split_milp  # noqa: E402,F401  (registers coverage method "split-milp")
-# -- end planners --
+_assemble()  # the registries: coverage and sweep methods, instance formats
 
 __all__ = [
     "__version__",
@@ -45,6 +49,8 @@ __all__ = [
     "Plan",
     "Report",
     "Violation",
+    "SolveResult",
+    "methods",
     "load_map",
     "load_instance",
     "bundled_instance",
@@ -65,4 +71,7 @@ __all__ = [
     "InfeasibleError",
     "TooFewRobotsError",
     "SolverError",
+    "ModelError",
+    "ResultFormatError",
+    "RegistrationError",
 ]

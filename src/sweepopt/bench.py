@@ -80,9 +80,9 @@ def run_case(case: Case) -> dict[str, Any]:
                    coverage=rep.get("coverage"), secure=rep.get("secure"), lower_bound=rep.get("lower_bound"),
                    ratio_to_bound=rep.get("ratio_to_bound"), weighted_makespan=rep.get("weighted_makespan"),
                    robots=plan.n_robots)
-        solver = plan.meta.get("solver") or {}
-        row.update(status=solver.get("status"), objective=solver.get("objective"), bound=solver.get("bound"),
-                   gap=solver.get("gap"), solve_time=solver.get("time"))
+        if plan.solver is not None:
+            s = plan.solver
+            row.update(status=s.status, objective=s.objective, bound=s.bound, gap=s.gap, solve_time=s.time)
     except SweepoptError as e:
         row["error"] = str(e)
     row["seconds"] = round(time.perf_counter() - t, 4)

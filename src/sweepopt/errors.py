@@ -16,6 +16,9 @@ __all__ = [
     "InfeasibleError",
     "TooFewRobotsError",
     "SolverError",
+    "ModelError",
+    "ResultFormatError",
+    "RegistrationError",
 ]
 
 
@@ -45,6 +48,10 @@ class PlanFormatError(SweepoptError, ValueError):
     """A plan file that is not a valid ``sweepopt.plan/1`` document."""
 
 
+class ResultFormatError(PlanFormatError):
+    """A report or solver result that is not valid (a bad field in a plan file, or built wrong)."""
+
+
 class NoPathError(SweepoptError):
     """No path exists between two cells (or none within the search horizon)."""
 
@@ -59,3 +66,11 @@ class TooFewRobotsError(InfeasibleError):
 
 class SolverError(SweepoptError):
     """The solver failed or is not available."""
+
+
+class ModelError(SweepoptError, ValueError):
+    """A linear model built with bad arguments (shapes, bounds, senses, column references)."""
+
+
+class RegistrationError(SweepoptError, ValueError):
+    """A registry entry added twice (a method, loader or checker name must be unique)."""

@@ -35,7 +35,6 @@ from __future__ import annotations
 
 import numbers
 import tomllib
-from collections.abc import Callable
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -45,6 +44,7 @@ import numpy as np
 from .errors import InstanceError
 from .grid import GridMap
 from .io.maps import load_map
+from .registry import INSTANCE_LOADERS
 from .sensor import Sensor
 from .types import Cell
 
@@ -209,7 +209,8 @@ def parse_instance(doc: dict, base: Path, where: str) -> Instance:
         raise InstanceError(f"{where}: {e}") from None
 
 
-def _load_toml(path: Path) -> Instance:
+def load_toml(path: Path) -> Instance:
+    """A sweepopt instance file (TOML: map, team, sensor and options)."""
     try:
         doc = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as e:
@@ -226,8 +227,8 @@ def _load_bare_map(path: Path) -> Instance:
     return Instance(grid=grid, name=grid.name, source=str(path))
 
 
-INSTANCE_LOADERS: dict[str, Callable[[Path], Instance]] = {".toml": _load_toml}
-"""Loaders by file-name ending (longest match wins); anything else is a bare map."""
+# INSTANCE_LOADERS (in sweepopt.registry): loaders by file-name ending, longest match wins; anything
+# else is a bare map.  Filled by sweepopt._assemble.
 
 
 def load_instance(path: str | Path, **overrides: Any) -> Instance:

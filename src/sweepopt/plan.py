@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from .errors import PlanFormatError
+from .results import Report, SolveResult, json_default
 from .sensor import Sensor
 from .types import Cell, PathArray
 
@@ -48,8 +49,10 @@ class Plan:
     """A timed path per robot, with the map, sensor and method that made it.
 
     ``map_shape`` is ``(height, width)``.  ``sync`` holds sweep plans' waypoints and sync lines;
-    ``meta`` any method-specific data worth keeping (trees, solver status, timings); ``report`` the
-    checker's figures once the plan has been checked.
+    ``meta`` any method-specific data worth keeping (trees, timings); ``report`` the checker's
+    :class:`~sweepopt.results.Report` once the plan has been checked (a dict in its JSON form is
+    accepted and stored as a ``Report``); ``solver`` the :class:`~sweepopt.results.SolveResult` of the
+    method's model, ``None`` for heuristics.
     """
 
     kind: str
@@ -60,7 +63,8 @@ class Plan:
     method: str = "heuristic"
     sync: tuple[dict, ...] = ()
     meta: dict = field(default_factory=dict)
-    report: dict | None = None
+    report: Report | None = None
+    solver: SolveResult | None = None
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -70,6 +74,10 @@ class Plan:
         object.__setattr__(self, "paths", tuple(_as_path(p, i) for i, p in enumerate(self.paths)))
         object.__setattr__(self, "map_shape", (int(self.map_shape[0]), int(self.map_shape[1])))
         object.__setattr__(self, "sync", tuple(self.sync))
+        if self.report is not None and not isinstance(self.report, Report):
+            object.__setattr__(self, "report", Report.from_dict(self.report, kind=self.kind))
+        if self.solver is not None and not isinstance(self.solver, SolveResult):
+            object.__setattr__(self, "solver", SolveResult.from_dict(self.solver))
 
     @property
     def n_robots(self) -> int:
@@ -93,7 +101,7 @@ class Plan:
     def cells(self, robot: int) -> list[Cell]:
         return [(int(r), int(c)) for r, c in self.paths[robot]]
 
-    def with_report(self, report: dict) -> "Plan":
+    def with_report(self, report: Report | dict) -> "Plan":
         return replace(self, report=report)
 
     # -- serialisation ---------------------------------------------------------------------------
@@ -107,7 +115,8 @@ class Plan:
             "paths": [p.tolist() for p in self.paths],
             "sync": list(self.sync),
             "meta": self.meta,
-            "report": self.report,
+            "solver": None if self.solver is None else self.solver.to_dict(),
+            "report": None if self.report is None else self.report.to_dict(),
         }
 
     @classmethod
@@ -117,6 +126,7 @@ class Plan:
             raise PlanFormatError(f"plan: 'format' must be {PLAN_FORMAT!r}, got {got!r}")
         try:
             m = d["map"]
+            meta, solver = _legacy_solver(d.get("meta") or {}, d.get("solver"))
             return cls(
                 kind=d["kind"],
                 paths=tuple(d["paths"]),
@@ -125,8 +135,9 @@ class Plan:
                 map_source=m.get("source"),
                 method=d.get("method", "heuristic"),
                 sync=tuple(d.get("sync") or ()),
-                meta=d.get("meta") or {},
+                meta=meta,
                 report=d.get("report"),
+                solver=solver,
             )
         except KeyError as e:
             raise PlanFormatError(f"plan: missing field {e.args[0]!r}") from None
@@ -138,25 +149,26 @@ class Plan:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Plan):
             return NotImplemented
-        return json.dumps(self.to_dict(), sort_keys=True, default=_json_default) == json.dumps(
-            other.to_dict(), sort_keys=True, default=_json_default
+        return json.dumps(self.to_dict(), sort_keys=True, default=json_default) == json.dumps(
+            other.to_dict(), sort_keys=True, default=json_default
         )
 
     __hash__ = None  # type: ignore[assignment]
 
 
-def _json_default(o: Any) -> Any:
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, (set, frozenset, tuple)):
-        return list(o)
-    raise TypeError(f"cannot write {type(o).__name__} to JSON")
+def _legacy_solver(meta: dict, solver: Any) -> tuple[dict, Any]:
+    """Plan files written before ``solver`` had its own field kept it in ``meta["solver"]``, with the
+    bounds in ``meta["bounds"]`` (milp) or ``meta["split"]["global_bound"]`` (split-milp): read them
+    into one :class:`SolveResult`."""
+    if solver is not None or not isinstance(meta.get("solver"), dict):
+        return meta, solver
+    meta = dict(meta)
+    old = dict(meta.pop("solver"))
+    bounds = {k: v for k, v in (meta.pop("bounds", None) or {}).items() if k in ("lp", "trivial") and v is not None}
+    if old.get("bound") is not None:
+        bounds["solver"] = old["bound"]
+    old["bounds"] = bounds
+    return meta, old
 
 
 def write_plan(plan: Plan, path: str | FsPath) -> None:
@@ -172,7 +184,7 @@ def write_plan(plan: Plan, path: str | FsPath) -> None:
             d["map"]["from_plan"] = os.path.relpath(FsPath(src).resolve(), FsPath(path).resolve().parent)
         except ValueError:  # another drive (Windows)
             pass
-    text = json.dumps(d, default=_json_default, separators=(",", ":"))
+    text = json.dumps(d, default=json_default, separators=(",", ":"))
     FsPath(path).write_text(text + "\n")
 
 

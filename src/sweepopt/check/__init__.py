@@ -14,22 +14,13 @@ from ..plan import Plan
 from ..registry import Registry
 from .coverage import check_coverage, revisit_intervals, subcell_count
 from .report import Report, Violation
+from .sweep import check_sweep
 
 __all__ = ["check", "CHECKERS", "Report", "Violation", "check_coverage", "subcell_count", "revisit_intervals"]
 
 CHECKERS: Registry = Registry("plan kind")
 CHECKERS.add("coverage", check_coverage)
-
-
-def _register_optional() -> None:
-    try:
-        from .sweep import check_sweep
-    except ImportError:  # pragma: no cover - sweep checker not built yet
-        return
-    CHECKERS.add("sweep", check_sweep)
-
-
-_register_optional()
+CHECKERS.add("sweep", check_sweep)
 
 
 def check(plan: Plan, grid: GridMap | None = None) -> Report:

@@ -12,31 +12,12 @@ from collections.abc import Sequence
 
 from .._version import __version__
 from ..errors import SweepoptError
-from . import check_cmd, common
+from . import bench_cmd, check_cmd, common, cover_cmd, minrobots_cmd, sweep_cmd
 
 __all__ = ["main", "build_parser"]
 
-# -- subcommands (one module each, in the order of --help) --
-SUBCOMMANDS = [check_cmd]
-try:
-    from . import cover_cmd
-
-    SUBCOMMANDS.insert(0, cover_cmd)
-except ImportError:  # pragma: no cover
-    pass
-try:
-    from . import bench_cmd
-
-    SUBCOMMANDS.append(bench_cmd)
-except ImportError:  # pragma: no cover
-    pass
-try:
-    from . import minrobots_cmd, sweep_cmd
-
-    SUBCOMMANDS[1:1] = [sweep_cmd, minrobots_cmd]
-except ImportError:  # pragma: no cover
-    pass
-# -- end subcommands --
+# the subcommands, one module each, in the order of --help
+SUBCOMMANDS = [cover_cmd, sweep_cmd, minrobots_cmd, check_cmd, bench_cmd]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -5,17 +5,20 @@ from __future__ import annotations
 import argparse
 
 from ..coverage import METHODS, cover
+from ..registry import methods
 from ..instance import PREFERENCES, VARIANTS
 from ..io.mcpp import mcpp_summary
 from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
+    listing = "\n".join(f"  {name:<12} {about}" for name, about in methods("cover").items())
     p = sub.add_parser("cover", help="plan surveillance coverage paths and check them",
                        description="Spanning-tree coverage for a robot team (the paper's part 1) or a solver "
-                                   "method; every plan is checked before it is reported.")
+                                   "method; every plan is checked before it is reported.",
+                       epilog=f"coverage methods:\n{listing}", formatter_class=argparse.RawDescriptionHelpFormatter)
     add_instance_args(p)
-    p.add_argument("--method", "-m", help=f"coverage method: {', '.join(METHODS.keys())} (default: the instance's)")
+    p.add_argument("--method", "-m", help="coverage method, one of those listed below (default: the instance's)")
     p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space")
     p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
     p.add_argument("--regions", choices=["all", "largest"], help="heuristic: cover every separate region (default) or only the largest ones")
@@ -40,20 +43,19 @@ def run(args: argparse.Namespace) -> int:
     finally:
         bar.close()
     written = write_outputs(args, plan, plot=lambda pl, path: _plot(pl, path, inst.grid))
-    rep = dict(plan.report)
+    rep = plan.report.to_dict()
+    solver = plan.solver
     payload = {"instance": inst.name, "method": plan.method, "robots": plan.n_robots,
                "range": inst.sensor.range, "report": rep, "timings": plan.meta.get("timings", {}),
-               "solver": plan.meta.get("solver"), "bounds": plan.meta.get("bounds"), "written": written}
+               "solver": solver and solver.to_dict(), "written": written}
     lines = [f"{inst.name}: {plan.n_robots} robots, R = {inst.sensor.range}, method {plan.method}"]
-    solver = plan.meta.get("solver")
-    if solver:
-        bound = solver.get("bound")
-        gap = solver.get("gap")
-        lines.append(f"solver ({solver.get('model') or 'model'}): {solver.get('status')}" + (f" (stopped by {solver['limit']} limit)" if solver.get("limit") else "")
-                     + (f", objective {solver.get('objective'):.6g}" if solver.get("objective") is not None else "")
-                     + (f", bound {bound:.6g}" if bound is not None else "")
-                     + (f", gap {100 * gap:.2f} %" if gap is not None else "")
-                     + f", {solver.get('time', 0):.2f} s")
+    if solver is not None:
+        lines.append(f"solver ({solver.model or 'model'}): {solver.status}"
+                     + (f" (stopped by {solver.limit} limit)" if solver.limit else "")
+                     + (f", objective {solver.objective:.6g}" if solver.objective is not None else "")
+                     + (f", bound {solver.bound:.6g}" if solver.bound is not None else "")
+                     + (f", gap {100 * solver.gap:.2f} %" if solver.gap is not None else "")
+                     + f", {solver.time:.2f} s")
     for c in plan.meta.get("candidates", []):
         if c.get("error"):
             lines.append(f"candidate {c['method']}: error: {c['error']}")
@@ -61,8 +63,9 @@ def run(args: argparse.Namespace) -> int:
             lines.append(f"candidate {c['method']}: makespan {c['makespan']}, coverage {100 * (c['coverage'] or 0):.2f} %"
                          + (f", solver {c['status']}" if c.get("status") else "") + f", {c['seconds']:.2f} s"
                          + ("  <- chosen" if c["method"] == plan.meta.get("chosen") else ""))
-    for k, v in (plan.meta.get("bounds") or {}).items():
-        lines.append(f"bound ({k}): {v}")
+    for k, v in (solver.bounds if solver is not None else {}).items():
+        if k != "solver":
+            lines.append(f"bound ({k}): {v}")
     published = mcpp_summary(inst, plan)
     if published is not None:
         payload["published_unit"] = published

@@ -9,12 +9,16 @@ detours.  So the choice is made on the checker's figures: valid first, then cove
 from __future__ import annotations
 
 import time
+from dataclasses import replace
+from typing import Any
 
 from ..check import check
-from ..errors import SweepoptError
+from ..errors import InstanceError, SweepoptError, UnknownOptionError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
+from ..registry import COVER_METHODS
+from .options import method_options
 
 __all__ = ["best_cover", "DEFAULT_CANDIDATES"]
 
@@ -22,45 +26,52 @@ DEFAULT_CANDIDATES = ("heuristic", "split-milp", "milp")
 
 
 def best_cover(instance: Instance, *, progress: Progress = no_progress,
-               candidates: tuple[str, ...] = DEFAULT_CANDIDATES) -> Plan:
-    """The candidate plan with the best checked figures; every candidate's figures are kept in
-    ``meta["candidates"]`` and the winner's name in ``meta["chosen"]``.
+               candidates: tuple[str, ...] = DEFAULT_CANDIDATES, **options: Any) -> Plan:
+    """Run several methods, judge each plan with the checker and keep the best (valid, coverage, makespan).
 
-    Each solver candidate gets the instance's full ``time_limit``.  A candidate that fails with a
-    :class:`~sweepopt.errors.SweepoptError` is recorded with its error and skipped; if all fail, the
-    last error is raised.
+    Every candidate's figures are kept in ``meta["candidates"]`` and the winner's name in
+    ``meta["chosen"]``; ``plan.solver`` is the winner's.  The instance-level options (time limit, gap,
+    variant, ...) are the instance's, so each solver candidate gets the full ``time_limit``; any other
+    option goes to the candidates that take it (an option no candidate takes is an error).  A candidate
+    that fails with a :class:`~sweepopt.errors.SweepoptError` is recorded with its error and skipped;
+    if all fail, the last error is raised.
     """
-    from . import METHODS
-
     for name in candidates:
-        METHODS.check(name)
+        COVER_METHODS.check(name)
+    takes = {name: method_options(COVER_METHODS[name]) for name in candidates}
+    known = set().union(*(set(v or ()) for v in takes.values()))
+    bad = sorted(k for k in options if k not in known and all(v is not None for v in takes.values()))
+    if bad:
+        raise UnknownOptionError(f"method 'best' has no option(s) {', '.join(bad)}: no candidate takes them; "
+                                 f"valid: {', '.join(sorted(known | {'candidates'}))}")
     results = []
     last_error: SweepoptError | None = None
     t0 = time.perf_counter()
     for i, name in enumerate(candidates):
         progress("candidates", i, len(candidates))
         t = time.perf_counter()
+        mine = {k: v for k, v in options.items() if takes[name] is None or k in takes[name]}
         try:
-            plan = METHODS[name](instance, progress=progress)
+            plan = COVER_METHODS[name](instance, progress=progress, **mine)
         except SweepoptError as e:
             last_error = e
             results.append((None, {"method": name, "error": str(e), "seconds": time.perf_counter() - t}))
             continue
         rep = check(plan, instance.grid)
-        solver = plan.meta.get("solver") or {}
+        solver = plan.solver
         row = {"method": name, "valid": rep.valid, "coverage": rep["coverage"] if rep.valid else None,
-               "makespan": rep["makespan"], "status": solver.get("status"), "bound": solver.get("bound"),
-               "gap": solver.get("gap"), "seconds": time.perf_counter() - t}
+               "makespan": rep["makespan"], "status": solver and solver.status, "bound": solver and solver.bound,
+               "gap": solver and solver.gap, "seconds": time.perf_counter() - t}
         key = (not rep.valid, -(rep.get("coverage") or 0.0), rep["makespan"])
         results.append(((key, i, plan), row))
     progress("candidates", len(candidates), len(candidates))
     scored = [r for r in results if r[0] is not None]
     if not scored:
-        assert last_error is not None
+        if last_error is None:  # pragma: no cover - candidates is never empty here
+            raise InstanceError("best: no candidate methods given")
         raise last_error
     (_, _, plan), row = min(scored, key=lambda r: r[0][:2])
     meta = {**plan.meta, "chosen": row["method"], "candidates": [r[1] for r in results]}
     meta.setdefault("timings", {})
     meta["timings"] = {**meta["timings"], "candidates": time.perf_counter() - t0}
-    return Plan(kind=plan.kind, paths=plan.paths, sensor=plan.sensor, map_shape=plan.map_shape,
-                map_source=plan.map_source, method=f"best:{row['method']}", sync=plan.sync, meta=meta)
+    return replace(plan, method=f"best:{row['method']}", meta=meta, report=None)

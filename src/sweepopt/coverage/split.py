@@ -9,7 +9,7 @@ from ..grid import GridMap
 from ..paths.astar import astar, bfs_distances
 from ..types import Cell
 
-__all__ = ["equal_cuts", "assign_parts", "build_paths", "step_costs"]
+__all__ = ["equal_cuts", "assign_parts", "build_paths", "step_costs", "parts_of", "part_costs", "split_makespan"]
 
 
 def step_costs(grid: GridMap, cycle: np.ndarray) -> np.ndarray:
@@ -44,12 +44,42 @@ def equal_cuts(grid: GridMap, cycle: np.ndarray, n: int) -> np.ndarray:
 
 
 def parts_of(cycle: np.ndarray, cuts: np.ndarray) -> list[np.ndarray]:
+    """The parts between sorted cut positions; the last part wraps round the end of the walk to ``cuts[0]``."""
     k = len(cycle)
-    out = []
-    for i, c in enumerate(cuts):
-        e = cuts[i + 1] if i + 1 < len(cuts) else k
-        out.append(cycle[c:e])
+    out = [cycle[c:(cuts[i + 1] if i + 1 < len(cuts) else k)] for i, c in enumerate(cuts)]
+    if cuts[0] != 0:
+        out[-1] = np.vstack([cycle[cuts[-1]:], cycle[: cuts[0]]])
     return out
+
+
+def part_costs(move: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    """Cost of each part between sorted cycle positions ``cuts`` (part ``j`` from ``cuts[j]`` up to the
+    cell before ``cuts[j + 1]``, cyclically): the moves inside it, ``move[k]`` from cell ``k`` to ``k + 1``.
+
+    >>> part_costs(np.ones(6), np.array([0, 2, 3])).tolist()
+    [1.0, 0.0, 2.0]
+    """
+    K = len(move)
+    cum = np.concatenate([[0.0], np.cumsum(move)])
+    total = float(move.sum())
+    n = len(cuts)
+    out = np.empty(n)
+    for j in range(n):
+        p, q = int(cuts[j]), int(cuts[(j + 1) % n])
+        if n == 1:
+            out[j] = total - move[(p - 1) % K]
+            continue
+        end = q - 1 if q > 0 else K - 1
+        out[j] = cum[end] - cum[p] if end >= p else total - cum[p] + cum[end]
+    return out
+
+
+def split_makespan(costs: np.ndarray, travel_at_cuts: np.ndarray | None, assign) -> float:
+    """Largest ``travel + part cost`` over robots (``travel_at_cuts[r, j]``: robot ``r`` to part ``j``'s
+    first cell, ``assign[r] = j``); without travel, the largest part."""
+    if travel_at_cuts is None:
+        return float(np.max(costs))
+    return float(max(travel_at_cuts[r, j] + costs[j] for r, j in enumerate(assign)))
 
 
 def assign_parts(grid: GridMap, starts: list[Cell], part_firsts: list[Cell]) -> list[int]:
@@ -67,16 +97,17 @@ def assign_parts(grid: GridMap, starts: list[Cell], part_firsts: list[Cell]) -> 
 
 
 def build_paths(grid: GridMap, parts: list[np.ndarray], starts: list[Cell] | None,
-                assignment: list[int] | None = None) -> list[np.ndarray]:
-    """Per robot: travel (A*) from its start to its part's first cell, then the part."""
+                assignment: list[int] | None = None, *, weighted: bool = False) -> list[np.ndarray]:
+    """Per robot: travel (A*, by terrain cost when ``weighted``) from its start to its part's first cell,
+    then the part.  Without starts robot ``r`` takes part ``assignment[r]`` (default: part ``r``)."""
     if starts is None:
-        return [p.copy() for p in parts]
+        return [parts[j].copy() for j in (assignment or range(len(parts)))]
     if assignment is None:
         assignment = assign_parts(grid, starts, [tuple(map(int, p[0])) for p in parts])
     paths = []
     for start, j in zip(starts, assignment):
         part = parts[j]
         first = (int(part[0, 0]), int(part[0, 1]))
-        travel = astar(grid, start, first)
+        travel = astar(grid, start, first, weighted=weighted)
         paths.append(np.vstack([np.asarray(travel[:-1], dtype=np.int64).reshape(-1, 2), part]))
     return paths

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -33,9 +33,8 @@ from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
 from ..types import Cell
-from . import METHODS
-from .split import equal_cuts, step_costs
-from .stc import stc_tour
+from .split import build_paths, equal_cuts, part_costs, parts_of, split_makespan, step_costs
+from .stc import stc_tour, tree_options
 
 __all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "greedy_split", "improve_order", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
 
@@ -74,6 +73,7 @@ class SplitModel:
     cp: np.ndarray          # (P,) cum[p - 1] (cyclic: -m[K-1] at p = 0)
     total: float
     travel: np.ndarray | None  # (N, P) travel cost of robot r to candidate p
+    move: np.ndarray        # (K,) cost of each move of the closed walk
 
 
 def _cum(move: np.ndarray) -> tuple[np.ndarray, float]:
@@ -148,7 +148,8 @@ def build_split_model(move: np.ndarray, cand: np.ndarray, n: int, travel: np.nda
     # aggregate (valid, tightens the LP): n T >= total - sum moves entering a cut + sum travel
     m.add_row((np.concatenate([[T], x.ravel()]), np.concatenate([[float(n)], (last_move[None, :] - travel).ravel()])),
               lb=total, name="average")
-    return SplitModel(m, "interval", cand, {"x": x, "e": e, "wrap": wrap, "X": X, "E": E}, T, cm, cp, total, travel)
+    return SplitModel(m, "interval", cand, {"x": x, "e": e, "wrap": wrap, "X": X, "E": E}, T, cm, cp, total, travel,
+                      move)
 
 
 def _build_ordered(m: LinearModel, move: np.ndarray, cand: np.ndarray, n: int, cm: np.ndarray, cp: np.ndarray,
@@ -183,7 +184,7 @@ def _build_ordered(m: LinearModel, move: np.ndarray, cand: np.ndarray, n: int, c
             m.add_row((np.concatenate([[T], cols]), np.concatenate([[1.0], -vals])), lb=const, name=f"makespan_{j}")
         m.add_row((np.concatenate([[T], u.ravel()]), np.concatenate([[float(n)], np.tile(last_move, n)])),
                   lb=total, name="average")
-        return SplitModel(m, "ordered", cand, {"u": u, "U": U}, T, cm, cp, total, None)
+        return SplitModel(m, "ordered", cand, {"u": u, "U": U}, T, cm, cp, total, None, move)
     a = m.add_vars("a", [(r, j) for r in range(n) for j in range(n)], ub=1, integer=True).reshape(n, n)
     ones_n = np.ones(n)
     for r in range(n):
@@ -201,22 +202,13 @@ def _build_ordered(m: LinearModel, move: np.ndarray, cand: np.ndarray, n: int, c
     dmin = travel.min(axis=0)
     m.add_row((np.concatenate([[T], u.ravel()]), np.concatenate([[float(n)], np.tile(last_move - dmin, n)])),
               lb=total, name="average")
-    return SplitModel(m, "assign", cand, {"u": u, "U": U, "a": a}, T, cm, cp, total, travel)
-
-
-def _part_costs(sm: SplitModel, cuts_idx: np.ndarray) -> np.ndarray:
-    """Model cost of each part between sorted candidate indices (part j from cuts_idx[j])."""
-    n = len(cuts_idx)
-    return np.array([sm.cp[cuts_idx[(j + 1) % n]] - sm.cm[cuts_idx[j]] + (sm.total if j == n - 1 else 0.0)
-                     for j in range(n)])
+    return SplitModel(m, "assign", cand, {"u": u, "U": U, "a": a}, T, cm, cp, total, travel, move)
 
 
 def _makespan_of(sm: SplitModel, cuts_idx: np.ndarray, assign: np.ndarray | None) -> float:
     """Model makespan of sorted candidate indices ``cuts_idx`` (one per part) and ``assign[r] = j``."""
-    costs = _part_costs(sm, cuts_idx)
-    if sm.travel is None:
-        return float(costs.max())
-    return float(max(sm.travel[r, cuts_idx[j]] + costs[j] for r, j in enumerate(assign)))
+    costs = part_costs(sm.move, sm.cand[cuts_idx])
+    return split_makespan(costs, None if sm.travel is None else sm.travel[:, cuts_idx], assign)
 
 
 def _initial(sm: SplitModel, cuts_idx: np.ndarray, assign: np.ndarray | None) -> np.ndarray:
@@ -323,7 +315,7 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     best_cuts = np.asarray(eq_cuts, dtype=np.int64)
     best_assign = None
     if d_all is not None:
-        best_assign = _bottleneck_assign(d_all[:, best_cuts], _costs_full(move, best_cuts))
+        best_assign = _bottleneck_assign(d_all[:, best_cuts], part_costs(move, best_cuts))
     eq_makespan = _evaluate(move, d_all, best_cuts, best_assign)
     eq_assign = best_assign
     if d_all is None:
@@ -388,11 +380,14 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     if full and result is not None and result.bound is not None and result.status in ("optimal", "feasible"):
         lb = max(lb, float(result.bound))
     summary = _summary(result, rounds, final, lb, full, improved=final < eq_makespan - 1e-9)
+    summary = replace(summary, bounds={"trivial": lb0, **({"solver": result.bound} if result is not None
+                                                           and result.bound is not None else {})},
+                      columns=None if result is None else result.columns, rows=None if result is None else result.rows)
     return {
         "cuts": sm_cuts, "assign": assign, "makespan": final,
         "equal": {"cuts": np.asarray(eq_cuts), "makespan": float(eq_makespan), "assign": eq_assign},
         "local_search_makespan": greedy_makespan, "result": summary, "last_run": result, "rounds": rounds,
-        "global_bound": lb, "full_candidates": full, "stride": stride,
+        "global_bound": lb, "trivial_bound": lb0, "full_candidates": full, "stride": stride,
     }
 
 
@@ -424,22 +419,6 @@ def _summary(last: SolveResult | None, rounds: list[dict], makespan: float, lb: 
     bound = max(bound, lb)
     return SolveResult("feasible", objective=makespan, bound=min(bound, makespan), time=t, nodes=last.nodes,
                        backend="highs", model="split", limit=last.limit, message="; ".join(notes))
-
-
-def _costs_full(move: np.ndarray, cuts: np.ndarray) -> np.ndarray:
-    """Cost of each part between sorted cycle positions ``cuts`` (part j starts at cuts[j])."""
-    K = len(move)
-    cum, total = _cum(move)
-    n = len(cuts)
-    out = np.empty(n)
-    for j in range(n):
-        p, q = int(cuts[j]), int(cuts[(j + 1) % n])
-        if n == 1:
-            out[j] = total - move[(p - 1) % K]
-            continue
-        end = q - 1 if q > 0 else K - 1
-        out[j] = cum[end] - cum[p] if end >= p else total - cum[p] + cum[end]
-    return out
 
 
 def improve_order(move: np.ndarray, d_all: np.ndarray, orders: list[np.ndarray],
@@ -533,72 +512,42 @@ def greedy_split(move: np.ndarray, d_all: np.ndarray | None, n: int,
 
 def _evaluate(move: np.ndarray, d_all: np.ndarray | None, cuts: np.ndarray, assign: np.ndarray | None) -> float:
     """Makespan (model unit) of sorted cycle positions ``cuts`` and ``assign[r] = part``."""
-    K = len(move)
-    cum, total = _cum(move)
-    n = len(cuts)
-    costs = []
-    for j in range(n):
-        p, q = int(cuts[j]), int(cuts[(j + 1) % n])
-        end = q - 1 if q > 0 else K - 1
-        c = cum[end] - cum[p] if end >= p else total - cum[p] + cum[end]
-        if n == 1:
-            c = total - move[(p - 1) % K]
-        costs.append(float(c))
-    if d_all is None:
-        return max(costs)
-    return max(float(d_all[r, cuts[j]]) + costs[j] for r, j in enumerate(assign))
+    return split_makespan(part_costs(move, cuts), None if d_all is None else d_all[:, cuts], assign)
 
 
-def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, time_limit: float | None = None,
-                     gap: float | None = None, objective: str | None = None, candidates: int = 240,
-                     refine: int = 2, formulation: str = "assign", variant: str | None = None, prefer: str | None = None,
-                     seed: int | None = None) -> Plan:
-    """Coverage method ``"split-milp"``: the heuristic's tour, cut by the balanced-split MILP.
+def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, objective: str | None = None,
+                     candidates: int = 240, refine: int = 2, formulation: str = "assign") -> Plan:
+    """The heuristic's tour, cut by the balanced-split MILP (cut points and robot-to-part assignment).
 
     ``objective`` is ``"cost"`` (weighted makespan) on weighted maps and ``"steps"`` otherwise, unless
-    given.  ``time_limit`` and ``gap`` default to the instance's.  Returns an unchecked plan with
-    ``meta["solver"]`` (the last HiGHS run), ``meta["split"]`` (equal-split figures beside the MILP's)
-    and ``meta["patrol"]`` (the shared cycle and each robot's offset on it).
+    given.  Time limit, gap, variant, preference and seed are the instance's.  Returns an unchecked
+    plan with ``plan.solver`` (one result for the whole split: status, bound valid for every cut,
+    trivial and solver bounds), ``meta["split"]`` (equal-split figures beside the MILP's) and
+    ``meta["patrol"]`` (the shared cycle and each robot's offset on it).
     """
     n = instance.require_robots()
-    time_limit = instance.time_limit if time_limit is None else time_limit
-    gap = instance.gap if gap is None else gap
     if objective is None:
         objective = "cost" if instance.grid.weighted else "steps"
     timings: dict[str, float] = {}
     t = time.perf_counter()
-    tour = stc_tour(instance, variant=variant, prefer=prefer, seed=seed)
+    tour = stc_tour(instance)
     timings["tour"] = time.perf_counter() - t
     t = time.perf_counter()
     grid = tour.grid
     cycle = np.asarray(tour.cells, dtype=np.int64)
     starts = list(instance.starts) if instance.starts is not None else None
-    out = split_cycle(grid, cycle, n, starts, objective=objective, time_limit=time_limit, gap=gap,
+    out = split_cycle(grid, cycle, n, starts, objective=objective, time_limit=instance.time_limit, gap=instance.gap,
                       candidates=candidates, refine=refine, formulation=formulation, progress=progress)
     timings["split"] = time.perf_counter() - t
     cuts, assign = out["cuts"], out["assign"]
     K = len(cycle)
-    parts = [cycle[c: (cuts[j + 1] if j + 1 < n else K)] for j, c in enumerate(cuts)]
-    if n == 1 or cuts[0] != 0:  # the last part wraps around the end of the walk
-        parts[-1] = np.vstack([cycle[cuts[-1]:], cycle[: cuts[0]]])
-    paths = []
-    offsets = []
-    for r in range(n):
-        j = r if assign is None else int(assign[r])
-        part = parts[j]
-        offsets.append([0, int(cuts[j])])
-        if starts is None:
-            paths.append(part.copy())
-            continue
-        first = (int(part[0, 0]), int(part[0, 1]))
-        travel = astar(grid, starts[r], first, weighted=objective == "cost")
-        paths.append(np.vstack([np.asarray(travel[:-1], dtype=np.int64).reshape(-1, 2), part]))
-    res: SolveResult = out["result"]
+    assignment = list(range(n)) if assign is None else [int(j) for j in assign]
+    paths = build_paths(grid, parts_of(cycle, cuts), starts, assignment, weighted=objective == "cost")
+    offsets = [[0, int(cuts[j])] for j in assignment]
     meta = {
         "timings": timings,
         "trees": [[[list(u), list(v)] for u, v in tour.tree.edges]],
         "patrol": {"cycles": [cycle.tolist()], "robots": offsets},
-        "solver": res.to_dict() if res is not None else None,
         "split": {
             "objective": objective,
             "makespan": out["makespan"],
@@ -609,15 +558,9 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ti
             "tour_cells": K,
             "stride": out["stride"],
             "bound_scope": "all cut points" if out["full_candidates"] else "candidate cut points only",
-            "global_bound": out["global_bound"],
             "rounds": out["rounds"],
         },
-        "variant": variant or instance.variant,
-        "prefer": prefer or instance.prefer,
-        "seed": instance.seed if seed is None else seed,
+        **tree_options(instance),
     }
     return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=instance.grid.shape,
-                map_source=instance.grid.source, method="split-milp", meta=meta)
-
-
-METHODS.add("split-milp", split_milp_cover)
+                map_source=instance.grid.source, method="split-milp", meta=meta, solver=out["result"])

@@ -72,14 +72,11 @@ def _components(grid: GridMap) -> list[GridMap]:
     return out
 
 
-def stc_tours(instance: Instance, *, variant: str | None = None, prefer: str | None = None,
-              seed: int | None = None, timings: dict | None = None,
-              progress: Progress = no_progress) -> list[Tour]:
-    """One tour per region of the instance's free space (largest first)."""
+def stc_tours(instance: Instance, *, timings: dict | None = None, progress: Progress = no_progress) -> list[Tour]:
+    """One tour per region of the instance's free space (largest first), with the instance's variant,
+    edge preference and seed."""
     timings = {} if timings is None else timings
-    variant = variant or instance.variant
-    prefer = prefer or instance.prefer
-    seed = instance.seed if seed is None else seed
+    variant, prefer, seed = instance.variant, instance.prefer, instance.seed
     tours: list[Tour] = []
     t = time.perf_counter()
     comps = _components(instance.grid)
@@ -102,9 +99,17 @@ def stc_tours(instance: Instance, *, variant: str | None = None, prefer: str | N
     return tours
 
 
-def stc_tour(instance: Instance, **kw) -> Tour:
-    """The single tour of an instance whose free space is one region (else :class:`InstanceError`)."""
-    tours = stc_tours(instance, **kw)
+def tree_options(instance: Instance) -> dict:
+    """The options that shape the trees, as every coverage plan records them in ``meta``."""
+    return {"variant": instance.variant, "prefer": instance.prefer, "seed": instance.seed}
+
+
+def stc_tour(instance: Instance, **options) -> Tour:
+    """The single tour of an instance whose free space is one region (else :class:`InstanceError`).
+
+    ``options`` (``variant``, ``prefer``, ``seed``) override the instance's.
+    """
+    tours = stc_tours(instance.replace(**options) if options else instance)
     if len(tours) != 1:
         raise InstanceError(f"the free space forms {len(tours)} regions; use stc_tours() for one tour per region")
     return tours[0]
@@ -142,9 +147,11 @@ def _too_few(n: int, tours: list[Tour]) -> TooFewRobotsError:
     )
 
 
-def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, regions: str = "all",
-                    variant: str | None = None, prefer: str | None = None, seed: int | None = None) -> Plan:
-    """The paper's pipeline: one tree and tour per region, cut into near-equal parts per robot.
+def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, regions: str = "all") -> Plan:
+    """The paper's pipeline: one spanning tree and tour per region, cut into near-equal parts.
+
+    Variant, edge preference and seed are the instance's (:func:`~sweepopt.coverage.cover` writes
+    given options into it).
 
     ``regions="all"`` covers every region (error when there are fewer robots than regions);
     ``"largest"`` covers as many of the largest regions as there are robots (with given starts: the
@@ -154,7 +161,7 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
         raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
     n = instance.require_robots()
     timings: dict[str, float] = {}
-    tours = stc_tours(instance, variant=variant, prefer=prefer, seed=seed, timings=timings, progress=progress)
+    tours = stc_tours(instance, timings=timings, progress=progress)
     if not tours:
         raise InstanceError(
             f"no mega-cell of side {2 * instance.sensor.side} fits in the free space (basic variant): "
@@ -235,9 +242,7 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
         "timings": timings,
         "trees": trees,
         "regions": [{"moves": tr.length, "robots": len(g)} for tr, g in zip(tours, groups)],
-        "variant": variant or instance.variant,
-        "prefer": prefer or instance.prefer,
-        "seed": instance.seed if seed is None else seed,
+        **tree_options(instance),
     }
     if patrol is not None:
         meta["patrol"] = patrol

@@ -21,7 +21,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import networkx as nx
 import numpy as np
@@ -31,7 +31,11 @@ from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
-from .forest import TreeCover, check_request, cover_from_sets, cover_plan, forest_cover, prune_sets, tree_setup
+from .bounds import trivial_bound
+from .local_search import forest_cover, prune_sets
+from .stc import tree_options
+from .tree_plans import cover_plan, local_search_time, tree_setup
+from .trees import TreeCover, check_request, cover_from_sets
 
 __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover", "solve_treecover",
            "milp_cover", "trivial_bound"]
@@ -42,15 +46,6 @@ _TOL = 1e-6
 
 def _is_integral(values: np.ndarray) -> bool:
     return bool(np.all(np.abs(values - np.round(values)) < 1e-9))
-
-
-def trivial_bound(graph: nx.Graph, k: int, objective: str = "makespan") -> float:
-    """``W / k`` (total node weight over robots; unweighted ``n / k``); for ``tau``: ``(n / k - 1) * c_min``."""
-    w = sum(float(graph.nodes[v].get("weight", 1.0)) for v in graph)
-    if objective == "tau":
-        cmin = min((float(d.get("cost", 1.0)) for *_, d in graph.edges(data=True)), default=0.0)
-        return max(0.0, (graph.number_of_nodes() / k - 1) * cmin)
-    return w / k
 
 
 @dataclass(eq=False)
@@ -391,8 +386,8 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     k = len(roots)
     t = t_start = time.perf_counter()
-    ls_cap = ls_time if ls_time is not None else (min(10.0, 0.2 * time_limit) if time_limit else 10.0)
-    heur = forest_cover(graph, roots, seed=seed, rounds=ls_rounds, time_limit=max(ls_cap, 0.05), progress=progress)
+    heur = forest_cover(graph, roots, seed=seed, rounds=ls_rounds, time_limit=local_search_time(time_limit, ls_time, 0.2),
+                        progress=progress)
     timings["local_search"] = time.perf_counter() - t
     t = time.perf_counter()
     upper = heur.makespan if objective == "makespan" and warm_start else None
@@ -426,44 +421,42 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                 roots_used = list(roots)
             best = cover_from_sets(graph, roots_used, sets, method="milp")
             source = "milp"
+    res = replace(res, bounds={**res.bounds, **{k: v for k, v in bounds.items() if v is not None}})
     return TreeCoverResult(best, res, bounds, source, heur, timings, tcm.info)
 
 
 # -- the coverage method ---------------------------------------------------------------------------------
-def milp_cover(instance: Instance, *, progress: Progress = no_progress, time_limit: float | None = None,
-               gap: float | None = None, rooted: bool | None = None, objective: str = "makespan",
-               variant: str | None = None, prefer: str | None = None, seed: int | None = None,
-               ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
-               threads: int | None = None) -> Plan:
-    """Coverage method ``"milp"``: min-max tree cover of the mega-cell graph, one closed tour per robot.
+def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
+               objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
+               warm_start: bool = True, threads: int | None = None) -> Plan:
+    """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
     ``i``'s start; unrooted trees are handed to the robots in order and each robot starts on its tour.
-    Time limit and gap default to the instance's ``[solver]`` options.  The plan's ``meta["solver"]``
-    is HiGHS's result, ``meta["bounds"]`` the LP and trivial bounds (MIP-MCPP unit: a tree's node
-    weights; the checker's steps are ``4 (2R + 1)`` times that on whole mega-cells).
+    Time limit and gap are the instance's.  ``plan.solver`` is HiGHS's result with the LP, trivial and
+    solver bounds (MIP-MCPP unit: a tree's node weights; the checker's steps are ``4 (2R + 1)`` times
+    that on whole mega-cells).
 
     Raises
     ------
     InfeasibleError
         When the request has no cover (a component of the graph without a robot).
     """
-    time_limit = instance.time_limit if time_limit is None else time_limit
-    gap = instance.gap if gap is None else gap
-    variant, prefer, seed, decomp, roots, timings = tree_setup(instance, variant, prefer, seed, rooted)
+    decomp, roots, timings = tree_setup(instance, rooted)
     t = time.perf_counter()
-    res = solve_treecover(decomp.graph, roots, objective=objective, time_limit=time_limit, gap=gap, seed=seed,
-                          ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start, threads=threads,
-                          progress=progress)
+    res = solve_treecover(decomp.graph, roots, objective=objective, time_limit=instance.time_limit, gap=instance.gap,
+                          seed=instance.seed, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
+                          threads=threads, progress=progress)
     if res.cover is None:
         raise InfeasibleError(res.solver.message)
     timings["trees"] = time.perf_counter() - t
     timings.update({f"trees_{key}": v for key, v in res.timings.items()})
     cover = res.cover
     meta: dict = {
-        "variant": variant, "prefer": prefer, "seed": seed, "objective": objective, "rooted": roots[0] is not None,
-        "solver": res.solver.to_dict(), "bounds": dict(res.bounds), "source": res.source, "model": res.model_info,
+        **tree_options(instance), "objective": objective, "rooted": roots[0] is not None,
+        "source": res.source, "model": res.model_info,
         "local_search_makespan": res.heuristic.makespan if res.heuristic is not None else None,
         "tree_weights": list(cover.weights), "makespan_mcpp": cover.makespan, "timings": timings,
     }
-    return cover_plan(instance, decomp, cover, "milp", meta)
+    plan = cover_plan(instance, decomp, cover, "milp", meta)
+    return replace(plan, solver=res.solver)

@@ -1,6 +1,6 @@
 """Loaders for the published multi-robot coverage benchmarks (``../shared/benchmarks/mcpp``).
 
-Two formats, both registered in :data:`sweepopt.instance.INSTANCE_LOADERS` on import:
+Two formats, both registered in :data:`sweepopt.registry.INSTANCE_LOADERS` by :mod:`sweepopt._assemble`:
 
 * ``.istc.json`` (MIP-MCPP, Tang & Ma 2023): the **coarse** STC graph, one vertex per 2x2 block of
   robot-size cells, ``pos`` = [x, y] with y pointing up.  The fine grid has two cells per coarse
@@ -32,7 +32,7 @@ import numpy as np
 
 from ..errors import InstanceError
 from ..grid import GridMap
-from ..instance import INSTANCE_LOADERS, Instance
+from ..instance import Instance
 from ..sensor import Sensor
 from ..types import Cell
 from .maps import load_map
@@ -411,5 +411,3 @@ def mcpp_summary(instance: Instance, plan_or_report: Any) -> dict | None:
             "definition": UNITS[unit]}
 
 
-INSTANCE_LOADERS[".istc.json"] = load_istc
-INSTANCE_LOADERS[".mcpp"] = load_mcpp

@@ -19,6 +19,7 @@ import numpy as np
 
 from ..check.contamination import iter_contamination
 from ..grid import GridMap
+from ..errors import InstanceError
 from ..plan import Plan
 from ._common import RED, figure_axes, frame_axes, line_width, map_image, robot_colours
 
@@ -85,7 +86,7 @@ def _state_at(plan: Plan, grid: GridMap, t: int) -> tuple[np.ndarray, np.ndarray
     for k, c, s in iter_contamination(grid, plan.sensor, pos[: t + 1]):
         if k == t:
             return c, s
-    raise ValueError(f"step {t} not reached")  # pragma: no cover
+    raise InstanceError(f"step {t} not reached")  # pragma: no cover
 
 
 def _draw_step(ax: Any, plan: Plan, grid: GridMap, t: int, contaminated: np.ndarray, sensed: np.ndarray,
@@ -128,7 +129,7 @@ def animate_sweep(plan: Plan, grid: GridMap, path: str | Path, *, fps: int = 10,
     from matplotlib.animation import PillowWriter
 
     if fps < 1 or max_frames < 2:
-        raise ValueError("animate_sweep: fps must be >= 1 and max_frames >= 2")
+        raise InstanceError("animate_sweep: fps must be >= 1 and max_frames >= 2")
     pos = plan.positions()
     n_steps = len(pos)
     keep = set(np.unique(np.linspace(0, n_steps - 1, min(n_steps, max_frames)).round().astype(int)).tolist())

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -102,5 +103,9 @@ def solve(model: Any, backend: str = "highs", *, time_limit: float | None = None
             if x.shape != (model.num_cols,):
                 raise InstanceError(f"initial must hold one value per column ({model.num_cols}), got shape {x.shape}")
             initial = x
-    return fn(model, time_limit=time_limit, gap=gap, threads=threads, seed=seed, initial=initial, output=output,
-              options=options)
+    res = fn(model, time_limit=time_limit, gap=gap, threads=threads, seed=seed, initial=initial, output=output,
+             options=options)
+    if isinstance(model, LinearModel):  # the model's name and size, and the solver's bound under its name
+        res = replace(res, model=res.model or model.name, columns=model.num_cols, rows=model.num_rows,
+                      bounds={**res.bounds, "solver": res.bound} if res.bound is not None else res.bounds)
+    return res

@@ -26,6 +26,8 @@ from typing import Any
 import numpy as np
 import scipy.sparse as sp
 
+from ..errors import ModelError
+
 __all__ = ["LinearModel", "ModelArrays", "clean_name"]
 
 _BAD = re.compile(r"[^A-Za-z0-9_.]")
@@ -55,7 +57,7 @@ def _broadcast(value: Any, n: int, what: str) -> np.ndarray:
     if arr.ndim == 0:
         return np.full(n, float(arr))
     if arr.shape != (n,):
-        raise ValueError(f"{what}: expected a scalar or {n} values, got shape {arr.shape}")
+        raise ModelError(f"{what}: expected a scalar or {n} values, got shape {arr.shape}")
     return arr.astype(float, copy=True)
 
 
@@ -100,7 +102,7 @@ class LinearModel:
 
     def __init__(self, name: str = "model", sense: str = "minimize") -> None:
         if sense not in ("minimize", "maximize"):
-            raise ValueError(f"sense must be 'minimize' or 'maximize', got {sense!r}")
+            raise ModelError(f"sense must be 'minimize' or 'maximize', got {sense!r}")
         self.name = clean_name(name)
         self.sense = sense
         self.offset = 0.0
@@ -152,14 +154,14 @@ class LinearModel:
         """
         if isinstance(index, (int, np.integer)):
             if index < 0:
-                raise ValueError(f"add_vars({prefix!r}): n must be >= 0, got {index}")
+                raise ModelError(f"add_vars({prefix!r}): n must be >= 0, got {index}")
             keys: Sequence[Any] = range(int(index))
         else:
             keys = list(index)
         n = len(keys)
         lo, hi = _broadcast(lb, n, "lb"), _broadcast(ub, n, "ub")
         if np.any(lo > hi):
-            raise ValueError(f"add_vars({prefix!r}): lb > ub for some column")
+            raise ModelError(f"add_vars({prefix!r}): lb > ub for some column")
         self._lb.append(lo)
         self._ub.append(hi)
         self._cost.append(_broadcast(cost, n, "cost"))
@@ -223,10 +225,10 @@ class LinearModel:
         A = sp.coo_matrix(A)
         k = A.shape[0]
         if A.shape[1] > self._n:
-            raise ValueError(f"add_rows({prefix!r}): matrix has {A.shape[1]} columns, model has {self._n}")
+            raise ModelError(f"add_rows({prefix!r}): matrix has {A.shape[1]} columns, model has {self._n}")
         keys = list(range(k)) if index is None else list(index)
         if len(keys) != k:
-            raise ValueError(f"add_rows({prefix!r}): {len(keys)} names for {k} rows")
+            raise ModelError(f"add_rows({prefix!r}): {len(keys)} names for {k} rows")
         self._append_rows(A.row.astype(np.int64) + self._m, A.col.astype(np.int64), A.data.astype(float),
                           _broadcast(lb, k, "lb"), _broadcast(ub, k, "ub"))
         self.row_names.extend(_index_name(prefix, key) for key in keys)
@@ -244,10 +246,10 @@ class LinearModel:
     def _append_rows(self, rows: np.ndarray, cols: np.ndarray, vals: np.ndarray, lb: np.ndarray,
                      ub: np.ndarray) -> None:
         if len(cols) and (cols.min() < 0 or cols.max() >= self._n):
-            raise ValueError(f"row refers to column {int(cols.max()) if len(cols) else -1}; the model has "
+            raise ModelError(f"row refers to column {int(cols.max()) if len(cols) else -1}; the model has "
                              f"{self._n} columns")
         if np.any(lb > ub):
-            raise ValueError("a row has lb > ub")
+            raise ModelError("a row has lb > ub")
         self._rows.append(rows)
         self._cols.append(cols)
         self._vals.append(vals)

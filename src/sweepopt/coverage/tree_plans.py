@@ -1,0 +1,129 @@
+"""From tree covers to plans: roots from the instance, one closed tour per tree, the ``forest`` method."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..errors import InfeasibleError, InstanceError, NoPathError
+from ..instance import Instance
+from ..paths.astar import astar, bfs_distances
+from ..plan import Plan
+from ..progress import Progress, no_progress
+from .decompose import Decomposition, decompose
+from .bounds import trivial_bound
+from .local_search import forest_cover
+from .stc import tree_options
+from .tour import circumnavigate, tour_cells
+from .trees import TreeCover
+
+__all__ = ["tree_setup", "roots_of", "cover_plan", "forest_method", "local_search_time"]
+
+
+def tree_setup(instance: Instance, rooted: bool | None) -> tuple[Decomposition, list, dict[str, float]]:
+    """What both tree methods start from: the decomposition (the instance's variant, preference and
+    seed), the roots and the timings dict with the decomposition's time."""
+    t = time.perf_counter()
+    decomp = decompose(instance.grid, instance.sensor, instance.variant, instance.prefer, instance.seed)
+    timings = {"decompose": time.perf_counter() - t}
+    return decomp, roots_of(instance, decomp, rooted), timings
+
+
+def roots_of(instance: Instance, decomp: Decomposition, rooted: bool | None) -> list:
+    """Root mega-cell per robot (its start's), or ``[None] * k`` for the unrooted cover.
+
+    ``rooted=None`` means rooted exactly when the instance gives start cells.
+    """
+    k = instance.require_robots()
+    if rooted is None:
+        rooted = instance.starts is not None
+    if not rooted:
+        return [None] * k
+    if instance.starts is None:
+        raise InstanceError("a rooted tree cover needs start cells: give starts in the instance, "
+                            "or use rooted=False (each tree chooses its root)")
+    roots = []
+    for i, s in enumerate(instance.starts):
+        m = decomp.mega_of(s)
+        if m not in decomp.graph:
+            raise InfeasibleError(
+                f"start of robot {i} {list(s)} lies in mega-cell {list(m)}, which the {decomp.variant} "
+                f"decomposition does not keep (it holds obstacles): move the start or use variant 'improved'")
+        roots.append(m)
+    return roots
+
+
+def cover_plan(instance: Instance, decomp: Decomposition, cover: TreeCover, method: str, meta: dict) -> Plan:
+    """One closed circumnavigation tour per tree; robot ``i`` joins tree ``i``'s tour at the tour cell
+    nearest to its start (by moves), follows it once round and ends where it joined.
+
+    Unrooted covers with start cells give each robot the tree whose tour is nearest (an assignment
+    that minimises the total travel).  ``meta`` gains ``trees``, ``patrol`` and ``tours``.
+    """
+    grid = instance.grid
+    tours = [tour_cells(decomp, circumnavigate(t)) for t in cover.trees]
+    starts = list(instance.starts) if instance.starts is not None else None
+    order = list(range(len(tours)))
+    dist = None
+    if starts is not None:
+        dist = bfs_distances(grid, starts)  # (k, H, W)
+        if cover.roots[0] is None and len(tours) > 1:
+            from scipy.optimize import linear_sum_assignment
+
+            cost = np.array([[dist[r][c[:, 0], c[:, 1]].min() for c in tours] for r in range(len(starts))])
+            cost = np.where(np.isfinite(cost), cost, 1e9)
+            _, order = linear_sum_assignment(cost)
+            order = [int(j) for j in order]
+    paths, cycles, patrol = [], [], []
+    for r, j in enumerate(order):
+        cells = tours[j]
+        if starts is None:
+            join, travel = 0, np.asarray(cells[:1])
+        else:
+            d = dist[r][cells[:, 0], cells[:, 1]]
+            join = int(np.argmin(d))
+            if not np.isfinite(d[join]):
+                raise NoPathError(f"robot {r} at {list(starts[r])} cannot reach its tour")
+            travel = np.asarray(astar(grid, starts[r], (int(cells[join, 0]), int(cells[join, 1]))), dtype=np.int64)
+        loop = np.roll(cells, -join, axis=0)
+        paths.append(np.vstack([travel[:-1], loop, loop[:1]]))
+        cycles.append(cells.tolist())
+        patrol.append([r, join])
+    # one cycle per robot, in robot order
+    meta = dict(meta)
+    meta["trees"] = [cover.edge_lists()[j] for j in order]
+    meta["tree_nodes"] = [[list(v) for v in sorted(cover.trees[j].nodes)] for j in order]
+    meta["patrol"] = {"cycles": cycles, "robots": patrol}
+    return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=grid.shape,
+                map_source=grid.source, method=method, meta=meta)
+
+
+def forest_method(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
+                  rounds: int = 200, ls_time: float | None = None) -> Plan:
+    """Local search over N rooted trees (greedy, Voronoi and split starts), one closed tour per robot.
+
+    ``rooted`` (default: when the instance gives starts) roots tree ``i`` at robot ``i``'s start
+    mega-cell.  ``ls_time`` caps the search (default: the instance's time limit, at most 10 s).
+    ``meta["makespan_mcpp"]`` is the heaviest tree's node weight (MIP-MCPP unit) and
+    ``meta["trivial_bound"]`` the total weight over robots in that unit.
+    """
+    decomp, roots, timings = tree_setup(instance, rooted)
+    t = time.perf_counter()
+    cap = local_search_time(instance.time_limit, ls_time, share=1.0)
+    cover = forest_cover(decomp.graph, roots, seed=instance.seed, rounds=rounds, time_limit=cap, progress=progress)
+    timings["trees"] = time.perf_counter() - t
+    meta = {
+        **tree_options(instance), "rooted": roots[0] is not None,
+        "trivial_bound": trivial_bound(decomp.graph, len(roots)),
+        "initial_makespan": cover.info.get("initial_makespan"), "stopped": cover.stopped,
+        "tree_weights": list(cover.weights), "makespan_mcpp": cover.makespan, "timings": timings,
+    }
+    return cover_plan(instance, decomp, cover, "forest", meta)
+
+
+def local_search_time(time_limit: float | None, ls_time: float | None, share: float) -> float:
+    """Seconds for the local search: ``ls_time`` if given, else ``share`` of the time limit, at most 10 s."""
+    if ls_time is not None:
+        return max(ls_time, 0.05)
+    return max(min(10.0, share * time_limit) if time_limit else 10.0, 0.05)
