@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from sweepopt import load_instance, sweep
+from sweepopt import InstanceError, load_instance, sweep
 from sweepopt.plotting.sweep import SYNC, animate_sweep, plot_sweep, plot_sweep_step, save_sweep_figure
 
 from .conftest import INSTANCES
@@ -37,7 +37,9 @@ def test_plot_sweep_uses_the_given_axes(swept):
     grid, plan = swept
     ax = Figure().add_subplot()
     assert plot_sweep(plan, grid, ax=ax) is ax
-    assert plot_sweep_step(plan, grid, 0, ax=Figure().add_subplot()) is not None
+    ax2 = Figure().add_subplot()
+    assert plot_sweep_step(plan, grid, 0, ax=ax2) is ax2
+    assert len(ax2.get_images()) == 1 and ax2.get_images()[0].get_array().shape[:2] == grid.shape
 
 
 def test_plot_sweep_step_shows_contamination_shrinking(swept):
@@ -62,5 +64,5 @@ def test_animate_sweep_writes_a_gif_with_at_most_max_frames(swept, tmp_path):
     with Image.open(path) as im:
         assert im.format == "GIF"
         assert 2 <= im.n_frames <= 6
-    with pytest.raises(ValueError, match="fps"):
+    with pytest.raises(InstanceError, match="fps"):
         animate_sweep(plan, grid, tmp_path / "x.gif", fps=0)

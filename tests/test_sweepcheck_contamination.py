@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections import deque
+from fractions import Fraction
 
 import numpy as np
 import pytest
@@ -121,10 +122,46 @@ def test_max_events_caps_details_not_the_count():
 
 
 # -- a naive reference, straight from the definition --------------------------------------------------
+# Visibility is computed here on its own, without the package's footprints: a cell q is seen from p
+# when it is in range and no obstacle cell other than p and q meets the closed segment between their
+# centres (a corner touch counts), by exact clipping of the segment to each closed unit square.
+def _segment_meets_square(p: tuple[int, int], q: tuple[int, int], cell: tuple[int, int]) -> bool:
+    lo_t, hi_t = Fraction(0), Fraction(1)
+    for a, b, lo in ((p[0], q[0], cell[0]), (p[1], q[1], cell[1])):
+        start, delta = Fraction(2 * a + 1, 2), Fraction(b - a)  # centre coordinate and its change
+        if delta == 0:
+            if not lo <= start <= lo + 1:
+                return False
+            continue
+        t1, t2 = (lo - start) / delta, (lo + 1 - start) / delta
+        lo_t, hi_t = max(lo_t, min(t1, t2)), min(hi_t, max(t1, t2))
+        if lo_t > hi_t:
+            return False
+    return True
+
+
+def reference_footprint(grid: GridMap, sensor: Sensor, p: tuple[int, int]) -> set:
+    R = sensor.range
+    out = set()
+    for r in range(max(0, p[0] - R), min(grid.height, p[0] + R + 1)):
+        for c in range(max(0, p[1] - R), min(grid.width, p[1] + R + 1)):
+            dr, dc = r - p[0], c - p[1]
+            if not grid.is_free((r, c)) or (sensor.shape == "disc" and dr * dr + dc * dc > R * R):
+                continue
+            if sensor.occlusion:
+                lo_r, hi_r, lo_c, hi_c = min(p[0], r), max(p[0], r), min(p[1], c), max(p[1], c)
+                blocked = any(grid.obstacles[a, b] and (a, b) not in (p, (r, c))
+                              and _segment_meets_square(p, (r, c), (a, b))
+                              for a in range(lo_r, hi_r + 1) for b in range(lo_c, hi_c + 1))
+                if blocked:
+                    continue
+            out.add((r, c))
+    return out
+
+
 def reference(grid: GridMap, sensor: Sensor, positions: np.ndarray) -> list[set]:
-    fp = footprints(grid, sensor)
     free = {tuple(c) for c in np.argwhere(grid.free).tolist()}
-    seen = [{tuple(c) for c in np.argwhere(fp.mask(p)).tolist()} for p in positions]
+    seen = [set().union(*(reference_footprint(grid, sensor, (int(r), int(c))) for r, c in p)) for p in positions]
     c = free - seen[0]
     out = [c]
     for t in range(len(positions) - 1):
@@ -170,3 +207,26 @@ def test_simulation_matches_the_definition(case):
     new = [0] + [len(ref[t + 1] - ref[t]) for t in range(len(ref) - 1)]
     assert res.new_counts.tolist() == new
     assert res.secure == (not ref[-1])
+
+
+def test_reference_visibility_on_hand_known_cases():
+    obs = np.zeros((3, 3), bool)
+    obs[1, 1] = True
+    g = GridMap(obs)
+    seen = reference_footprint(g, Sensor(2), (0, 0))
+    assert (2, 2) not in seen  # behind the centre obstacle
+    assert (0, 2) in seen and (2, 0) in seen  # along the free border
+    obs = np.zeros((2, 2), bool)
+    obs[0, 1] = True
+    g = GridMap(obs)
+    # the diagonal from (1, 1) to (0, 0) touches the corner of obstacle (0, 1): a strict supercover blocks it
+    assert (0, 0) not in reference_footprint(g, Sensor(1), (1, 1))
+
+
+@given(walks())
+def test_footprints_match_the_exact_segment_reference(case):
+    g, sensor, pos = case
+    fp = footprints(g, sensor)
+    for p in {(int(r), int(c)) for r, c in pos.reshape(-1, 2)}:
+        got = {tuple(x) for x in np.argwhere(fp.mask([p])).tolist()}
+        assert got == reference_footprint(g, sensor, p), p

@@ -161,7 +161,13 @@ def test_tiny_time_limit_gives_labelled_incumbent_not_optimal():
         assert "time" in res.solver.message.lower() or res.solver.limit == "time"
     # a cover is still returned: the local search's, labelled as such when the MILP had none
     assert res.cover is not None and set().union(*res.cover.sets) == set(g)
-    assert res.source in ("milp", "local-search")
+    # the cover returned is the local search's unless the MILP found one at least as light
+    if res.solver.status == "no-solution":
+        assert res.source == "local-search"
+    if res.source == "local-search":
+        assert res.cover is res.heuristic
+    else:
+        assert res.source == "milp" and res.cover.makespan <= res.heuristic.makespan + 1e-6
 
 
 def test_infeasible_request_is_a_status():

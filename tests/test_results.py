@@ -1,0 +1,125 @@
+"""One Report and one SolveResult for every method, the registries, and typed errors."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import sweepopt
+from sweepopt import GridMap, Instance, Plan, Report, Sensor, SolveResult, check, read_plan, write_plan
+from sweepopt.cli import main
+from sweepopt.errors import ModelError, ResultFormatError, SweepoptError, UnknownOptionError
+from sweepopt.solve import LinearModel
+
+COVER_SOLVERS = ("split-milp", "milp")
+
+
+def open_instance(h=6, w=8, **kw):
+    return Instance(grid=GridMap(np.zeros((h, w), bool)), sensor=Sensor(0), **kw)
+
+
+@pytest.mark.parametrize("method", ["heuristic", "forest", "split-milp", "milp", "best"])
+def test_plan_report_is_the_checkers_report_and_survives_the_file(method, tmp_path):
+    inst = open_instance(robots=2, starts=((0, 0), (5, 7)))
+    plan = sweepopt.cover(inst, method, time_limit=10)
+    assert isinstance(plan.report, Report)
+    assert plan.report == check(plan, inst.grid)
+    f = tmp_path / "p.json"
+    write_plan(plan, f)
+    back = read_plan(f)
+    assert isinstance(back.report, Report) and back.report == plan.report
+    assert back.report == check(back, inst.grid)  # nothing edited: the stored report is the checker's
+    assert back == plan
+    assert back.solver == plan.solver
+
+
+@pytest.mark.parametrize("method", COVER_SOLVERS)
+def test_every_solver_method_gives_one_solve_result_with_named_bounds(method):
+    inst = open_instance(robots=2, starts=((0, 0), (5, 7)))
+    plan = sweepopt.cover(inst, method, time_limit=10)
+    s = plan.solver
+    assert isinstance(s, SolveResult) and s.status == "optimal" and s.gap == pytest.approx(0.0, abs=1e-9)
+    assert s.model and s.bound is not None and s.bound <= s.objective + 1e-9
+    assert set(s.to_dict()["bounds"]) == {"lp", "trivial", "solver"}
+    assert s.bounds["trivial"] <= s.bound + 1e-9
+    assert "solver" not in plan.meta and "bounds" not in plan.meta
+
+
+def test_milp_solver_result_names_its_model_size():
+    plan = sweepopt.cover(open_instance(robots=2), "milp", time_limit=10)
+    assert plan.solver.columns > 0 and plan.solver.rows > 0 and plan.solver.bounds["lp"] is not None
+
+
+@pytest.mark.parametrize("method", ["heuristic", "forest"])
+def test_heuristics_have_no_solver_result(method):
+    assert sweepopt.cover(open_instance(robots=2), method).solver is None
+
+
+def test_report_mapping_view_is_the_json_form():
+    plan = sweepopt.cover(open_instance(robots=2))
+    rep = plan.report
+    assert dict(rep) == rep.to_dict() and rep["valid"] is rep.valid is True
+    assert rep["violations"] == [] and rep.violations == ()
+    bad = Plan("coverage", ([[0, 0], [0, 2]],), Sensor(0), (6, 8))
+    r = check(bad, open_instance().grid)
+    assert r.violations[0].kind == "jump" and r["violations"][0]["kind"] == "jump"
+    assert r != rep and Report.from_dict(json.loads(json.dumps(r.to_dict()))) == r
+
+
+def test_old_plan_files_still_read():
+    old = {
+        "format": "sweepopt.plan/1", "kind": "coverage", "map": {"source": None, "height": 1, "width": 3},
+        "sensor": {"range": 0, "shape": "square", "occlusion": True}, "method": "milp",
+        "paths": [[[0, 0], [0, 1], [0, 2]]], "sync": [],
+        "meta": {"solver": {"status": "optimal", "objective": 2.0, "bound": 2.0, "gap": 0.0, "time": 0.1,
+                            "nodes": 0, "backend": "highs", "model": "treecover", "limit": None, "message": ""},
+                 "bounds": {"trivial": 1.5, "lp": 1.75}, "seed": 0},
+        "report": {"valid": True, "makespan": 2, "violations": []},
+    }
+    plan = Plan.from_dict(old)
+    assert plan.report.kind == "coverage" and plan.report["makespan"] == 2
+    assert plan.solver.status == "optimal" and plan.solver.bounds == {"trivial": 1.5, "lp": 1.75, "solver": 2.0}
+    assert plan.meta == {"seed": 0}
+
+
+def test_bad_results_are_typed_errors():
+    with pytest.raises(ResultFormatError, match="status"):
+        SolveResult("great")
+    with pytest.raises(ResultFormatError, match="bounds"):
+        SolveResult("optimal", bounds={"magic": 1.0})
+    with pytest.raises(ResultFormatError, match="valid"):
+        Report.from_dict({"kind": "coverage"})
+
+
+def test_linear_model_errors_are_sweepopt_errors():
+    m = LinearModel("m")
+    with pytest.raises(ModelError, match="lb > ub"):
+        m.add_vars("x", 2, lb=1.0, ub=0.0)
+    assert issubclass(ModelError, SweepoptError)
+
+
+def test_methods_are_listed_with_descriptions():
+    cover = sweepopt.methods("cover")
+    assert {"heuristic", "split-milp", "forest", "milp", "best"} <= set(cover)
+    assert all(isinstance(d, str) and d and "\n" not in d for d in cover.values())
+    assert "heuristic" in sweepopt.methods("sweep")
+    with pytest.raises(UnknownOptionError, match="valid: cover, sweep"):
+        sweepopt.methods("paint")
+
+
+def test_cover_help_lists_the_methods(capsys):
+    with pytest.raises(SystemExit):
+        main(["cover", "--help"])
+    out = capsys.readouterr().out
+    for name, about in sweepopt.methods("cover").items():
+        assert f"{name}" in out and about in out
+
+
+def test_best_takes_the_options_of_the_methods_it_runs():
+    inst = open_instance(robots=2)
+    plan = sweepopt.cover(inst, "best", time_limit=5, gap=0.01, regions="all")
+    assert plan.report.valid and plan.method.startswith("best:")
+    with pytest.raises(UnknownOptionError, match="no candidate takes"):
+        sweepopt.cover(inst, "best", colour="red")
