@@ -128,12 +128,14 @@ def test_too_few_robots_starting_in_a_region():
 
 
 def test_more_robots_than_tour_cells():
-    plan = cover(open_instance(4, 4, sensor=Sensor(0), robots=20))
-    assert plan.report["valid"] and plan.report["coverage"] == 1.0 and plan.n_robots == 20
-    assert len(plan.meta["idle_robots"]) == 4
-    # the 16 covering robots patrol; the 4 idle ones wait on distinct cells (16 cells: 4 conflicts at step 0)
+    plan = cover(open_instance(4, 4, sensor=Sensor(0), robots=16))
+    assert plan.report["valid"] and plan.report["coverage"] == 1.0 and plan.n_robots == 16
+    assert "idle_robots" not in plan.meta
+    # one robot per tour cell: all 16 patrol, each cell is revisited every step
     assert len(plan.meta["patrol"]["robots"]) == 16 and plan.report["worst_revisit"] == 1
-    assert len({tuple(plan.paths[r][0]) for r in plan.meta["idle_robots"]}) == 4
+    # more robots than free cells: said at once, not a plan with robots stacked on cells
+    with pytest.raises(InstanceError, match="20 robots for 16 free cells"):
+        cover(open_instance(4, 4, sensor=Sensor(0), robots=20))
 
 
 def test_same_seed_same_plan_and_seeds_vary_trees():

@@ -123,3 +123,21 @@ def test_best_takes_the_options_of_the_methods_it_runs():
     assert plan.report.valid and plan.method.startswith("best:")
     with pytest.raises(UnknownOptionError, match="no candidate takes"):
         sweepopt.cover(inst, "best", colour="red")
+
+
+def test_more_robots_than_free_cells_is_a_clear_error():
+    inst = open_instance(2, 3, robots=1_000_000)
+    with pytest.raises(sweepopt.InstanceError, match="1000000 robots for 6 free cells"):
+        sweepopt.cover(inst)
+    assert sweepopt.cover(open_instance(2, 3, robots=6)).report.valid
+
+
+@pytest.mark.parametrize("shape", ["square", "disc"])
+def test_a_range_far_beyond_the_map_costs_no_more_than_the_map(shape):
+    import time
+
+    t = time.perf_counter()
+    for R in (50, 1000):
+        plan = sweepopt.cover(Instance(grid=GridMap(np.zeros((3, 2), bool)), sensor=Sensor(R, shape), robots=1))
+        assert plan.report.valid and plan.report["coverage"] == 1.0
+    assert time.perf_counter() - t < 10

@@ -24,7 +24,7 @@ from .errors import InstanceError
 from .grid import GridMap
 from .types import Cell
 
-__all__ = ["Sensor", "Footprints", "footprints", "ray_cells", "SHAPES"]
+__all__ = ["Sensor", "Footprints", "footprints", "footprint_offsets", "ray_cells", "SHAPES"]
 
 SHAPES = ("square", "disc")
 
@@ -103,11 +103,19 @@ def ray_cells(dr: int, dc: int) -> list[Cell]:
 
 
 @lru_cache(maxsize=None)
-def _offsets(radius: int, shape: str, occlusion: bool) -> tuple[np.ndarray, np.ndarray]:
-    """Footprint offsets (K, 2) and their ray cells padded with (0, 0) to (K, L, 2)."""
+def footprint_offsets(radius: int, shape: str, occlusion: bool,
+                      within: tuple[int, int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Footprint offsets (K, 2) and their ray cells padded with (0, 0) to (K, L, 2).
+
+    ``within=(height, width)`` keeps only the offsets that can join two cells of such a map
+    (``|dr| < height``, ``|dc| < width``): a footprint is never larger than the map, so a range far
+    beyond it costs no more than the map.
+    """
     offs = []
-    for dr in range(-radius, radius + 1):
-        for dc in range(-radius, radius + 1):
+    hr = radius if within is None else min(radius, within[0] - 1)
+    wr = radius if within is None else min(radius, within[1] - 1)
+    for dr in range(-hr, hr + 1):
+        for dc in range(-wr, wr + 1):
             if shape == "disc" and dr * dr + dc * dc > radius * radius:
                 continue
             offs.append((dr, dc))
@@ -132,7 +140,7 @@ class Footprints:
     def __init__(self, grid: GridMap, sensor: Sensor) -> None:
         self.grid = grid
         self.sensor = sensor
-        self.offsets, self.rays = _offsets(sensor.range, sensor.shape, sensor.occlusion)
+        self.offsets, self.rays = footprint_offsets(sensor.range, sensor.shape, sensor.occlusion, grid.shape)
         self._cache: dict[int, np.ndarray] = {}
 
     def pairs(self, cells: npt.ArrayLike, chunk: int = 20000) -> tuple[np.ndarray, np.ndarray]:

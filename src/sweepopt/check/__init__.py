@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..errors import PlanFormatError
 from ..grid import GridMap
+from ..io.maps import load_grid
 from ..plan import Plan
 from ..registry import Registry
 from .coverage import check_coverage, revisit_intervals, subcell_count
@@ -39,10 +40,8 @@ def check(plan: Plan, grid: GridMap | None = None) -> Report:
             raise PlanFormatError("plan names no map source: pass the map to check against")
         src = Path(plan.map_source)
         if not src.exists():
-            raise PlanFormatError(f"the plan's map {src} is not found: pass the map to check against (--map)")
-        from ..instance import load_instance  # the same loaders as the planners (weights included)
-
-        grid = load_instance(src).grid
+            raise PlanFormatError(f"the plan's map {src} is not found: pass the map to check against")
+        grid = load_grid(src)  # the same loaders as the planners (weights included)
     if tuple(plan.map_shape) != grid.shape:
         raise PlanFormatError(
             f"plan is for a {plan.map_shape[0]}x{plan.map_shape[1]} map, the map given is {grid.height}x{grid.width}"

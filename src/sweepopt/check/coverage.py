@@ -24,7 +24,7 @@ import numpy as np
 
 from ..grid import GridMap
 from ..plan import Plan
-from ..sensor import _offsets, footprints
+from ..sensor import footprint_offsets, footprints
 from .moves import conflicts, move_counts, step_violations, turn_counts, weighted_lengths
 from .report import Report
 
@@ -40,13 +40,16 @@ def subcell_count(grid: GridMap, side: int) -> int:
     return int(free.reshape(H // side, side, W // side, side).any(axis=(1, 3)).sum())
 
 
-def footprint_growth(radius: int, shape: str) -> tuple[int, int]:
+def footprint_growth(radius: int, shape: str, within: tuple[int, int] | None = None) -> tuple[int, int]:
     """Largest footprint size ``K`` and most new cells ``m`` that one move can add (open ground).
 
-    >>> footprint_growth(1, "square")
-    (9, 3)
+    ``within=(height, width)``: on such a map (a footprint never reaches past it, so a range far
+    beyond the map is counted as the map).
+
+    >>> footprint_growth(1, "square"), footprint_growth(50, "square", (3, 2))
+    ((9, 3), (15, 5))
     """
-    offs, _ = _offsets(radius, shape, False)
+    offs, _ = footprint_offsets(radius, shape, False, within)
     pts = {tuple(o) for o in offs.tolist()}
     m = max(len(pts - {(a + dr, b + dc) for a, b in pts}) for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)))
     return len(pts), max(m, 1)
@@ -141,7 +144,7 @@ def check_coverage(plan: Plan, grid: GridMap) -> Report:
     makespan = max(steps)
     side = plan.sensor.side
     m_sub = subcell_count(grid, side)
-    k_fp, m_new = footprint_growth(plan.sensor.range, plan.sensor.shape)
+    k_fp, m_new = footprint_growth(plan.sensor.range, plan.sensor.shape, grid.shape)
     bound = max(math.ceil((grid.n_free - n * k_fp) / (n * m_new)), 0)
     stc_bound = side * max(math.ceil(m_sub / n) - 1, 0)
     metrics.update(

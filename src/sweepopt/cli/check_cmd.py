@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from ..check import check
+from ..errors import PlanFormatError
 from ..instance import load_instance
 from ..plan import read_plan
 from .common import emit, format_report
@@ -22,6 +24,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 def run(args: argparse.Namespace) -> int:
     plan = read_plan(args.plan)
+    if not args.map and not (plan.map_source and Path(plan.map_source).exists()):
+        where = f"its map {plan.map_source} is not found" if plan.map_source else "it names no map"
+        raise PlanFormatError(f"{args.plan}: {where}: give the map to check against with --map MAP")
     grid = load_instance(args.map).grid if args.map else None
     report = check(plan, grid)
     d = report.to_dict()

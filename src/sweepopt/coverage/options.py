@@ -14,7 +14,7 @@ from dataclasses import replace
 from typing import Any, Callable
 
 from ..check import check
-from ..errors import UnknownOptionError
+from ..errors import InstanceError, UnknownOptionError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
@@ -54,7 +54,12 @@ def resolve(instance: Instance, method: str | None = None, **opts: Any) -> tuple
     fn = COVER_METHODS[name]
     shared = {k: opts.pop(k) for k in INSTANCE_OPTIONS if k in opts}
     check_options(name, fn, opts)
-    return name, instance.replace(method=name, **shared), opts
+    instance = instance.replace(method=name, **shared)
+    free = instance.grid.n_free
+    if instance.robots is not None and instance.robots > free:
+        raise InstanceError(f"robots: {instance.robots} robots for {free} free cells; a coverage plan has at "
+                            f"most one robot per cell, so use at most {free} robots")
+    return name, instance, opts
 
 
 def cover(instance: Instance, method: str | None = None, *, progress: Progress | None = None, **opts: Any) -> Plan:

@@ -14,8 +14,9 @@ import numpy as np
 
 from ..errors import InstanceError, MapFormatError
 from ..grid import GridMap
+from ..registry import INSTANCE_LOADERS
 
-__all__ = ["load_map", "parse_movingai", "parse_ascii", "MOVINGAI_FREE", "MOVINGAI_BLOCKED"]
+__all__ = ["load_map", "load_grid", "parse_movingai", "parse_ascii", "MOVINGAI_FREE", "MOVINGAI_BLOCKED"]
 
 MOVINGAI_FREE = frozenset(".GS")
 MOVINGAI_BLOCKED = frozenset("@OTW")
@@ -137,3 +138,16 @@ def load_map(path: str | Path) -> GridMap:
         else:
             obs = parse_ascii(text, str(p))
     return GridMap(obs, source=str(p), name=p.stem)
+
+
+def load_grid(path: str | Path) -> GridMap:
+    """The grid of a map file, or of a file in a registered instance format (its map, weights included).
+
+    What a plan's ``map.source`` names: a bare map, or a published benchmark instance whose loader
+    (in :data:`~sweepopt.registry.INSTANCE_LOADERS`) builds the map with its terrain weights.
+    """
+    name = Path(path).name.lower()
+    for suffix in sorted(INSTANCE_LOADERS, key=len, reverse=True):
+        if name.endswith(suffix):
+            return INSTANCE_LOADERS[suffix](Path(path)).grid
+    return load_map(path)
