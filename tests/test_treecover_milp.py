@@ -161,7 +161,13 @@ def test_tiny_time_limit_gives_labelled_incumbent_not_optimal():
         assert "time" in res.solver.message.lower() or res.solver.limit == "time"
     # a cover is still returned: the local search's, labelled as such when the MILP had none
     assert res.cover is not None and set().union(*res.cover.sets) == set(g)
-    assert res.source in ("milp", "local-search")
+    # the cover returned is the local search's unless the MILP found one at least as light
+    if res.solver.status == "no-solution":
+        assert res.source == "local-search"
+    if res.source == "local-search":
+        assert res.cover is res.heuristic
+    else:
+        assert res.source == "milp" and res.cover.makespan <= res.heuristic.makespan + 1e-6
 
 
 def test_infeasible_request_is_a_status():
@@ -238,10 +244,10 @@ def test_milp_plan_passes_the_checker_with_full_coverage(side_r):
     plan = sweepopt.cover(inst, method="milp", time_limit=10)
     rep = plan.report
     assert rep["valid"] and rep["coverage"] == 1.0
-    assert plan.meta["solver"]["status"] == "optimal"
+    assert plan.solver.status == "optimal"
     assert plan.meta["makespan_mcpp"] == 5  # 10 mega-cells, 2 robots, trees of 5
     assert rep["makespan"] == 4 * s * 5  # closed tour of 4 sub-cells per mega-cell, s moves each
-    assert plan.meta["bounds"]["trivial"] == 5
+    assert plan.solver.bounds["trivial"] == 5
     assert len(plan.meta["patrol"]["cycles"]) == 2 and rep["worst_revisit"] is not None
 
 
@@ -278,7 +284,7 @@ def test_published_floor_small_k2_optimum(mcpp_dir):
     inst = sweepopt.load_instance(mcpp_dir / "mip-mcpp/instances/floor_small-5x10-k4.istc.json", robots=2)
     plan = sweepopt.cover(inst, method="milp", time_limit=30)
     assert plan.report["valid"] and plan.report["coverage"] == 1.0
-    assert plan.meta["solver"]["status"] == "optimal"
+    assert plan.solver.status == "optimal"
     assert mcpp_makespan(inst, plan) == 25.0  # REFERENCE.md: MIP optimum 25 (tau 24)
 
 
