@@ -13,7 +13,7 @@ from .coverage.treecover import milp_cover
 from .instance import load_toml
 from .io.mcpp import load_istc, load_mcpp
 from .registry import COVER_METHODS, INSTANCE_LOADERS, SWEEP_METHODS
-from .sweep import sweep
+from .sweep.methods import best_method, heuristic_method, milp_method
 
 __all__ = ["assemble"]
 
@@ -32,8 +32,12 @@ def assemble() -> None:
                       "min-max tree cover MILP (warm start from forest), with LP and trivial bounds")
     COVER_METHODS.add("best", best_cover,
                       "runs heuristic, split-milp and milp and keeps the best checked plan")
-    SWEEP_METHODS.add("heuristic", sweep,
+    SWEEP_METHODS.add("milp", milp_method,
+                      "the solver layer: zone graph, robot-to-zone MILP, timing LP, a line kept by construction")
+    SWEEP_METHODS.add("heuristic", heuristic_method,
                       "the paper's sweep: a line of robots, cooperative A*, repaired until secure")
+    SWEEP_METHODS.add("best", best_method,
+                      "runs milp and heuristic, judges both with the checker, keeps the best secure plan")
     INSTANCE_LOADERS.add(".toml", load_toml, "sweepopt instance file (map, team, sensor, options)")
     INSTANCE_LOADERS.add(".istc.json", load_istc, "MIP-MCPP coarse-graph instance (published benchmark)")
     INSTANCE_LOADERS.add(".mcpp", load_mcpp, "LS-MCPP fine-grid instance (published benchmark)")

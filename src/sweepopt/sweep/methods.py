@@ -9,7 +9,8 @@
     Both of them, each judged by the checker: the secure plan with the smallest mission time (then
     the fewest robots) is kept, and both are listed side by side in ``meta["candidates"]``.
 
-Every adapter takes the same keywords (``robots``, ``direction``, ``time_limit``, ``progress``, and
+The registry is :data:`sweepopt.registry.SWEEP_METHODS`, filled in :mod:`sweepopt._assemble`.  Every
+adapter takes the same keywords (``robots``, ``direction``, ``time_limit``, ``progress``, and
 its own options), accepts ``direction="best"`` and returns a checked plan whose ``meta`` holds
 ``direction``, ``robots``, ``bounds`` (``row_scan``, ``assignment``, ``assignment_set_by``) and
 ``stopped`` under the same names whichever method made it.
@@ -18,14 +19,13 @@ its own options), accepts ``direction="best"`` and returns a checked plan whose 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
 
 from ..errors import SweepoptError, UnknownOptionError
 from ..frame import DIRECTIONS
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
-from ..registry import Registry
+from ..registry import SWEEP_METHODS
 from .pipeline import heuristic_sweep
 from .solver import plan_bounds, sweep_milp
 from .zones import min_robots
@@ -33,7 +33,8 @@ from .zones import min_robots
 __all__ = ["METHODS", "BEST_CANDIDATES", "row_scan_direction", "heuristic_method", "milp_method", "best_method",
            "candidate_row", "check_sweep_direction"]
 
-METHODS: Registry[Callable[..., Plan]] = Registry("sweep method")
+METHODS = SWEEP_METHODS
+"""The sweep methods, filled where the package is assembled (:mod:`sweepopt._assemble`)."""
 
 BEST_CANDIDATES = ("milp", "heuristic")
 """What ``best`` runs, in this order (the solver first: it is the one that usually wins)."""
@@ -152,11 +153,6 @@ def best_method(instance: Instance, *, robots: int | None = None, direction: str
     return Plan(kind=plan.kind, paths=plan.paths, sensor=plan.sensor, map_shape=plan.map_shape,
                 map_source=plan.map_source, method=f"best:{rows[win]['method']}", sync=plan.sync, meta=meta,
                 report=plan.report)
-
-
-METHODS.add("heuristic", heuristic_method)
-METHODS.add("milp", milp_method)
-METHODS.add("best", best_method)
 
 
 def check_sweep_direction(direction: str | None) -> str | None:

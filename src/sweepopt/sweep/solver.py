@@ -279,7 +279,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         "timings": {k: round(v, 4) for k, v in timings.items()},
     }
     return Plan(kind="sweep", paths=plan.paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
-                method="milp", sync=sync, meta=meta, report=report)
+                method="milp", sync=sync, meta=meta, report=report, solver=assignment.solver)
 
 
 def zone_cells(zg: ZoneGraph, shape: tuple[int, int]) -> np.ndarray:
