@@ -1,0 +1,117 @@
+"""``sweepopt sweep`` with the solver method and ``best``, ``min-robots --certify``, and the error paths."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from sweepopt import read_plan
+from sweepopt.cli import main
+
+from .conftest import INSTANCES
+
+MAPS = INSTANCES / "maps"
+TEE = str(MAPS / "sweep-tee.txt")
+ROOM = str(MAPS / "sweep-room-two-doors.txt")
+
+
+def test_sweep_default_is_milp_and_reports_bounds_model_solver_executor(tmp_path, capsys):
+    out, png, zones = tmp_path / "s.json", tmp_path / "s.png", tmp_path / "z.png"
+    code = main(["sweep", ROOM, "--range", "1", "--out", str(out), "--plot", str(png), "--plot-zones", str(zones)])
+    text = capsys.readouterr().out
+    assert code == 0
+    assert "SECURE sweep top-to-bottom, R = 1, method milp" in text
+    assert "robots: 5 (row-scan bound 5, assignment bound 5 at row 1 (the line, stage 0))" in text
+    assert re.search(r"mission time: \d+, distance: \d+, waiting: \d+", text)
+    assert "assignment MILP: " in text and " columns (" in text and " rows, " in text and "status optimal" in text
+    assert "executor: " in text and "holds " in text and "forced 0" in text
+    assert "stopped: secure" in text and "timings: " in text and "checker: PASSED" in text
+    assert png.stat().st_size > 0 and zones.stat().st_size > 0
+    plan = read_plan(out)
+    assert plan.method == "milp" and plan.report["secure"] is True
+    assert any(s["kind"] == "sync" and "stage" in s for s in plan.sync)
+    assert main(["check", str(out), "--map", ROOM]) == 0
+
+
+def test_sweep_json_has_the_report_fields(capsys):
+    assert main(["sweep", TEE, "--range", "1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["method"] == "milp" and d["secure"] is True and d["robots"] == 5
+    assert d["bounds"]["row_scan"] == 5 and d["bounds"]["assignment"] == 5
+    for key in ("mission_time", "total_distance", "total_waiting", "assignment", "executor", "stopped", "timings"):
+        assert key in d, key
+    assert {"columns", "rows", "status", "time", "gap"} <= set(d["assignment"])
+    assert {"holds", "forced"} <= set(d["executor"])
+
+
+def test_sweep_best_prints_both_candidates_side_by_side(capsys):
+    assert main(["sweep", ROOM, "--range", "1", "--method", "best", "--direction", "best"]) == 0
+    text = capsys.readouterr().out
+    assert "SECURE sweep left-to-right" in text and "method best:" in text
+    assert "candidates (chosen: " in text
+    rows = [ln.split() for ln in text.splitlines() if ln.startswith("    milp ") or ln.startswith("    heuristic ")]
+    assert [r[0] for r in rows] == ["milp", "heuristic"] and all(r[1] == "yes" and r[2] == "4" for r in rows)
+    assert main(["sweep", ROOM, "--range", "1", "--method", "best", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [c["method"] for c in d["candidates"]] == ["milp", "heuristic"] and d["chosen"] in ("milp", "heuristic")
+
+
+def test_sweep_time_limit_bounds_the_command(capsys):
+    assert main(["sweep", ROOM, "--range", "1", "--time-limit", "5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["timings"]["total"] < 5
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["--method", "fastest"], "unknown sweep method 'fastest'; valid: best, heuristic, milp"),
+    (["--robots", "0"], "robots must be"),
+    (["--range", "0"], "R = 0"),
+    (["--robots", "4"], "too few"),
+    (["--time-limit", "0"], "time_limit must be > 0"),
+])
+def test_sweep_bad_input_exits_2_with_one_line(argv, message, capsys):
+    base = ["sweep", TEE] + ([] if "--range" in argv else ["--range", "1"])
+    assert main(base + argv) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert err.count("\n") == 0 and message in err and "Traceback" not in err
+    assert captured.out == ""
+
+
+def test_sweep_bad_direction_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["sweep", TEE, "--direction", "diagonal"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "best" in err
+
+
+def test_min_robots_prints_both_bounds_and_where_they_are_set(capsys):
+    assert main(["min-robots", ROOM, "--range", "1"]) == 0
+    text = capsys.readouterr().out
+    assert "5 robots at R = 1 for a top-to-bottom sweep (row scan)" in text
+    assert "set by row 1: 1 zone (cols) 1-13 (width 13, needs 5)" in text
+    assert "assignment bound: 5 robots over" in text and "set by row 1 (the line, stage 0)" in text
+    assert main(["min-robots", ROOM, "--range", "1", "--direction", "best", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["direction"] == "left-to-right" and d["row_scan"] == 4 and d["assignment"] == 4
+    assert d["assignment_set_by"]["column"] == 1
+
+
+def test_min_robots_certify(capsys):
+    assert main(["min-robots", ROOM, "--range", "1", "--certify"]) == 0
+    text = capsys.readouterr().out
+    assert "certified: 5 robots, a secure milp plan (mission time " in text and "tried: 5 secure" in text
+    assert main(["min-robots", TEE, "--range", "1", "--certify", "--json", "--time-limit", "30"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["certify"]["robots"] == 5 and d["certify"]["stopped"] == "found" and d["certify"]["cap"] == 8
+
+
+def test_min_robots_certify_bad_input(capsys):
+    assert main(["min-robots", TEE, "--range", "0", "--certify"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "range is 0" in err
+    assert main(["min-robots", TEE, "--range", "1", "--certify", "--max-robots", "0"]) == 2
+    assert "max_robots" in capsys.readouterr().err
