@@ -39,11 +39,12 @@ from ..types import Cell
 
 __all__ = ["Execution", "LineKeeper", "execute", "TRANSIT"]
 
-AHEAD_COST = 4.0
+AHEAD_COST = 1.0
 """Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`_Legs`)."""
 
-TRANSIT = 2
-"""A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it."""
+TRANSIT: int | None = None
+"""A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it
+(None: off; measured on random and room maps, it stalls more lines than it saves)."""
 
 
 @dataclass
@@ -304,8 +305,8 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
             out.blocked += len(wanted) - len(moves)
             state = keeper.trial(moves) if moves else None
             if moves and not hurry:
-                far = {i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0])
-                       + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
+                far = set() if TRANSIT is None else {
+                    i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
                 transit = _Transit(keeper, far) if far else None
                 if keeper.breach(state[2]).any() or (transit is not None and not transit.ok(keeper, moves)):
                     before = len(moves)

@@ -246,6 +246,10 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             if not c:
                 break
             out.swaps += c
+        for i in range(n):  # a role has reached its stop only while a robot stands on it
+            r = role[i]
+            if keeper.pos[i] != route[r][k[r]]:
+                arrived[r][k[r]] = -1
         advance()  # a robot may now stand on its (new) role's stop
         goal = goal_list()
         wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
@@ -253,7 +257,8 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
         out.blocked += len(wanted) - len(moves)
         state = keeper.trial(moves) if moves else None
         if moves and not hurry:
-            far = {i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
+            far = set() if TRANSIT is None else {
+                i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
             transit = _Transit(keeper, far) if far else None
             if keeper.breach(state[2]).any() or (transit is not None and not transit.ok(keeper, moves)):
                 before_n = len(moves)
