@@ -81,9 +81,13 @@ def heuristic_method(instance: Instance, *, robots: int | None = None, direction
 
 
 def milp_method(instance: Instance, *, robots: int | None = None, direction: str | None = None,
-                time_limit: float | None = None, progress: Progress = no_progress) -> Plan:
-    """The solver layer; ``direction="best"`` takes the direction with the smallest assignment bound."""
-    plan = sweep_milp(instance, robots=robots, direction=direction, time_limit=time_limit, progress=progress)
+                time_limit: float | None = None, progress: Progress = no_progress, pacing: str = "auto") -> Plan:
+    """The solver layer; ``direction="best"`` takes the direction with the smallest assignment bound.
+
+    ``pacing``: ``auto`` (default), ``relay`` or ``stages`` (:data:`.solver.PACINGS`).
+    """
+    plan = sweep_milp(instance, robots=robots, direction=direction, time_limit=time_limit, progress=progress,
+                      pacing=pacing)
     return _with_meta(plan, direction_chosen_by="assignment") if direction == "best" else plan
 
 
