@@ -191,15 +191,51 @@ def clearing_waves(zg: ZoneGraph, budget: int | None = None, step: str = "front"
     return Waves(tuple(waves), b, needs.index(b) if needs else 0)
 
 
+def zone_waves(zg: ZoneGraph, budget: int) -> Waves:
+    """Zone by zone: the first zone in sweep order (line, then column) next to the cleared area whose
+    clearing keeps the guards within ``budget``; if none does, the one that needs the fewest.
+
+    The line is then no longer one row: it runs ahead where the team can spare robots and waits where
+    a pocket or a wide zone needs them.  Each wave clears one zone.
+    """
+    g = zg.graph
+    st = _Search(zg)
+    waves: list[Wave] = []
+    first = zg.active_on(zg.first)
+    if not first:
+        return Waves((), 0, 0)
+    frontier = set(first)
+    while frontier:
+        order = sorted(frontier, key=lambda v: (v[0], g.nodes[v]["start"]))
+        pick = None
+        costs = {}
+        for v in order:
+            c = st.cost([v])
+            costs[v] = c
+            if c <= budget:
+                pick = v
+                break
+        if pick is None:
+            pick = min(order, key=lambda v: (costs[v], v[0], g.nodes[v]["start"]))
+        guards = st.clear([pick])
+        frontier.discard(pick)
+        frontier.update(u for u in st.und.neighbors(pick) if u not in st.cleared)
+        kind = "line" if g.nodes[pick]["active"] else "pocket"
+        waves.append(Wave(kind, pick[0], 0, (pick,), guards))
+    needs = [w.need(zg) for w in waves]
+    b = max(needs, default=0)
+    return Waves(tuple(waves), b, needs.index(b) if needs else 0)
+
+
 STEPS = ("front", "zone")
 
 
-def least_team(zg: ZoneGraph, low: int | None = None) -> Waves:
+def least_team(zg: ZoneGraph, low: int | None = None, zone_by_zone: bool = True) -> Waves:
     """The waves of the smallest budget for which :func:`clearing_waves` keeps within it.
 
     Searches budgets from ``low`` (default: the largest need of a line's active zones) up to the
     bound of the eager order, by bisection, for both pocket steps; the smaller team wins (then the
-    fewer waves).
+    fewer waves).  With ``zone_by_zone``, :func:`zone_waves` is tried too, below the best found.
     """
     floor = max(low or 0, max((zg.need(k) for k in range(zg.first, zg.last + 1)), default=0))
     found = []
@@ -214,4 +250,15 @@ def least_team(zg: ZoneGraph, low: int | None = None) -> Waves:
             else:
                 lo = mid + 1
         found.append(best)
+    best = min(found, key=lambda w: (w.bound, len(w)))
+    if zone_by_zone and best.bound > floor:
+        lo, hi = floor, best.bound - 1
+        while lo <= hi:
+            mid = (lo + hi) // 2
+            w = zone_waves(zg, mid)
+            if w.bound <= mid:
+                found.append(w)
+                hi = w.bound - 1
+            else:
+                lo = mid + 1
     return min(found, key=lambda w: (w.bound, len(w)))
