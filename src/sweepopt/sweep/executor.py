@@ -315,11 +315,16 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
             if not moves:
                 streak += 1
                 if streak > 1:
-                    moves, state = _least_harm(keeper, wanted)
+                    unstuck = _unstall(keeper, goal, legs)
+                    if unstuck is not None:
+                        moves, state = unstuck
+                        out.swaps += 1
+                    else:
+                        moves, state = _least_harm(keeper, wanted)
                     if not moves:
                         out.stalled = True
                         break
-                    (i, _), = moves.items()
+                    i = next(iter(moves))
                     bad = np.flatnonzero(keeper.breach(state[2]))
                     if len(bad):
                         out.forced.append((t + 1, i, int(len(bad))))
@@ -412,6 +417,43 @@ def _swap_goals(pos: list[Cell], goal: list[Cell], legs: "_Legs", tags: list | N
                     swaps += 1
             break
     return swaps
+
+
+def _unstall(keeper: "LineKeeper", goal: list[Cell], legs: "_Legs", tags: list | None = None,
+             reach: int | None = None):
+    """A goal exchange between two nearby robots after which one of them can move without a breach.
+
+    Where every wanted move would let contamination in, the robot that seals a gap is often the one in
+    the way of the robot that would close it: exchanging their targets lets the sealing robot walk on
+    towards the gap while the other takes its way.  Tries pairs in order of distance; on success the
+    exchange is made (``goal`` and ``tags`` change) and ``(moves, state)`` returned, else None.
+    """
+    n = len(goal)
+    pos = keeper.pos
+    reach = reach if reach is not None else 2 * keeper.fp.sensor.range + 2
+    pairs = []
+    for i in range(n):
+        for j in range(i + 1, n):
+            d = abs(pos[i][0] - pos[j][0]) + abs(pos[i][1] - pos[j][1])
+            if d <= reach and goal[i] != goal[j] and (pos[i] != goal[i] or pos[j] != goal[j]):
+                pairs.append((d, i, j))
+    pairs.sort()
+    for _, i, j in pairs[:4 * n]:
+        gi, gj = goal[j], goal[i]
+        for a, g in ((i, gi), (j, gj)):
+            if pos[a] == g:
+                continue
+            c = legs.next_cell(pos[a], g)
+            cand = {a: c}
+            if _conflict_free(pos, cand) != cand:
+                continue
+            st = keeper.safe(cand)
+            if st is not None:
+                goal[i], goal[j] = gi, gj
+                if tags is not None:
+                    tags[i], tags[j] = tags[j], tags[i]
+                return cand, st
+    return None
 
 
 def _match(pos: Sequence[Cell], targets: Sequence[Cell]) -> list[Cell]:

@@ -172,7 +172,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         raise TooFewRobotsError(
             f"{n} robots are too few for a {direction} sweep at R = {sensor.range}: at {frame.axis} "
             f"{frame.map_line(w.line)} ({'the line' if w.kind == 'line' else 'a pocket it opens'}) "
-            f"{len(w.guards)} zones must be held at once, needing {w.need(zg)} robots; use {waves.bound} or more")
+            f"{len(w.guards)} zone{'s' if len(w.guards) != 1 else ''} must be held at once, needing {w.need(zg)} robots; use {waves.bound} or more")
     timings = {"bounds": time.perf_counter() - t0}
     progress("sweep assignment", 0, 1)
     t1 = time.perf_counter()
@@ -254,7 +254,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     progress("sweep stages", len(phases), len(phases))
     timings["execute"] = time.perf_counter() - t2 - timings.get("check", 0.0)
     timings["total"] = time.perf_counter() - t0
-    stopped = "time" if ex.hurried else ("stalled" if ex.stalled else ("secure" if report["secure"] else "forced"))
+    stopped = ("secure" if report["secure"] else "time" if ex.hurried else "stalled" if ex.stalled
+               else "forced")
     meta = {
         "direction": direction,
         "robots": n,

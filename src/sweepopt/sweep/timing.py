@@ -35,7 +35,8 @@ from ..solve import solve
 from ..solve.model import LinearModel
 from ..solve.result import SolveResult
 from ..types import Cell
-from .executor import Execution, LineKeeper, _conflict_free, _greedy_safe, _least_harm, _Legs, _swap_goals, _Transit, TRANSIT
+from .executor import (TRANSIT, Execution, LineKeeper, _conflict_free, _greedy_safe, _least_harm, _Legs,
+                       _swap_goals, _Transit)
 from .zonegraph import ZoneGraph
 
 __all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing"]
@@ -273,7 +274,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
                     break
                 bad = np.flatnonzero(keeper.breach(state[2]))
                 if len(bad):
-                    (i, _), = moves.items()
+                    i = next(iter(moves))
                     out.forced.append((t + 1, i, int(len(bad))))
                     out.breaches.append([(int(b // grid.width), int(b % grid.width)) for b in bad[:10]])
                 else:
