@@ -21,6 +21,9 @@ Metrics (plain names, JSON-ready):
 * ``direction`` (``plan.meta["direction"]``, default ``top-to-bottom``) and ``line_axis`` (``row`` or
   ``column``, :mod:`sweepopt.frame`): ``lines`` are counted in the sweep frame, ``rows`` are grid rows.
 
+A breach in a sweep that ends secure was swept clear again: it is counted (``breaches``) and
+described (``first_recontamination``), but it is not a violation.
+
 Violations: one ``recontamination`` per breach recorded in detail (the first :data:`MAX_EVENTS`: time,
 robots that opened the gap, cells, grid rows, a message naming where the line broke; the rest are
 counted) and one ``contaminated`` for what is left at the end, plus the move and conflict violations of
@@ -178,7 +181,8 @@ def check_sweep(plan: Plan, grid: GridMap) -> Report:
             first = record
         if len(broken) < MAX_LISTED:
             broken.extend(b[: MAX_LISTED - len(broken)])
-        violations.append(viol)
+        if not cont.secure:  # in a secure sweep every breach was swept clear again: not a violation
+            violations.append(viol)
     left = np.argwhere(cont.final)
     if len(left):
         rows = sorted(set(int(r) for r in left[:, 0]))

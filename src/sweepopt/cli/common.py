@@ -150,6 +150,11 @@ def format_report(report: dict | Report, title: str = "") -> str:
         n = flicker.get("n_cells", 0)
         lines.append(f"  first flicker at step {flicker.get('step')}: {n} cell{'s' if n != 1 else ''} seen at the step "
                      f"before lost at the line's edge (flickers are not violations)")
+    first = d.get("first_recontamination")
+    if d.get("secure") and isinstance(first, dict):
+        n = d.get("breaches") or 0
+        lines.append(f"  {n} breach{'es' if n != 1 else ''} swept clear again (first at step {first.get('step')}): "
+                     f"the sweep ends secure, so they are not violations")
     viol = d.get("violations") or []
     if viol:
         lines.append(f"  violations ({len(viol)} listed):")

@@ -55,8 +55,7 @@ class Execution:
     keep the line, ``blocked`` moves held for a conflict, ``swaps`` role exchanges; ``forced`` lists
     ``(step, robot, cells)`` for every move made although it let contamination behind the line (``cells``
     of it), empty for a plan secure by construction; ``stalled`` is True when the executor gave up
-    (``max_steps`` reached or every robot blocked); ``arrivals[r]`` the step at which role ``r`` reached
-    each of its stops.
+    (``max_steps`` reached or every robot blocked), ``hurried`` when the time limit stopped it.
     """
 
     paths: list[list[Cell]]
@@ -263,8 +262,8 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     max_steps
         Give up (``stalled``) after this many steps; default ``50 * phases + 20 * (height + width)``.
     deadline
-        Called once a step; once it returns True the remaining phases are walked without holds
-        (the plan comes back sooner, and the checker says whether it is secure).
+        Called once a step; once it returns True the executor stops (``hurried``): the plan so far
+        comes back, and the checker says whether it is secure (it is not, unless it is complete).
 
     Examples
     --------
@@ -293,8 +292,9 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
             if t >= limit:
                 out.stalled = True
                 break
-            if deadline is not None and not hurry and deadline():
-                hurry = out.hurried = True
+            if deadline is not None and deadline():
+                out.hurried = True  # out of time: the plan so far comes back, and the checker judges it
+                break
             for _ in range(n):  # until no robot waits on one that stands on its target
                 k = _swap_goals(keeper.pos, goal, legs)
                 out.swaps += k
@@ -338,7 +338,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                 paths[i].append(keeper.pos[i])
             t += 1
         out.phase_ends.append(t)
-        if out.stalled:
+        if out.stalled or out.hurried:
             break
     out.steps = t
     return out

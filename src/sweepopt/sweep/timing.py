@@ -39,7 +39,10 @@ from .executor import (TRANSIT, Execution, LineKeeper, _conflict_free, _greedy_s
                        _swap_goals, _Transit)
 from .zonegraph import ZoneGraph
 
-__all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing"]
+__all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT"]
+
+IDLE_LIMIT = 200
+"""Steps without a move (and no departure time ahead) after which the relay gives up as stalled."""
 
 
 def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]]) -> list[list[Cell]]:
@@ -194,6 +197,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
     hurry = False
     t = 0
     streak = 0
+    idle = 0
 
     def protect(r: int, p: int) -> None:
         z = int(zone_at[r, p])
@@ -235,8 +239,9 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
         if t >= limit:
             out.stalled = True
             break
-        if deadline is not None and not hurry and deadline():
-            hurry = out.hurried = True
+        if deadline is not None and deadline():
+            out.hurried = True  # out of time: the plan so far comes back
+            break
         if fresh[0]:
             legs.set_cleared(keeper.guard)
             fresh[0] = False
@@ -284,7 +289,14 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             break
         if moves:
             streak = 0
+            idle = 0
             keeper.apply(moves, state)
+        else:
+            idle += 1
+            pending = release is not None and not hurry and bool((release > t).any())
+            if idle > IDLE_LIMIT and not pending:
+                out.stalled = True  # nobody has moved for long and no departure time is ahead
+                break
         for i in range(n):
             paths[i].append(keeper.pos[i])
         t += 1
