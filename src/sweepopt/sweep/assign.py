@@ -40,7 +40,7 @@ from ..solve.model import LinearModel
 from ..solve.result import SolveResult
 from .zonegraph import ZoneGraph
 
-__all__ = ["Assignment", "assign_robots", "assignment_bound", "zone_distances", "MAX_PAIRS"]
+__all__ = ["Assignment", "assign_robots", "assignment_bound", "greedy_holds", "zone_distances", "MAX_PAIRS"]
 
 MAX_PAIRS = 400
 """Lines with more zone pairs than this get transfers to the nearest ``NEAREST`` zones only."""
@@ -83,6 +83,33 @@ class Assignment:
             "waiting_behind": int(sum(self.behind.values())),
             **self.size,
         }
+
+
+def greedy_holds(zg: ZoneGraph, layers: list, robots: int) -> dict:
+    """Robots per ``(stage, zone)`` without the solver: a zone held on consecutive stages keeps its
+    robots; new zones get their need, then the spare robots by width per robot; over the team, spare
+    robots are taken from the zones with the most.  Used when the MILP stops without a solution."""
+    g = zg.graph
+    out: dict = {}
+    prev: dict = {}
+    for s, lay in enumerate(layers):
+        h = {v: max(g.nodes[v]["need"], prev.get(v, 0)) for v in lay}
+        total = sum(h.values())
+        while total > robots:
+            v = max(h, key=lambda v: h[v] - g.nodes[v]["need"])
+            if h[v] <= g.nodes[v]["need"]:
+                break
+            h[v] -= 1
+            total -= 1
+        new = [v for v in lay if v not in prev] or list(lay)
+        while total < robots and new:
+            v = max(new, key=lambda v: g.nodes[v]["width"] / (h[v] + 1))
+            h[v] += 1
+            total += 1
+        for v, k in h.items():
+            out[(s, v)] = k
+        prev = h
+    return out
 
 
 def assignment_bound(zg: ZoneGraph) -> tuple[int, int]:
@@ -165,13 +192,18 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
         touch = {(u, v) for u in here for v in ([u] if u in nxt_set else []) + list(g.successors(u))
                  + list(g.predecessors(u)) if v in nxt_set}
         pairs = set(touch)
-        if len(here) * len(nxt) <= MAX_PAIRS:
-            pairs.update((u, v) for u in here for v in nxt)
-        else:
-            for u in here:
-                pairs.update((u, v) for v in sorted(nxt, key=lambda v: dist[row_of[u], index[v]])[:NEAREST])
-            for v in nxt:
-                pairs.update((u, v) for u in sorted(here, key=lambda u: dist[row_of[u], index[v]])[:NEAREST])
+        # transfers: robots of any zone to a zone the stage starts to hold, and robots of a zone it
+        # releases to any zone (a zone held on both stages keeps its robots through ``touch``)
+        here_set = set(here)
+        new = [v for v in nxt if v not in here_set]
+        released = [u for u in here if u not in nxt_set]
+        for group, targets, reverse in ((here, new, False), (released, nxt, False)):
+            for u in group:
+                cand = sorted(targets, key=lambda v: dist[row_of[u], index[v]])
+                pairs.update((u, v) for v in (cand if len(cand) <= NEAREST else cand[:NEAREST]))
+        for v in new:
+            cand = sorted(here, key=lambda u: dist[row_of[u], index[v]])
+            pairs.update((u, v) for u in cand[:NEAREST])
         for u, v in sorted(pairs):
             a, b = g.nodes[u], g.nodes[v]
             if (u, v) in touch:
@@ -206,8 +238,13 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
     size = {"columns": m.num_cols, "rows": m.num_rows, "integer_columns": int(len(h) + len(x)),
             "stages": len(layers)}
     if not res.has_solution:
-        raise TooFewRobotsError(f"the robot-to-zone assignment for {robots} robots is {res.status}: "
-                                f"{res.message or 'no flow of robots holds every stage'}")
+        if res.status == "infeasible":
+            raise TooFewRobotsError(f"the robot-to-zone assignment for {robots} robots is infeasible: "
+                                    f"{res.message or 'no flow of robots holds every stage'}")
+        # stopped before an incumbent (time limit): hold the stages greedily, and say so
+        holds = greedy_holds(zg, layers, robots)
+        return Assignment(robots=robots, holds=holds, flows={}, transfers=[], behind={}, solver=res,
+                          size={**size, "fallback": "greedy"})
     vals = np.round(np.asarray(res.values)).astype(int)
     holds = {key: int(vals[col_h[key]]) for key in keys}
     behind = {key: holds[key] - g.nodes[key[1]]["width"] for key in keys if holds[key] > g.nodes[key[1]]["width"]}

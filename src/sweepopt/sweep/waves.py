@@ -64,10 +64,12 @@ class _Search:
 
     def __init__(self, zg: ZoneGraph) -> None:
         self.zg = zg
-        self.und = zg.graph.to_undirected(as_view=True)
+        und = zg.graph.to_undirected(as_view=True)
+        self.nbrs = {v: tuple(und.neighbors(v)) for v in zg.graph.nodes}  # plain lists: searched often
+        self.active = {v: bool(d["active"]) for v, d in zg.graph.nodes(data=True)}
         self.need = {v: d["need"] for v, d in zg.graph.nodes(data=True)}
         self.cleared: set = set()
-        self.open = {v: self.und.degree(v) for v in zg.graph.nodes}  # uncleared neighbours
+        self.open = {v: len(self.nbrs[v]) for v in zg.graph.nodes}  # uncleared neighbours
         self.guard_need = 0
         self.guards: set = set()
 
@@ -77,9 +79,9 @@ class _Search:
         total = self.guard_need
         released = set()
         for v in new:
-            for u in self.und.neighbors(v):
+            for u in self.nbrs[v]:
                 if u in self.guards and u not in released:
-                    left = self.open[u] - sum(1 for x in self.und.neighbors(u) if x in new)
+                    left = self.open[u] - sum(1 for x in self.nbrs[u] if x in new)
                     if left == 0:
                         released.add(u)
                         total -= self.need[u]
@@ -89,7 +91,7 @@ class _Search:
         new = set(new)
         self.cleared |= new
         for v in new:
-            for u in self.und.neighbors(v):
+            for u in self.nbrs[v]:
                 self.open[u] -= 1
         for v in new:
             self.guards.add(v)
@@ -108,8 +110,8 @@ class _Search:
     def pocket_fronts(self) -> list[set]:
         """Per pocket (connected set of open inactive zones next to the cleared area): its next zones."""
         g = self.zg.graph
-        front = {u for v in self.guards for u in self.und.neighbors(v)
-                 if u not in self.cleared and not g.nodes[u]["active"]}
+        front = {u for v in self.guards for u in self.nbrs[v]
+                 if u not in self.cleared and not self.active[u]}
         groups: list[set] = []
         seen: set = set()
         for u in sorted(front):
@@ -119,8 +121,8 @@ class _Search:
             comp, stack = {u}, [u]
             while stack:
                 x = stack.pop()
-                for y in self.und.neighbors(x):
-                    if y not in comp and y not in self.cleared and not g.nodes[y]["active"]:
+                for y in self.nbrs[x]:
+                    if y not in comp and y not in self.cleared and not self.active[y]:
                         comp.add(y)
                         stack.append(y)
             part = front & comp
@@ -172,7 +174,7 @@ def clearing_waves(zg: ZoneGraph, budget: int | None = None, step: str = "front"
             d = depth.get(key, 0) + 1
             guards = st.clear(f)
             for u in f:
-                for y in st.und.neighbors(u):
+                for y in st.nbrs[u]:
                     depth.setdefault(y, d)
             waves.append(Wave("pocket", k, d, tuple(sorted(f)), guards))
 
@@ -219,7 +221,7 @@ def zone_waves(zg: ZoneGraph, budget: int) -> Waves:
             pick = min(order, key=lambda v: (costs[v], v[0], g.nodes[v]["start"]))
         guards = st.clear([pick])
         frontier.discard(pick)
-        frontier.update(u for u in st.und.neighbors(pick) if u not in st.cleared)
+        frontier.update(u for u in st.nbrs[pick] if u not in st.cleared)
         kind = "line" if g.nodes[pick]["active"] else "pocket"
         waves.append(Wave(kind, pick[0], 0, (pick,), guards))
     needs = [w.need(zg) for w in waves]
