@@ -27,3 +27,6 @@ def test_notebook_runs_and_is_stored_without_outputs(path: Path, monkeypatch: py
     # each notebook shows its results (a figure, a table or text)
     shown = [o for c in code for o in c.get("outputs", []) if o.get("output_type") in ("display_data", "execute_result", "stream")]
     assert shown, "the notebook shows no result"
+    # the library never prints: no solver banner or log lands in a cell (HiGHS writes to the C stdout)
+    texts = [o.get("text", "") for o in shown if o.get("output_type") == "stream"]
+    assert not any("Running HiGHS" in t for t in texts), "a solver banner reached the notebook"

@@ -302,3 +302,25 @@ def test_builder_rejects_bad_input():
     with pytest.raises(ValueError, match="sense"):
         LinearModel("s", sense="up")
     assert m.num_cols == 2 and m.num_rows == 0 and x.tolist() == [0, 1]
+
+
+def test_no_highs_banner_when_sys_stdout_is_a_copy_of_fd_1(tmp_path):
+    """A Jupyter kernel's ``sys.stdout.fileno()`` is a copy of the original descriptor while fd 1 goes to the
+    cell: the banner HiGHS prints on the C stdout must be silenced on fd 1 itself."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = tmp_path / "kernel_like.py"
+    script.write_text(
+        "import io, os, sys\n"
+        "sys.stdout = io.TextIOWrapper(os.fdopen(os.dup(1), 'wb'), write_through=True)\n"
+        "from sweepopt.solve.highs import _new_highs\n"
+        "_new_highs()\n"
+        "print('done')\n")
+    src = str(Path(__file__).resolve().parents[1] / "src")
+    out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60,
+                         env={**os.environ, "PYTHONPATH": src})
+    assert out.returncode == 0, out.stderr
+    assert "done" in out.stdout and "HiGHS" not in out.stdout

@@ -64,17 +64,20 @@ def _highspy() -> Any:
 
 def _new_highs() -> Any:
     """A silent ``Highs`` object.  The first construction in a process prints a banner on the C
-    stdout; the library never prints, so that one is sent to /dev/null."""
+    stdout; the library never prints, so that one is sent to /dev/null.
+
+    The C stdout is file descriptor 1 whatever ``sys.stdout`` is: a Jupyter kernel's ``sys.stdout``
+    reports a copy of the original descriptor, and fd 1 is captured into the cell's output."""
     global _banner_done
     highspy = _highspy()
     if _banner_done:
         h = highspy.Highs()
     else:
+        fd = 1
         try:
-            fd = sys.stdout.fileno()
+            sys.stdout.flush()
         except (AttributeError, OSError, ValueError):
-            fd = 1
-        sys.stdout.flush()
+            pass
         saved = os.dup(fd)
         null = os.open(os.devnull, os.O_WRONLY)
         os.dup2(null, fd)
