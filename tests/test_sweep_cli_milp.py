@@ -115,3 +115,30 @@ def test_min_robots_certify_bad_input(capsys):
     assert err.count("\n") == 0 and "range is 0" in err
     assert main(["min-robots", TEE, "--range", "1", "--certify", "--max-robots", "0"]) == 2
     assert "max_robots" in capsys.readouterr().err
+
+
+def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys):
+    assert main(["sweep", ROOM, "--range", "1"]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"timing LP: \d+ columns, \d+ rows; status optimal, [\d.e-]+ s, mission-time bound \d+", text)
+    assert "  pacing: relay" in text
+    assert main(["sweep", ROOM, "--range", "1", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["pacing"] == "relay" and d["timing"]["status"] == "optimal"
+    assert d["timing"]["mission_time_bound"] <= d["mission_time"]
+    assert [p["pacing"] for p in d["paced"]] == ["relay"]
+
+
+def test_the_readme_shows_the_report_the_cli_prints(capsys):
+    """The README's sample sweep report is what ``sweepopt sweep instances/room-two-doors.toml`` prints
+    (solver times aside)."""
+    readme = (INSTANCES.parent / "README.md").read_text()
+    block = readme.split("sweepopt sweep instances/room-two-doors.toml`):", 1)[1].split("```", 2)[1]
+    shown = [ln for ln in block.splitlines() if ln.strip()]
+    assert main(["sweep", str(INSTANCES / "room-two-doors.toml")]) == 0
+    printed = capsys.readouterr().out.splitlines()
+
+    def untimed(line: str) -> str:
+        return re.sub(r"[\d.e-]+ s\b", "<t> s", line)
+
+    assert [untimed(ln) for ln in shown] == [untimed(ln) for ln in printed[:len(shown)]]

@@ -215,7 +215,7 @@ def test_timing_lp_on_two_linked_roles():
     assert t.arrive[1, 2] == pytest.approx(9)
     assert t.mission_time == pytest.approx(9)
     assert t.summary()["mission_time_bound"] == pytest.approx(9)
-    assert t.size == {"columns": 2 * 2 * 3 + 1, "rows": t.size["rows"]}
+    assert t.size == {"columns": 2 * 2 * 3 + 1, "rows": 16}  # per role: a >= 0, 3 x (d >= a), 2 legs, 1 link, M >= a
     # no role leaves before it arrives, and legs take their length
     for r, rt in enumerate(ROUTE):
         for p in range(len(rt) - 1):

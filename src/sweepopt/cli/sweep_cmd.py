@@ -81,6 +81,16 @@ def report_lines(plan, inst) -> list[str]:
         lines.append(f"  assignment MILP: {a.get('columns')} columns ({a.get('integer_columns')} integer), "
                      f"{a.get('rows')} rows, {a.get('stages')} stages; status {a.get('status')}, "
                      f"{_fmt(a.get('time'))} s, gap {_gap(a.get('gap'))}, transfers {a.get('transfers')}")
+    tm = meta.get("timing")
+    if tm:
+        lines.append(f"  timing LP: {tm.get('columns')} columns, {tm.get('rows')} rows; status {tm.get('status')}, "
+                     f"{_fmt(tm.get('time'))} s, mission-time bound {_fmt(tm.get('mission_time_bound'))}")
+    if meta.get("pacing"):
+        tried = meta.get("paced") or []
+        others = [t for t in tried if t.get("pacing") != meta["pacing"]]
+        lines.append(f"  pacing: {meta['pacing']}"
+                     + ("".join(f" (also tried {t['pacing']}: {'secure' if t['secure'] else 'not secure'}, mission "
+                                f"time {t['mission_time']})" for t in others)))
     ex = meta.get("executor")
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
@@ -132,7 +142,8 @@ def run(args: argparse.Namespace) -> int:
         written.append(str(args.animate))
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
-    keep = ("bounds", "assignment", "executor", "zone_graph", "stages", "stopped", "rounds", "sync_lines",
+    keep = ("bounds", "assignment", "timing", "pacing", "paced", "executor", "zone_graph", "stages", "stopped", "rounds",
+            "sync_lines",
             "candidates", "chosen", "unreachable_cells", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
                "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
