@@ -66,3 +66,25 @@ def test_animate_sweep_writes_a_gif_with_at_most_max_frames(swept, tmp_path):
         assert 2 <= im.n_frames <= 6
     with pytest.raises(InstanceError, match="fps"):
         animate_sweep(plan, grid, tmp_path / "x.gif", fps=0)
+
+
+def test_plot_sweep_draws_each_stop_once_and_dense_stops_small():
+    from sweepopt import GridMap, Plan, Sensor
+    from sweepopt.plotting.sweep import DENSE_MARKERS
+
+    grid = GridMap(np.zeros((20, 20), dtype=bool))
+    free = np.argwhere(grid.free)
+
+    def with_sync(cells_per_stage):
+        sync = tuple({"kind": "sync", "line": 0, "cells": [list(map(int, c)) for c in cells]} for cells in cells_per_stage)
+        return Plan("sweep", (np.array([[0, 0], [1, 0]]),), Sensor(1), grid.shape, None, sync=sync,
+                    meta={"direction": "top-to-bottom"})
+
+    def sync_line(ax):
+        return next(ln for ln in ax.get_lines() if ln.get_color() == SYNC)
+
+    few = sync_line(plot_sweep(with_sync([free[:3], free[:3], free[1:4]]), grid))
+    assert len(few.get_xdata()) == 4  # a stop taken on several stages is one marker
+    n = DENSE_MARKERS + 10
+    dense = sync_line(plot_sweep(with_sync([free[:n], free[:n]]), grid))
+    assert len(dense.get_xdata()) == n and dense.get_markersize() < few.get_markersize()

@@ -28,6 +28,8 @@ __all__ = ["plot_sweep", "plot_sweep_step", "animate_sweep", "save_sweep_figure"
 SYNC = "#1f5fd6"       # blue
 WAYPOINT = "#ff8c00"   # orange
 CONTAMINATED = RED
+DENSE_MARKERS = 150
+"""Above this many sync or waypoint cells, :func:`plot_sweep` draws them small and light."""
 
 _figure_axes = figure_axes
 _colours = robot_colours
@@ -65,8 +67,12 @@ def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None =
     for kind, colour, marker in (("sync", SYNC, "D"), ("waypoint", WAYPOINT, "o")):
         cells = [c for s in plan.sync if s.get("kind") == kind for c in s.get("cells", [])]
         if cells:
-            a = np.asarray(cells, dtype=float).reshape(-1, 2)
-            ax.plot(a[:, 1], a[:, 0], marker, color=colour, ms=0.7 * ms, mec="white", mew=0.3, ls="none",
+            # one marker per cell (a stop taken on many stages is drawn once); where they are dense (the
+            # milp method has stops on every stage) small and light, so that the paths stay readable
+            a = np.unique(np.asarray(cells, dtype=np.int64).reshape(-1, 2), axis=0).astype(float)
+            dense = len(a) > DENSE_MARKERS
+            ax.plot(a[:, 1], a[:, 0], marker, color=colour, ms=(0.35 if dense else 0.7) * ms,
+                    mec="none" if dense else "white", mew=0.3, ls="none", alpha=0.55 if dense else 1.0,
                     zorder=4, label=f"{kind} points")
     if title is None:
         rep = plan.report or {}
