@@ -40,7 +40,7 @@ from ..grid import GridMap
 from ..sensor import Sensor, footprints
 
 __all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread",
-           "cleared_unseen", "BREACH", "FLICKER"]
+           "spread_lost", "cleared_unseen", "BREACH", "FLICKER"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)  # 4-connectivity
 
@@ -269,6 +269,33 @@ def _flood(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev:
         mark[frontier] = True
         reached.append(frontier)
     return None
+
+
+def spread_lost(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev: np.ndarray,
+                s_next: np.ndarray, lost: np.ndarray) -> np.ndarray:
+    """:func:`spread`, found from the cells lost at the step: the same ``C_{t+1}``, usually much faster.
+
+    ``lost`` holds the flat cells of ``S_t \\ S_{t+1}`` (or a superset of them among ``S_t``): the only
+    cells through which contamination can leave ``C_t``.  A local flood from them decides the step;
+    a flood that keeps growing (a wide breach) falls back to labelling the whole map.
+
+    >>> f = np.ones(4, bool)
+    >>> c = np.array([0, 0, 0, 1], bool)
+    >>> s0 = np.array([0, 1, 1, 0], bool); s1 = np.array([1, 1, 0, 0], bool)
+    >>> spread_lost(f, (1, 4), c, s0, s1, np.array([2])).astype(int).tolist()
+    [0, 0, 1, 1]
+    """
+    if not c_prev.any():
+        return c_prev.copy()
+    lost = np.asarray(lost, dtype=np.int64)
+    lost = lost[s_prev[lost] & ~s_next[lost]]
+    added = _flood(free, shape, c_prev, s_prev, s_next, lost)
+    if added is None:
+        return spread(free, shape, c_prev, s_prev, s_next)
+    out = c_prev.copy()
+    out[added] = True
+    out &= ~s_next
+    return out
 
 
 @dataclass

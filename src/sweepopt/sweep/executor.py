@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..check.contamination import cleared_unseen, spread
+from ..check.contamination import cleared_unseen, spread, spread_lost
 from ..grid import GridMap
 from ..paths.astar import astar
 from ..sensor import Sensor, footprints
@@ -90,11 +90,17 @@ class LineKeeper:
     def trial(self, moves: dict[int, Cell]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(counts, seen, contaminated)`` after ``moves`` (robot -> cell), without applying them."""
         counts = self.counts.copy()
+        old = []
         for i, cell in moves.items():
-            counts[self.fp.footprint(self.pos[i])] -= 1
+            fp = self.fp.footprint(self.pos[i])
+            counts[fp] -= 1
             counts[self.fp.footprint(cell)] += 1
+            old.append(fp)
         seen = counts > 0
-        return counts, seen, spread(self.free, self.shape, self.contaminated, self.seen, seen)
+        if not old:
+            return counts, seen, self.contaminated.copy()
+        lost = np.concatenate(old)
+        return counts, seen, spread_lost(self.free, self.shape, self.contaminated, self.seen, seen, lost)
 
     guard: np.ndarray | None = None
     """Optional flat mask of cells that must not be contaminated again (the area behind the line)."""
