@@ -142,3 +142,23 @@ def test_the_readme_shows_the_report_the_cli_prints(capsys):
         return re.sub(r"[\d.e-]+ s\b", "<t> s", line)
 
     assert [untimed(ln) for ln in shown] == [untimed(ln) for ln in printed[:len(shown)]]
+
+
+def test_report_leaves_out_empty_fields_and_says_a_stall_after_the_area_was_clear(maps_dir, capsys):
+    assert main(["sweep", ROOM, "--range", "1"]) == 0
+    text = capsys.readouterr().out
+    assert ": None" not in text and "_truncated" not in text
+    # room-32-32-4 at R = 4: the relay jams in a corner on its last stops, after everything is clear
+    assert main(["sweep", str(maps_dir / "room-32-32-4.map"), "--range", "4"]) == 0
+    text = capsys.readouterr().out
+    if "stalled" in text:
+        assert "stalled (after the area was clear: the checker finds it secure)" in text
+    assert "stopped: secure" in text and "checker: PASSED" in text
+
+
+def test_min_robots_names_a_one_cell_zone_by_its_cell(tmp_path, capsys):
+    path = tmp_path / "gaps.txt"
+    path.write_text(".#.#.\n.#...\n.....\n")
+    assert main(["min-robots", str(path), "--range", "1"]) == 0
+    assert "set by row 0: 3 zones (cols) 0 (width 1, needs 1), 2 (width 1, needs 1), 4 (width 1, needs 1)" in \
+        capsys.readouterr().out

@@ -142,6 +142,8 @@ def format_report(report: dict | Report, title: str = "") -> str:
             if isinstance(v, list) and k in ("steps", "moves", "turns") and v:
                 lines.append(f"  {k}: min {min(v)}, max {max(v)}, total {sum(v)}")
             continue
+        if v is None or (k.endswith("_truncated") and not v):
+            continue  # nothing to say: no event of that kind, nothing cut short
         if isinstance(v, float):
             v = f"{v:.4g}"
         lines.append(f"  {k}: {v}")

@@ -56,7 +56,8 @@ def run(args: argparse.Namespace) -> int:
     m = b.row_scan
     payload = {"map": inst.grid.source, **m.to_dict(), "row_scan": m.count, "assignment": b.assignment,
                "assignment_set_by": b.bound_line(), "stages": len(b.waves)}
-    zones = ", ".join(f"{z.start}-{z.end} (width {z.width}, needs {z.need})" for z in m.zones)
+    zones = ", ".join(f"{z.start}{'' if z.end == z.start else f'-{z.end}'} (width {z.width}, needs {z.need})"
+                      for z in m.zones)
     along = "cols" if m.axis == "row" else "rows"
     lines = [f"{inst.grid.name}: {m.count} robots at R = {m.radius} for a {b.direction} sweep (row scan)"
              + (" (direction best: the smallest assignment bound)" if direction == "best" else ""),

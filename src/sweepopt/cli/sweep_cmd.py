@@ -95,7 +95,8 @@ def report_lines(plan, inst) -> list[str]:
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
                      + (f" (first at steps {ex['forced_steps'][:5]})" if ex.get("forced_steps") else "")
-                     + (", stalled" if ex.get("stalled") else "") + (", hurried (time)" if ex.get("hurried") else ""))
+                     + ((", stalled (after the area was clear: the checker finds it secure)" if secure else ", stalled")
+                        if ex.get("stalled") else "") + (", hurried (time)" if ex.get("hurried") else ""))
     if "rounds" in meta:
         lines.append(f"  repair rounds: {len(meta['rounds'])}, sync lines: {meta.get('sync_lines')}")
     lines.append(f"  stopped: {meta.get('stopped')}")
