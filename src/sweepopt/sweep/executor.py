@@ -43,8 +43,10 @@ AHEAD_COST = 1.0
 """Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`_Legs`)."""
 
 TRANSIT: int | None = None
-"""A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it
-(None: off; measured on random and room maps, it stalls more lines than it saves)."""
+"""A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it.
+Off by default (measured: on random maps it stalls more lines than it saves); the solver's ``auto``
+pacing tries it (2) when a plan without it is not secure (it saves lines that a passer-by sealed for a
+moment, as on Berlin_1_256 at R = 4)."""
 
 
 @dataclass
@@ -249,7 +251,8 @@ class _Legs:
 
 
 def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Sequence[Sequence[Cell]], *,
-            guards: Callable[[int], np.ndarray | None] | None = None, max_steps: int | None = None, deadline: Callable[[], bool] | None = None) -> Execution:
+            guards: Callable[[int], np.ndarray | None] | None = None, max_steps: int | None = None,
+            deadline: Callable[[], bool] | None = None, transit: int | None = TRANSIT) -> Execution:
     """Bring the robots through ``phases`` of target cells, holding back moves that would break the line.
 
     Parameters
@@ -270,6 +273,9 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     deadline
         Called once a step; once it returns True the executor stops (``hurried``): the plan so far
         comes back, and the checker says whether it is secure (it is not, unless it is complete).
+    transit
+        A robot farther than this from its target does not count as a guard when another robot
+        leaves its post (None: every robot counts); see :data:`TRANSIT`.
 
     Examples
     --------
@@ -311,12 +317,12 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
             out.blocked += len(wanted) - len(moves)
             state = keeper.trial(moves) if moves else None
             if moves and not hurry:
-                far = set() if TRANSIT is None else {
-                    i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
-                transit = _Transit(keeper, far) if far else None
-                if keeper.breach(state[2]).any() or (transit is not None and not transit.ok(keeper, moves)):
+                far = set() if transit is None else {
+                    i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > transit}
+                watch = _Transit(keeper, far) if far else None
+                if keeper.breach(state[2]).any() or (watch is not None and not watch.ok(keeper, moves)):
                     before = len(moves)
-                    moves, state = _greedy_safe(keeper, moves, transit)
+                    moves, state = _greedy_safe(keeper, moves, watch)
                     out.holds += before - len(moves)
             if not moves:
                 streak += 1
@@ -438,10 +444,15 @@ def _unstall(keeper: "LineKeeper", goal: list[Cell], legs: "_Legs", tags: list |
     pos = keeper.pos
     reach = reach if reach is not None else 2 * keeper.fp.sensor.range + 2
     pairs = []
+    def dist(a: Cell, b: Cell) -> int:
+        return abs(a[0] - b[0]) + abs(a[1] - b[1])
+
     for i in range(n):
         for j in range(i + 1, n):
-            d = abs(pos[i][0] - pos[j][0]) + abs(pos[i][1] - pos[j][1])
-            if d <= reach and goal[i] != goal[j] and (pos[i] != goal[i] or pos[j] != goal[j]):
+            d = dist(pos[i], pos[j])
+            # an exchange that lengthens the pair's way would be undone by the next goal swap
+            if (d <= reach and goal[i] != goal[j] and (pos[i] != goal[i] or pos[j] != goal[j])
+                    and dist(pos[i], goal[j]) + dist(pos[j], goal[i]) <= dist(pos[i], goal[i]) + dist(pos[j], goal[j])):
                 pairs.append((d, i, j))
     pairs.sort()
     for _, i, j in pairs[:4 * n]:

@@ -214,7 +214,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
                   "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))
 
-    def run(mode: str):
+    def run(mode: str, transit: int | None = None):
+        t_run = time.perf_counter()
         timing = None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
@@ -229,14 +230,15 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             release = timing.depart if timing.solver.has_solution else None
             ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=deadline)
         else:
-            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline)
+            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline, transit=transit)
         t3 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
         plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
                     method="milp", sync=sync, meta={"direction": direction})
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
-        return {"mode": mode, "ex": ex, "timing": timing, "plan": plan, "report": report}
+        return {"mode": mode if transit is None else f"{mode}+transit", "ex": ex, "timing": timing, "plan": plan,
+                "report": report, "seconds": time.perf_counter() - t_run}
 
     def better(x, y):
         kx = (not x["report"]["secure"], x["report"]["mission_time"])
@@ -244,12 +246,18 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         return x if kx <= ky else y
 
     tried = []
-    first = "relay" if pacing in ("auto", "relay") else "stages"
-    tried.append(run(first))
-    if pacing == "auto" and not tried[0]["report"]["secure"] and (
-            time_limit is None or time.perf_counter() - t0 < 0.45 * time_limit):
-        tried.append(run("stages"))
-    chosen = tried[0] if len(tried) == 1 else better(*tried)
+    plan_order = [("relay", None), ("stages", None), ("stages", 2)] if pacing == "auto" else [(pacing, None)]
+    for mode, transit in plan_order:
+        if tried:
+            if tried[-1]["report"]["secure"] or any(x["report"]["secure"] for x in tried):
+                break
+            last = tried[-1]["seconds"]
+            if time_limit is not None and time.perf_counter() - t0 + 1.5 * last > 0.85 * time_limit:
+                break  # no time for another try: keep the best so far
+        tried.append(run(mode, transit))
+    chosen = tried[0]
+    for x in tried[1:]:
+        chosen = better(chosen, x)
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
     progress("sweep stages", len(phases), len(phases))
     timings["execute"] = time.perf_counter() - t2 - timings.get("check", 0.0)
