@@ -120,12 +120,13 @@ def test_min_robots_certify_bad_input(capsys):
 def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys):
     assert main(["sweep", ROOM, "--range", "1"]) == 0
     text = capsys.readouterr().out
-    assert re.search(r"timing LP: \d+ columns, \d+ rows; status optimal, [\d.e-]+ s, mission-time bound \d+", text)
+    assert re.search(r"timing LP: \d+ columns, \d+ rows; status optimal, [\d.e-]+ s, mission time of every stop \d+", text)
     assert "  pacing: relay" in text
     assert main(["sweep", ROOM, "--range", "1", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["pacing"] == "relay" and d["timing"]["status"] == "optimal"
-    assert d["timing"]["mission_time_bound"] <= d["mission_time"]
+    # the LP times every stop; the executor stops as soon as nothing is contaminated, which may be sooner
+    assert d["executor"]["cleared_at"] == d["mission_time"] or d["timing"]["mission_time_bound"] <= d["mission_time"]
     assert [p["pacing"] for p in d["paced"]] == ["relay"]
 
 

@@ -96,9 +96,10 @@ def assert_secure_by_both(plan: Plan, grid: GridMap) -> None:
 # -- known answers ----------------------------------------------------------------------------------
 
 @pytest.mark.parametrize("name, radius, robots, mission_time", [
-    ("sweep-corridor-3.txt", 1, 1, 13),
-    ("sweep-corridor-4.txt", 1, 2, 13),
-    ("sweep-corridor-4.txt", 2, 1, 13),
+    # 14 rows: the robots step down a line a step and stop once the last row is in view (R rows ahead)
+    ("sweep-corridor-3.txt", 1, 1, 12),
+    ("sweep-corridor-4.txt", 1, 2, 12),
+    ("sweep-corridor-4.txt", 2, 1, 11),
     ("sweep-tee.txt", 1, 5, None),
     ("sweep-tee.txt", 2, 3, None),
     ("sweep-room-two-doors.txt", 1, 5, None),
@@ -135,7 +136,7 @@ def test_dead_end_robot_walks_back_behind_the_line():
     # the robot that takes the dead end (column <= 2 at frame line 3) later stands in the widened corridor
     left = [k for k, p in enumerate(plan.paths) if any(r == 3 and c <= 2 for r, c in p.tolist())]
     assert len(left) == 1
-    assert plan.paths[left[0]][-1][0] == 6 and plan.paths[left[0]][-1][1] >= 4
+    assert plan.paths[left[0]][-1][0] >= 5 and plan.paths[left[0]][-1][1] >= 4
     assert plan.meta["assignment"]["transfers"] == 1
 
 

@@ -84,7 +84,7 @@ def report_lines(plan, inst) -> list[str]:
     tm = meta.get("timing")
     if tm:
         lines.append(f"  timing LP: {tm.get('columns')} columns, {tm.get('rows')} rows; status {tm.get('status')}, "
-                     f"{_fmt(tm.get('time'))} s, mission-time bound {_fmt(tm.get('mission_time_bound'))}")
+                     f"{_fmt(tm.get('time'))} s, mission time of every stop {_fmt(tm.get('mission_time_bound'))}")
     if meta.get("pacing"):
         tried = meta.get("paced") or []
         others = [t for t in tried if t.get("pacing") != meta["pacing"]]

@@ -68,6 +68,7 @@ class Execution:
     forced: list[tuple[int, int, int]] = field(default_factory=list)
     phase_ends: list[int] = field(default_factory=list)
     breaches: list[list[Cell]] = field(default_factory=list)
+    cleared_at: int | None = None
     released: int = 0
     stalled: bool = False
     hurried: bool = False
@@ -252,7 +253,8 @@ class _Legs:
 
 def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Sequence[Sequence[Cell]], *,
             guards: Callable[[int], np.ndarray | None] | None = None, max_steps: int | None = None,
-            deadline: Callable[[], bool] | None = None, transit: int | None = TRANSIT) -> Execution:
+            deadline: Callable[[], bool] | None = None, transit: int | None = TRANSIT,
+            until_clear: bool = False) -> Execution:
     """Bring the robots through ``phases`` of target cells, holding back moves that would break the line.
 
     Parameters
@@ -276,6 +278,9 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     transit
         A robot farther than this from its target does not count as a guard when another robot
         leaves its post (None: every robot counts); see :data:`TRANSIT`.
+    until_clear
+        Stop as soon as nothing is contaminated (the sweep is then secure whatever follows), instead
+        of walking the remaining stops.
 
     Examples
     --------
@@ -301,6 +306,9 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
         goal = _match(keeper.pos, targets)
         streak = 0
         while any(keeper.pos[i] != goal[i] for i in range(n)):
+            if until_clear and not keeper.contaminated.any():
+                out.cleared_at = t
+                break
             if t >= limit:
                 out.stalled = True
                 break
@@ -350,7 +358,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                 paths[i].append(keeper.pos[i])
             t += 1
         out.phase_ends.append(t)
-        if out.stalled or out.hurried:
+        if out.stalled or out.hurried or out.cleared_at is not None:
             break
     out.steps = t
     return out

@@ -196,7 +196,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         starts = list(phases[0])
         phases = phases[1:]
     # phase p keeps clear what the stage before it cleared (nothing before the first stage)
-    guard_of = ([None] + list(stops.cleared[:-1])) if instance.starts is not None else list(stops.cleared[:-1])
+    nothing = np.zeros(fgrid.height * fgrid.width, dtype=bool)
+    guard_of = ([nothing] + list(stops.cleared[:-1])) if instance.starts is not None else list(stops.cleared[:-1])
     if instance.goals is not None:
         phases.append([frame.to_frame_cell(c) for c in instance.goals])
         guard_of.append(stops.cleared[-1])
@@ -228,9 +229,11 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             link, zone_at = links(zg, route, stage_guards, ids, nodes)
             timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining)
             release = timing.depart if timing.solver.has_solution else None
-            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=deadline)
+            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=deadline,
+                               until_clear=instance.goals is None)
         else:
-            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline, transit=transit)
+            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline, transit=transit,
+                         until_clear=instance.goals is None)
         t3 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
         plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
@@ -268,7 +271,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         "direction": direction,
         "robots": n,
         "min_robots": bounds.row_scan.count,
-        "bounds": {"row_scan": bounds.row_scan.count, "assignment": waves.bound,
+        "bounds": {"row_scan": bounds.row_scan.count, "assignment": bounds.assignment,
                    "assignment_set_by": bounds.bound_line()},
         "zone_graph": {"zones": zg.graph.number_of_nodes(), "edges": zg.graph.number_of_edges(),
                        "events": zg.events()},
@@ -282,7 +285,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
                      "forced_steps": [int(t) for t, _, _ in ex.forced[:20]],
                      "forced_cells": [list(map(list, frame.to_map_cells(np.asarray(b)).tolist())) if b else []
                                       for b in ex.breaches[:5]], "stalled": ex.stalled,
-                     "hurried": ex.hurried, "steps": ex.steps},
+                     "hurried": ex.hurried, "steps": ex.steps, "cleared_at": ex.cleared_at},
         "stopped": stopped,
         "unreachable_cells": int(grid.free.sum() - zg_cells(zg)),
         "timings": {k: round(v, 4) for k, v in timings.items()},

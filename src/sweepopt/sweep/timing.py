@@ -9,12 +9,12 @@ neighbours): the footprints that form the chain of the line around it.
 ``r`` at stage ``p``::
 
     d[r, p] >= a[r, p]                       a role leaves a stop after reaching it
-    a[r, p+1] >= d[r, p] + len[r, p]         legs take their length (Manhattan steps)
+    a[r, p+1] == d[r, p] + len[r, p]         legs take their length (Manhattan steps): waits are at stops
     d[r, p] >= a[s, p]   for s linked to r   leave only once the chain around you stands
     M >= a[r, P]                             mission time
 
 minimise ``M`` (weighted by the number of roles, so that it comes first), then the total waiting
-``sum(d - a)``.  It is a longest-path problem written as an LP and solved with HiGHS; its optimum is
+``sum(d - a)`` (legs are walked without pausing, so every wait is at a stop).  It is a longest-path problem written as an LP and solved with HiGHS; its optimum is
 a lower bound on the mission time of these stops (robots never meet, nothing is held back).
 
 **The relay executor** (:func:`execute_roles`) walks the roles with the robots.  A role leaves its
@@ -140,30 +140,33 @@ def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limi
     A = a.reshape(n, stages)
     D = d.reshape(n, stages)
     mt = m.add_var("mission_time", lb=0, cost=float(n * stages + 1))
-    m.set_cost(a, -1.0)  # waiting = d - a
-    rows, cols, vals, lbs = [], [], [], []
+    # waiting = d - a; a touch of cost on arrivals makes robots leave early and wait at the sync point
+    m.set_cost(a, -1.0 + 1e-3 / max(1, stages))
+    rows, cols, vals, lbs, ubs = [], [], [], [], []
     k = 0
 
-    def row(entries, lb):
+    def row(entries, lb, ub=np.inf):
         nonlocal k
         for c, v in entries:
             rows.append(k)
             cols.append(int(c))
             vals.append(v)
         lbs.append(lb)
+        ubs.append(ub)
         k += 1
 
     for r in range(n):
-        row([(A[r, 0], 1.0)], 0.0)
+        row([(A[r, 0], 1.0)], 0.0, 0.0)  # every robot stands on its start at step 0
         for p in range(stages):
             row([(D[r, p], 1.0), (A[r, p], -1.0)], 0.0)
             if p + 1 < stages:
                 (r0, c0), (r1, c1) = route[r][p], route[r][p + 1]
-                row([(A[r, p + 1], 1.0), (D[r, p], -1.0)], float(abs(r0 - r1) + abs(c0 - c1)))
+                leg = float(abs(r0 - r1) + abs(c0 - c1))
+                row([(A[r, p + 1], 1.0), (D[r, p], -1.0)], leg, leg)  # a robot walks its leg: waits are at stops
             for s in link[p][r]:
                 row([(D[r, p], 1.0), (A[s, p], -1.0)], 0.0)
         row([(mt, 1.0), (A[r, stages - 1], -1.0)], 0.0)
-    m.add_rows_coo(rows, cols, vals, lb=np.asarray(lbs), ub=np.full(len(lbs), np.inf), prefix="t")
+    m.add_rows_coo(rows, cols, vals, lb=np.asarray(lbs), ub=np.asarray(ubs), prefix="t")
     res = solve(m, time_limit=time_limit)
     size = {"columns": m.num_cols, "rows": m.num_rows}
     if not res.has_solution:
@@ -176,7 +179,7 @@ def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limi
 def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[int]]], ids: np.ndarray,
                   zone_at: np.ndarray,
                   *, release: np.ndarray | None = None, deadline: Callable[[], bool] | None = None,
-                  max_steps: int | None = None) -> Execution:
+                  max_steps: int | None = None, until_clear: bool = False) -> Execution:
     """Walk the roles' routes with the robots (see the module docstring); ``route[r][0]`` are the starts."""
     n = len(route)
     stages = len(route[0])
@@ -236,6 +239,9 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
 
     advance()
     while any(k[r] < stages - 1 or keeper.pos[i] != route[r][k[r]] for i, r in enumerate(role)):
+        if until_clear and not keeper.contaminated.any():
+            out.cleared_at = t  # nothing left to clear: the sweep is secure whatever follows
+            break
         if t >= limit:
             out.stalled = True
             break
