@@ -29,9 +29,20 @@ def test_milp_proves_the_published_floor_small_optima(mcpp_dir, k, optimum):
 
 
 @pytest.mark.parametrize("name", ["den312d.map", "room-64-64-8.map", "random-32-32-20.map"])
-def test_sweep_of_real_maps_ends_secure_with_the_row_scan_team(maps_dir, name):
+def test_heuristic_sweep_of_real_maps_ends_secure_with_the_row_scan_team(maps_dir, name):
     inst = sweepopt.load_instance(maps_dir / name, range=4)
-    plan = sweepopt.sweep(inst)
+    plan = sweepopt.sweep(inst, "heuristic")
     rep = plan.report
     assert rep["valid"] and rep["secure"] and rep["conflicts"] == 0
     assert plan.n_robots == plan.meta["min_robots"]
+
+
+@pytest.mark.parametrize("name, radius", [("den312d.map", 2), ("den312d.map", 4), ("room-64-64-8.map", 2),
+                                          ("random-64-64-10.map", 2), ("maze-32-32-2.map", 2)])
+def test_milp_sweep_of_real_maps_is_secure_within_a_quarter_of_the_row_scan(maps_dir, name, radius):
+    inst = sweepopt.load_instance(maps_dir / name, range=radius)
+    plan = sweepopt.sweep(inst, direction="best", time_limit=120)
+    rep = plan.report
+    assert rep["valid"] and rep["secure"] and rep["conflicts"] == 0
+    assert plan.n_robots == plan.meta["bounds"]["assignment"]
+    assert plan.n_robots <= 1.25 * plan.meta["bounds"]["row_scan"]
