@@ -298,7 +298,6 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     paths: list[list[Cell]] = [[keeper.pos[i]] for i in range(n)]
     out = Execution(paths=paths, arrivals=[])
     limit = max_steps if max_steps is not None else 50 * len(phases) + 20 * (grid.height + grid.width)
-    hurry = False
     t = 0
     for p, targets in enumerate(phases):
         keeper.guard = guards(p) if guards is not None else None
@@ -321,17 +320,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                 if not k:
                     break
             wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
-            moves = _conflict_free(keeper.pos, wanted)
-            out.blocked += len(wanted) - len(moves)
-            state = keeper.trial(moves) if moves else None
-            if moves and not hurry:
-                far = set() if transit is None else {
-                    i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > transit}
-                watch = _Transit(keeper, far) if far else None
-                if keeper.breach(state[2]).any() or (watch is not None and not watch.ok(keeper, moves)):
-                    before = len(moves)
-                    moves, state = _greedy_safe(keeper, moves, watch)
-                    out.holds += before - len(moves)
+            moves, state = safe_moves(keeper, goal, wanted, transit, out)
             if not moves:
                 streak += 1
                 if streak > 1:
@@ -344,13 +333,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                     if not moves:
                         out.stalled = True
                         break
-                    i = next(iter(moves))
-                    bad = np.flatnonzero(keeper.breach(state[2]))
-                    if len(bad):
-                        out.forced.append((t + 1, i, int(len(bad))))
-                        out.breaches.append([(int(b // grid.width), int(b % grid.width)) for b in bad[:10]])
-                    else:
-                        out.released += 1
+                    record_forced(keeper, moves, state, t, out)
             if moves:
                 streak = 0
                 keeper.apply(moves, state)
@@ -493,6 +476,41 @@ def _match(pos: Sequence[Cell], targets: Sequence[Cell]) -> list[Cell]:
     for r, c in zip(rows, cols):
         goal[r] = (int(q[c][0]), int(q[c][1]))
     return goal
+
+
+def safe_moves(keeper: LineKeeper, goal: Sequence[Cell], wanted: dict[int, Cell], transit: int | None,
+               out: Execution) -> tuple[dict[int, Cell], tuple | None]:
+    """The moves of ``wanted`` that are conflict-free and keep the line, with their trial state.
+
+    All of them if they keep the line together; else robots furthest behind first, each kept if the
+    line still holds (and, with ``transit``, holds without the robots far from their targets).  Counts
+    what it held back in ``out``.
+    """
+    moves = _conflict_free(keeper.pos, wanted)
+    out.blocked += len(wanted) - len(moves)
+    if not moves:
+        return moves, None
+    state = keeper.trial(moves)
+    n = len(goal)
+    far = set() if transit is None else {
+        i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > transit}
+    watch = _Transit(keeper, far) if far else None
+    if keeper.breach(state[2]).any() or (watch is not None and not watch.ok(keeper, moves)):
+        before = len(moves)
+        moves, state = _greedy_safe(keeper, moves, watch)
+        out.holds += before - len(moves)
+    return moves, state
+
+
+def record_forced(keeper: LineKeeper, moves: dict[int, Cell], state, t: int, out: Execution) -> None:
+    """Book a move made at a stall: forced (with the cells it lets contamination into) or released."""
+    bad = np.flatnonzero(keeper.breach(state[2]))
+    if len(bad):
+        w = keeper.grid.width
+        out.forced.append((t + 1, next(iter(moves)), int(len(bad))))
+        out.breaches.append([(int(b // w), int(b % w)) for b in bad[:10]])
+    else:
+        out.released += 1
 
 
 def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell], transit: _Transit | None = None):

@@ -35,8 +35,7 @@ from ..solve import solve
 from ..solve.model import LinearModel
 from ..solve.result import SolveResult
 from ..types import Cell
-from .executor import (TRANSIT, Execution, LineKeeper, _conflict_free, _greedy_safe, _least_harm, _Legs,
-                       _swap_goals, _Transit)
+from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _Legs, _swap_goals, record_forced, safe_moves
 from .zonegraph import ZoneGraph
 
 __all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT"]
@@ -197,7 +196,6 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
     out = Execution(paths=paths, arrivals=[])
     total = sum(abs(a[0] - b[0]) + abs(a[1] - b[1]) for rt in route for a, b in zip(rt, rt[1:]))
     limit = max_steps if max_steps is not None else 6 * total + 20 * stages + 20 * (grid.height + grid.width)
-    hurry = False
     t = 0
     streak = 0
     idle = 0
@@ -223,11 +221,10 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
                     continue
                 if arrived[r][p] < 0:
                     arrived[r][p] = t
-                if not hurry:
-                    if any(arrived[s][p] < 0 for s in link[p][r]):
-                        continue
-                    if release is not None and t < release[r, p] - 1e-9:
-                        continue
+                if any(arrived[s][p] < 0 for s in link[p][r]):
+                    continue
+                if release is not None and t < release[r, p] - 1e-9:
+                    continue
                 protect(r, p)
                 k[r] = p + 1
                 if route[r][p + 1] == keeper.pos[i]:
@@ -265,17 +262,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
         advance()  # a robot may now stand on its (new) role's stop
         goal = goal_list()
         wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
-        moves = _conflict_free(keeper.pos, wanted)
-        out.blocked += len(wanted) - len(moves)
-        state = keeper.trial(moves) if moves else None
-        if moves and not hurry:
-            far = set() if TRANSIT is None else {
-                i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > TRANSIT}
-            transit = _Transit(keeper, far) if far else None
-            if keeper.breach(state[2]).any() or (transit is not None and not transit.ok(keeper, moves)):
-                before_n = len(moves)
-                moves, state = _greedy_safe(keeper, moves, transit)
-                out.holds += before_n - len(moves)
+        moves, state = safe_moves(keeper, goal, wanted, TRANSIT, out)
         if not moves and wanted:
             streak += 1
             if streak > 2:
@@ -283,13 +270,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
                 if not moves:
                     out.stalled = True
                     break
-                bad = np.flatnonzero(keeper.breach(state[2]))
-                if len(bad):
-                    i = next(iter(moves))
-                    out.forced.append((t + 1, i, int(len(bad))))
-                    out.breaches.append([(int(b // grid.width), int(b % grid.width)) for b in bad[:10]])
-                else:
-                    out.released += 1
+                record_forced(keeper, moves, state, t, out)
         elif not wanted and release is None:
             out.stalled = True  # every role waits on another's arrival: cannot happen, but never loop
             break
@@ -299,7 +280,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             keeper.apply(moves, state)
         else:
             idle += 1
-            pending = release is not None and not hurry and bool((release > t).any())
+            pending = release is not None and bool((release > t).any())
             if idle > IDLE_LIMIT and not pending:
                 out.stalled = True  # nobody has moved for long and no departure time is ahead
                 break
