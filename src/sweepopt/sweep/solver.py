@@ -128,8 +128,9 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     direction : str, optional
         One of the four directions, or ``best``: the one that needs the fewest robots.
     time_limit : float, optional
-        Seconds for the whole plan; when it runs short, the remaining stages are walked without
-        holding moves back, and the plan comes back checked (``meta["stopped"] = "time"``).
+        Seconds for the whole plan; when it runs out, the plan so far comes back checked
+        (``meta["stopped"] = "time"``).  Without ``robots``, a team that is not secure is followed,
+        while time is left, by larger ones up to 1.25 times the row-scan count (``meta["teams"]``).
 
     Raises
     ------
@@ -138,6 +139,51 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     TooFewRobotsError
         When the team is smaller than the assignment bound (the message names the line).
     """
+    t0 = time.perf_counter()
+    grow = robots is None and instance.starts is None
+    first_limit = None if time_limit is None else (SHARE_FIRST * time_limit if grow else time_limit)
+    plan = _sweep_once(instance, robots=robots, direction=direction, time_limit=first_limit, progress=progress,
+                       pacing=pacing)
+    if not grow or plan.report["secure"]:
+        return plan
+    # the least team did not make it: a little slack (up to a quarter over the row scan) often does
+    n0, scan = plan.n_robots, plan.meta["bounds"]["row_scan"]
+    cap = max(n0, int(np.floor(1.25 * scan)))
+    tried = [_team_row(plan)]
+    best, last = plan, time.perf_counter() - t0
+    for n in sorted({min(cap, n0 + max(1, int(np.ceil(0.12 * n0)))), cap}):
+        if n <= n0:
+            continue
+        elapsed = time.perf_counter() - t0
+        if time_limit is not None and elapsed + 1.2 * last > 0.9 * time_limit:
+            break
+        t1 = time.perf_counter()
+        p = _sweep_once(instance, robots=n, direction=plan.meta["direction"], progress=progress, pacing=pacing,
+                        time_limit=None if time_limit is None else time_limit - elapsed)
+        last = time.perf_counter() - t1
+        tried.append(_team_row(p))
+        if p.report["secure"] or p.report["contaminated_end"] < best.report["contaminated_end"]:
+            best = p
+        if p.report["secure"]:
+            break
+    best.meta["teams"] = tried
+    best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
+    return best
+
+
+SHARE_FIRST = 0.5
+"""Share of the time limit the least team may use when larger teams may follow it."""
+
+
+def _team_row(plan: Plan) -> dict:
+    return {"robots": plan.n_robots, "secure": bool(plan.report["secure"]),
+            "mission_time": plan.report["mission_time"], "forced": plan.meta["executor"]["forced"],
+            "seconds": plan.meta["timings"].get("total")}
+
+
+def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None, time_limit: float | None,
+                progress: Progress | None, pacing: str) -> Plan:
+    """One plan for one team (see :func:`sweep_milp`)."""
     t0 = time.perf_counter()
     progress = progress or no_progress
     if not isinstance(instance, Instance):
@@ -249,7 +295,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         return x if kx <= ky else y
 
     tried = []
-    plan_order = [("relay", None), ("stages", None), ("stages", 2)] if pacing == "auto" else [(pacing, None)]
+    plan_order = [("relay", None), ("stages", None)] if pacing == "auto" else [(pacing, None)]
     for mode, transit in plan_order:
         if tried:
             if tried[-1]["report"]["secure"] or any(x["report"]["secure"] for x in tried):
