@@ -38,7 +38,10 @@ from ..types import Cell
 from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _Legs, _swap_goals, record_forced, safe_moves
 from .zonegraph import ZoneGraph
 
-__all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT"]
+__all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
+
+MAX_FORCED = 25
+"""Forced moves after which the relay gives up (the stage pacing is tried next)."""
 
 IDLE_LIMIT = 200
 """Steps without a move (and no departure time ahead) after which the relay gives up as stalled."""
@@ -271,6 +274,9 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
                     out.stalled = True
                     break
                 record_forced(keeper, moves, state, t, out)
+                if len(out.forced) > MAX_FORCED:
+                    out.stalled = True  # the relay has lost the line: leave the time to the other pacing
+                    break
         elif not wanted and release is None:
             out.stalled = True  # every role waits on another's arrival: cannot happen, but never loop
             break
