@@ -290,9 +290,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 "report": report, "seconds": time.perf_counter() - t_run}
 
     def better(x, y):
-        kx = (not x["report"]["secure"], x["report"]["mission_time"])
-        ky = (not y["report"]["secure"], y["report"]["mission_time"])
-        return x if kx <= ky else y
+        """Secure first; then the fewer cells left contaminated; then the shorter mission."""
+        def key(z):
+            return (not z["report"]["secure"], z["report"]["contaminated_end"], z["report"]["mission_time"])
+        return x if key(x) <= key(y) else y
 
     tried = []
     plan_order = [("relay", None), ("stages", None)] if pacing == "auto" else [(pacing, None)]
