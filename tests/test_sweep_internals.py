@@ -313,3 +313,12 @@ def test_secure_plans_count_breaches_swept_again_but_list_no_recontamination(map
     assert plan.meta["stopped"] == "secure" and rep["secure"] and rep["valid"]
     assert rep["contaminated_end"] == 0
     assert [v for v in rep.violations if v.kind == "recontamination"] == []
+
+
+def test_an_unknown_pacing_is_refused_with_the_valid_ones():
+    from sweepopt.errors import UnknownOptionError
+    from sweepopt.sweep.solver import sweep_milp
+
+    inst = sweepopt.Instance(grid=GridMap(np.zeros((4, 3), bool)), sensor=Sensor(1))
+    with pytest.raises(UnknownOptionError, match="valid: auto, relay, stages"):
+        sweep_milp(inst, pacing="fast")

@@ -140,6 +140,10 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         When the team is smaller than the assignment bound (the message names the line).
     """
     t0 = time.perf_counter()
+    if pacing not in PACINGS:
+        raise UnknownOptionError(f"unknown pacing {pacing!r}; valid: {', '.join(PACINGS)}")
+    if not isinstance(instance, Instance):
+        raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
     grow = robots is None and instance.starts is None
     first_limit = None if time_limit is None else (SHARE_FIRST * time_limit if grow else time_limit)
     plan = _sweep_once(instance, robots=robots, direction=direction, time_limit=first_limit, progress=progress,
@@ -247,12 +251,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     if instance.goals is not None:
         phases.append([frame.to_frame_cell(c) for c in instance.goals])
         guard_of.append(stops.cleared[-1])
-    deadline = None
-    if time_limit is not None:
-        stop_at = t0 + 0.85 * time_limit
+    stop_at = None if time_limit is None else t0 + 0.85 * time_limit
 
-        def deadline() -> bool:
-            return time.perf_counter() > stop_at
+    def deadline() -> bool:
+        return stop_at is not None and time.perf_counter() > stop_at
 
     def guards(p: int):
         progress("sweep stages", p, len(phases))

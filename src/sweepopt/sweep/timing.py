@@ -26,7 +26,6 @@ as in :mod:`.executor`).  Robots exchange roles where they would wait on each ot
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -35,7 +34,8 @@ from ..solve import solve
 from ..solve.model import LinearModel
 from ..solve.result import SolveResult
 from ..types import Cell
-from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _Legs, _swap_goals, record_forced, safe_moves
+from .executor import TRANSIT, Execution, LineKeeper, _least_harm, record_forced, safe_moves
+from .traffic import Legs, swap_goals
 from .zonegraph import ZoneGraph
 
 __all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
@@ -189,14 +189,14 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
     keeper.guard = np.zeros(grid.height * grid.width, dtype=bool)
     ids_flat = ids.ravel()
     protected_zone = np.zeros(int(ids.max()) + 2, dtype=bool)
-    legs = _Legs(grid)
+    legs = Legs(grid)
     role = list(range(n))  # role of robot i (robot i starts on role i's first stop)
     k = [0] * n  # per role: index of the stop it heads for (or stands on)
     arrived = [[-1] * stages for _ in range(n)]
     for r in range(n):
         arrived[r][0] = 0
     paths: list[list[Cell]] = [[keeper.pos[i]] for i in range(n)]
-    out = Execution(paths=paths, arrivals=[])
+    out = Execution(paths=paths)
     total = sum(abs(a[0] - b[0]) + abs(a[1] - b[1]) for rt in route for a, b in zip(rt, rt[1:]))
     limit = max_steps if max_steps is not None else 6 * total + 20 * stages + 20 * (grid.height + grid.width)
     t = 0
@@ -254,7 +254,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
         goal = goal_list()
         rank = [k[role[i]] for i in range(n)]
         for _ in range(n):  # a goal exchange is a role exchange
-            c = _swap_goals(keeper.pos, goal, legs, tags=role, rank=rank)
+            c = swap_goals(keeper.pos, goal, legs, tags=role, rank=rank)
             if not c:
                 break
             out.swaps += c

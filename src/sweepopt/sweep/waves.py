@@ -109,7 +109,6 @@ class _Search:
 
     def pocket_fronts(self) -> list[set]:
         """Per pocket (connected set of open inactive zones next to the cleared area): its next zones."""
-        g = self.zg.graph
         front = {u for v in self.guards for u in self.nbrs[v]
                  if u not in self.cleared and not self.active[u]}
         groups: list[set] = []
@@ -153,7 +152,6 @@ def clearing_waves(zg: ZoneGraph, budget: int | None = None, step: str = "front"
     >>> w.bound
     3
     """
-    g = zg.graph
     st = _Search(zg)
     waves: list[Wave] = []
     depth: dict = {}

@@ -1,0 +1,196 @@
+"""Traffic among identical robots: conflict-free moves, cheapest legs, goal swapping, matching.
+
+The sweep executors (:mod:`.executor`, :mod:`.timing`) move robots towards targets one cell a step.
+This module keeps them out of each other's way: a move set with no shared cell and no swap
+(:func:`conflict_free`), the cached next cell of a leg (:class:`Legs`), exchanges of targets where
+robots would wait on each other for ever (:func:`swap_goals`, as in TSWAP for unlabelled robots), and
+the matching of robots to a stage's cells (:func:`match`).
+"""
+
+from __future__ import annotations
+
+import heapq
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..grid import GridMap
+from ..paths.astar import astar
+from ..types import Cell
+
+__all__ = ["AHEAD_COST", "Legs", "conflict_free", "swap_goals", "match"]
+
+AHEAD_COST = 1.0
+"""Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`Legs`)."""
+
+def conflict_free(pos: Sequence[Cell], wanted: dict[int, Cell]) -> dict[int, Cell]:
+    """The largest subset of ``wanted`` moves, found by holding robots, with no shared cell or swap."""
+    moves = dict(wanted)
+    where = {c: i for i, c in enumerate(pos)}
+    while True:
+        dest: dict[Cell, int] = {}
+        bad: set[int] = set()
+        for i, c in moves.items():
+            if c in dest:
+                bad.add(i)
+            else:
+                dest[c] = i
+        for i, c in moves.items():
+            if i in bad:
+                continue
+            j = where.get(c)
+            if j is not None and j != i and (j not in moves or j in bad or moves[j] == pos[i]):
+                bad.add(i)
+        if not bad:
+            return moves
+        for i in bad:
+            moves.pop(i, None)
+
+
+class Legs:
+    """Cheapest legs between cells, cached: every cell of a leg knows its next one towards the target.
+
+    A step onto a cell of ``cleared`` (the area behind the line) costs 1, any other step
+    ``AHEAD_COST``: robots go round behind the line rather than through what is still contaminated, so
+    that they reach a post from the side the line holds.  Set :attr:`cleared` anew for each stage.
+    """
+
+    def __init__(self, grid: GridMap) -> None:
+        self.grid = grid
+        self.free = grid.free
+        self.cleared: np.ndarray | None = None
+        self._next: dict[tuple[Cell, Cell], Cell] = {}
+
+    def set_cleared(self, mask: np.ndarray | None) -> None:
+        self.cleared = None if mask is None else mask.reshape(self.grid.shape)
+        self._next.clear()
+
+    def next_cell(self, here: Cell, target: Cell) -> Cell:
+        if here == target:
+            return here
+        step = self._next.get((here, target))
+        if step is None:
+            path = self._path(here, target)
+            for u, v in zip(path, path[1:]):
+                self._next[(u, target)] = v
+            step = self._next[(here, target)]
+        return step
+
+    def _path(self, start: Cell, goal: Cell) -> list[Cell]:
+        if self.cleared is None:
+            return astar(self.grid, start, goal)
+        h, w = self.grid.shape
+        free, cleared = self.free, self.cleared
+        gr, gc = goal
+        dist = {start: 0.0}
+        parent: dict[Cell, Cell] = {}
+        heap = [(abs(start[0] - gr) + abs(start[1] - gc), 0.0, start)]
+        while heap:
+            _, d, u = heapq.heappop(heap)
+            if u == goal:
+                break
+            if d > dist[u]:
+                continue
+            r, c = u
+            for v in ((r - 1, c), (r + 1, c), (r, c - 1), (r, c + 1)):
+                if 0 <= v[0] < h and 0 <= v[1] < w and free[v]:
+                    nd = d + (1.0 if cleared[v] else AHEAD_COST)
+                    if nd < dist.get(v, 1e18):
+                        dist[v] = nd
+                        parent[v] = u
+                        heapq.heappush(heap, (nd + abs(v[0] - gr) + abs(v[1] - gc), nd, v))
+        if goal not in parent and goal != start:
+            return astar(self.grid, start, goal)
+        path = [goal]
+        while path[-1] != start:
+            path.append(parent[path[-1]])
+        return path[::-1]
+
+
+def swap_goals(pos: list[Cell], goal: list[Cell], legs: "Legs", tags: list | None = None,
+                rank: list | None = None) -> int:
+    """Goal swapping (TSWAP): exchange targets where robots would wait on each other for ever.
+
+    A robot whose next cell holds a robot already on its target takes that target (the other one
+    takes over the rest of its way); robots that wait on each other in a cycle (two head-on, or more
+    round a block) pass their targets on along the cycle.  ``tags`` (one per robot, such as its role)
+    are exchanged with the targets.  Where two robots head for one cell (roles of different stages)
+    and one stands on it, the one standing takes the tag of lower ``rank`` (the earlier stage), so it
+    is the one that arrives.  Returns the number of exchanges.
+    """
+    n = len(pos)
+    where = {c: i for i, c in enumerate(pos)}
+    swaps = 0
+    for i in range(n):
+        for _ in range(n):  # a robot may swap more than once, but never for ever
+            if pos[i] == goal[i]:
+                break
+            j = where.get(legs.next_cell(pos[i], goal[i]))
+            if j is None:
+                break
+            if pos[j] == goal[j] and goal[i] == goal[j]:
+                if tags is not None and rank is not None and rank[i] < rank[j]:
+                    tags[i], tags[j] = tags[j], tags[i]
+                    rank[i], rank[j] = rank[j], rank[i]
+                    swaps += 1
+                break
+            if pos[j] == goal[j]:
+                goal[i], goal[j] = goal[j], goal[i]
+                if rank is not None:
+                    rank[i], rank[j] = rank[j], rank[i]
+                if tags is not None:
+                    tags[i], tags[j] = tags[j], tags[i]
+                swaps += 1
+                continue
+            # follow the chain of robots each waiting on the next one's cell
+            chain = [i, j]
+            while True:
+                a = chain[-1]
+                if pos[a] == goal[a]:
+                    break
+                b = where.get(legs.next_cell(pos[a], goal[a]))
+                if b is None or b in chain[1:]:
+                    break
+                if b == i:
+                    chain.append(b)
+                    break
+                chain.append(b)
+            if chain[-1] == i and len(chain) > 2:
+                cyc = chain[:-1]
+                goals = [goal[a] for a in cyc]
+                for a, g in zip(cyc, goals[1:] + goals[:1]):
+                    goal[a] = g
+                for lst in (tags, rank):
+                    if lst is not None:
+                        rot = [lst[a] for a in cyc]
+                        for a, tg in zip(cyc, rot[1:] + rot[:1]):
+                            lst[a] = tg
+                swaps += 1
+                continue
+            z = chain[-1]
+            if len(chain) >= 3 and pos[z] == goal[z] and goal[chain[-2]] == goal[z]:
+                # the chain queues behind two robots bound for one cell: the first of it takes over
+                # the goal of the one it waits on, which goes the first one's way instead
+                j = chain[1]
+                if legs.next_cell(pos[j], goal[i]) != pos[i]:
+                    goal[i], goal[j] = goal[j], goal[i]
+                    for lst in (tags, rank):
+                        if lst is not None:
+                            lst[i], lst[j] = lst[j], lst[i]
+                    swaps += 1
+            break
+    return swaps
+
+
+def match(pos: Sequence[Cell], targets: Sequence[Cell]) -> list[Cell]:
+    """Target per robot: least total Manhattan distance (robots are identical)."""
+    from scipy.optimize import linear_sum_assignment
+
+    p = np.asarray(pos)
+    q = np.asarray(targets)
+    cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
+    rows, cols = linear_sum_assignment(cost)
+    goal = [None] * len(pos)
+    for r, c in zip(rows, cols):
+        goal[r] = (int(q[c][0]), int(q[c][1]))
+    return goal
