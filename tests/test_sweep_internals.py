@@ -21,6 +21,8 @@ from sweepopt.sweep.zonegraph import zone_graph
 
 from .strategies import grids
 
+from .sweep_maps import DEAD_END
+
 
 def grid_of(rows: list[str]) -> GridMap:
     return GridMap(np.array([[c == "#" for c in r] for r in rows]))
@@ -238,15 +240,6 @@ def test_timing_lp_waiting_is_what_the_chain_needs():
 
 # -- the assignment over the stages: a dead end frees a robot ------------------------------------------
 
-# a hall that splits into two corridors; the left one (columns 0-2) ends in a dead end on row 3, the right
-# one (columns 4-5) widens below row 4: the robot freed at the dead end goes back through the hall
-DEAD_END = ["......####",
-            "...#..####",
-            "...#..####",
-            "...#..####",
-            "####..####",
-            "####......",
-            "####......"]
 
 
 def test_assignment_over_the_waves_transfers_the_robot_a_dead_end_frees():

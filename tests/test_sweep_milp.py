@@ -17,20 +17,10 @@ from sweepopt.sensor import footprints
 from sweepopt.sweep import METHODS, certify_team, row_scan_direction
 
 from .conftest import INSTANCES
+from .sweep_maps import DEAD_END, POCKET
 
 MAPS = INSTANCES / "maps"
 
-DEAD_END = ["......####",
-            "...#..####",
-            "...#..####",
-            "...#..####",
-            "####..####",
-            "####......",
-            "####......"]
-POCKET = [".......",
-          "..###..",
-          "..#.#..",
-          "......."]
 
 
 def inst(name: str, radius: int = 1) -> Instance:

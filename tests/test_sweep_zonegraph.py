@@ -16,6 +16,7 @@ from sweepopt.sweep.waves import clearing_waves
 from sweepopt.sweep.zonegraph import zone_graph
 
 from .conftest import INSTANCES
+from .sweep_maps import DEAD_END, POCKET
 
 MAPS = INSTANCES / "maps"
 
@@ -33,21 +34,7 @@ def attrs(zg, v) -> tuple:
     return d["start"], d["end"], d["need"], d["event"], d["active"]
 
 
-# a hall that splits into two corridors; the left one ends in a dead end, the right one widens below:
-# the robot freed at the dead end must go back through the hall and down the right corridor
-DEAD_END = ["......####",
-            "...#..####",
-            "...#..####",
-            "...#..####",
-            "####..####",
-            "####......",
-            "####......"]
 
-# a cell under an obstacle, reached by the line only from below: a pocket
-POCKET = [".......",
-          "..###..",
-          "..#.#..",
-          "......."]
 
 
 @pytest.mark.parametrize("name, events", [
