@@ -130,7 +130,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     time_limit : float, optional
         Seconds for the whole plan; when it runs out, the plan so far comes back checked
         (``meta["stopped"] = "time"``).  Without ``robots``, a team that is not secure is followed,
-        while time is left, by larger ones up to 1.25 times the row-scan count (``meta["teams"]``).
+        while time is left, by larger ones up to 1.25 times the row-scan count, and with
+        ``direction="best"`` by the other directions (``meta["teams"]`` lists every try).
 
     Raises
     ------
@@ -170,6 +171,25 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             best = p
         if p.report["secure"]:
             break
+    if direction == "best" and not best.report["secure"]:
+        # the direction of the least team did not make it: the others, least bound first
+        ranked = sorted((plan_bounds(instance, d, instance.starts) for d in DIRECTIONS),
+                        key=lambda b: (b.assignment, b.row_scan.count, DIRECTIONS.index(b.direction)))
+        for b in ranked:
+            if b.direction == plan.meta["direction"]:
+                continue
+            elapsed = time.perf_counter() - t0
+            if time_limit is not None and elapsed + 1.2 * last > 0.9 * time_limit:
+                break
+            t1 = time.perf_counter()
+            p = _sweep_once(instance, robots=None, direction=b.direction, progress=progress, pacing=pacing,
+                            time_limit=None if time_limit is None else time_limit - elapsed)
+            last = time.perf_counter() - t1
+            tried.append({**_team_row(p), "direction": b.direction})
+            if p.report["secure"] or p.report["contaminated_end"] < best.report["contaminated_end"]:
+                best = p
+            if p.report["secure"]:
+                break
     best.meta["teams"] = tried
     best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
     return best
