@@ -35,7 +35,7 @@ from .waves import STEPS, Waves, clearing_waves, least_team
 from .zonegraph import ZoneGraph, zone_graph
 from .zones import min_robots
 
-__all__ = ["sweep_milp", "plan_bounds", "best_direction", "SweepBounds"]
+__all__ = ["sweep_milp", "plan_bounds", "best_direction", "ranked_directions", "SweepBounds"]
 
 
 class SweepBounds:
@@ -93,17 +93,21 @@ def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = No
     return out
 
 
+def ranked_directions(instance: Instance) -> list[SweepBounds]:
+    """The four directions' bounds, fewest robots first (ties: row scan, then fewer stages)."""
+    cands = [plan_bounds(instance, d, instance.starts) for d in DIRECTIONS]
+    return sorted(cands, key=lambda b: (b.assignment, b.row_scan.count, len(b.waves), DIRECTIONS.index(b.direction)))
+
+
 def best_direction(instance: Instance) -> SweepBounds:
     """The direction (of four) whose sweep needs the fewest robots (ties: row scan, then fewer stages)."""
-    cands = [plan_bounds(instance, d, instance.starts) for d in DIRECTIONS]
-    return min(cands, key=lambda b: (b.assignment, b.row_scan.count, len(b.waves), DIRECTIONS.index(b.direction)))
+    return ranked_directions(instance)[0]
 
 
-def _team(robots, bounds: SweepBounds, instance: Instance) -> int:
+def _team(robots: int | None, bounds: SweepBounds, instance: Instance) -> int:
+    """The team: as given, else one per given start, else the assignment bound."""
     if robots is None:
         return len(instance.starts) if instance.starts is not None else bounds.assignment
-    if isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1:
-        raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
     return int(robots)
 
 
@@ -141,58 +145,54 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         When the team is smaller than the assignment bound (the message names the line).
     """
     t0 = time.perf_counter()
-    if pacing not in PACINGS:
-        raise UnknownOptionError(f"unknown pacing {pacing!r}; valid: {', '.join(PACINGS)}")
-    if not isinstance(instance, Instance):
-        raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
+    _check_request(instance, robots, time_limit, pacing)
+    ranked = ranked_directions(instance) if direction == "best" else None
     grow = robots is None and instance.starts is None
     first_limit = None if time_limit is None else (SHARE_FIRST * time_limit if grow else time_limit)
     plan = _sweep_once(instance, robots=robots, direction=direction, time_limit=first_limit, progress=progress,
-                       pacing=pacing)
+                       pacing=pacing, bounds=None if ranked is None else ranked[0])
     if not grow or plan.report["secure"]:
         return plan
-    # the least team did not make it: a little slack (up to a quarter over the row scan) often does
-    n0, scan = plan.n_robots, plan.meta["bounds"]["row_scan"]
+    # the least team did not make it: a little slack (up to a quarter over the row scan) often does, and
+    # with direction "best" the other directions, least bound first
+    n0, scan, chosen = plan.n_robots, plan.meta["bounds"]["row_scan"], plan.meta["direction"]
     cap = max(n0, int(np.floor(1.25 * scan)))
+    retries = [(n, chosen, None) for n in sorted({min(cap, n0 + max(1, int(np.ceil(0.12 * n0)))), cap}) if n > n0]
+    retries += [(None, b.direction, b) for b in (ranked or ()) if b.direction != chosen]
     tried = [_team_row(plan)]
     best, last = plan, time.perf_counter() - t0
-    for n in sorted({min(cap, n0 + max(1, int(np.ceil(0.12 * n0)))), cap}):
-        if n <= n0:
-            continue
+    for n, d, b in retries:
         elapsed = time.perf_counter() - t0
         if time_limit is not None and elapsed + 1.2 * last > 0.9 * time_limit:
             break
         t1 = time.perf_counter()
-        p = _sweep_once(instance, robots=n, direction=plan.meta["direction"], progress=progress, pacing=pacing,
+        p = _sweep_once(instance, robots=n, direction=d, progress=progress, pacing=pacing, bounds=b,
                         time_limit=None if time_limit is None else time_limit - elapsed)
         last = time.perf_counter() - t1
-        tried.append(_team_row(p))
+        tried.append({**_team_row(p), "direction": d})
         if p.report["secure"] or p.report["contaminated_end"] < best.report["contaminated_end"]:
             best = p
         if p.report["secure"]:
             break
-    if direction == "best" and not best.report["secure"]:
-        # the direction of the least team did not make it: the others, least bound first
-        ranked = sorted((plan_bounds(instance, d, instance.starts) for d in DIRECTIONS),
-                        key=lambda b: (b.assignment, b.row_scan.count, DIRECTIONS.index(b.direction)))
-        for b in ranked:
-            if b.direction == plan.meta["direction"]:
-                continue
-            elapsed = time.perf_counter() - t0
-            if time_limit is not None and elapsed + 1.2 * last > 0.9 * time_limit:
-                break
-            t1 = time.perf_counter()
-            p = _sweep_once(instance, robots=None, direction=b.direction, progress=progress, pacing=pacing,
-                            time_limit=None if time_limit is None else time_limit - elapsed)
-            last = time.perf_counter() - t1
-            tried.append({**_team_row(p), "direction": b.direction})
-            if p.report["secure"] or p.report["contaminated_end"] < best.report["contaminated_end"]:
-                best = p
-            if p.report["secure"]:
-                break
     best.meta["teams"] = tried
     best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
     return best
+
+
+def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
+    """The arguments of :func:`sweep_milp`, checked before any work (each error names what is wrong)."""
+    if pacing not in PACINGS:
+        raise UnknownOptionError(f"unknown pacing {pacing!r}; valid: {', '.join(PACINGS)}")
+    if not isinstance(instance, Instance):
+        raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
+    if instance.sensor.range == 0:
+        raise InfeasibleError(
+            "sensor.range is 0: at R = 0 a moving robot never blocks the intruder (a cell blocks only if it is "
+            "seen at both ends of a step), so no sweep is secure; use a range of 1 or more")
+    if time_limit is not None and not time_limit > 0:
+        raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
+    if robots is not None and (isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1):
+        raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
 
 
 SHARE_FIRST = 0.5
@@ -206,26 +206,17 @@ def _team_row(plan: Plan) -> dict:
 
 
 def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None, time_limit: float | None,
-                progress: Progress | None, pacing: str) -> Plan:
-    """One plan for one team (see :func:`sweep_milp`)."""
+                progress: Progress | None, pacing: str, bounds: SweepBounds | None = None) -> Plan:
+    """One plan for one team and direction (arguments checked by :func:`sweep_milp`); ``bounds``, when
+    the caller has them, are those of the direction (with the least team's waves)."""
     t0 = time.perf_counter()
     progress = progress or no_progress
-    if not isinstance(instance, Instance):
-        raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
-    if instance.sensor.range == 0:
-        raise InfeasibleError(
-            "sensor.range is 0: at R = 0 a moving robot never blocks the intruder (a cell blocks only if it is "
-            "seen at both ends of a step), so no sweep is secure; use a range of 1 or more")
-    if time_limit is not None and not time_limit > 0:
-        raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
-    if robots is not None and (isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1):
-        raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
-    direction = instance.direction if direction is None else direction
-    if direction == "best":
-        bounds = best_direction(instance)
-    else:
-        bounds = plan_bounds(instance, check_direction(direction), instance.starts,
-                             robots if robots is not None else None)
+    if bounds is None:
+        direction = instance.direction if direction is None else direction
+        if direction == "best":
+            bounds = best_direction(instance)
+        else:
+            bounds = plan_bounds(instance, check_direction(direction), instance.starts, robots)
     direction = bounds.direction
     n = _team(robots, bounds, instance)
     for what in ("starts", "goals"):
