@@ -7,7 +7,11 @@
   of ``C_t``, minus ``S_{t+1}`` (the intruder is arbitrarily fast; a cell blocks only if it is seen at
   both ends of the step): :func:`spread`, the one rule that the checker and the planners share;
 * a *recontamination* is a cell outside ``C_t`` that is in ``C_{t+1}``;
-* the sweep is *secure* when ``C_T`` is empty.
+* the sweep is *secure* when ``C_T`` holds no cell but *sealed* ones (:func:`sealed_cells`): free cells
+  that no robot of the team can reach (they lie in another 4-connected component of ``F``) nor see from
+  any cell it can reach.  An intruder there can never leave nor be found, by any plan; the report counts
+  such cells apart.  On a map whose free space is one component there are none, and secure means
+  ``C_T`` is empty.
 
 **Two kinds of recontamination.**  ``C_t`` is a union of components of ``F \\ S_t`` (true at ``t = 0`` and
 kept by the rule), so every free cell next to ``C_t`` is seen at ``t``, and contamination leaves ``C_t``
@@ -40,7 +44,7 @@ from ..grid import GridMap
 from ..sensor import Sensor, footprints
 
 __all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread",
-           "spread_lost", "cleared_unseen", "BREACH", "FLICKER"]
+           "spread_lost", "cleared_unseen", "sealed_cells", "BREACH", "FLICKER"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)  # 4-connectivity
 
@@ -68,6 +72,33 @@ def spread(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev:
     keep[labels[c_prev]] = True
     keep[0] = False
     return keep[labels] & ~s_next
+
+
+def sealed_cells(grid: GridMap, sensor: Sensor, starts: npt.ArrayLike) -> np.ndarray:
+    """(H, W) mask of the free cells a team on ``starts`` can neither reach nor ever see.
+
+    Reach: the 4-connected components of free space holding a start.  Sight: a cell outside them is
+    seen from some reachable cell when it lies in the footprint of one within the sensor's range.
+
+    >>> free = np.array([[1, 1, 0, 1], [1, 1, 0, 1]], bool)        # column 3 is walled off
+    >>> sealed_cells(GridMap(~free), Sensor(1), [(0, 0)]).astype(int).tolist()
+    [[0, 0, 0, 1], [0, 0, 0, 1]]
+    """
+    free = grid.free
+    lab, _ = ndimage.label(free, structure=_CROSS)
+    cells = np.asarray(starts, dtype=np.int64).reshape(-1, 2)
+    keep = np.unique(lab[cells[:, 0], cells[:, 1]])
+    reach = np.isin(lab, keep[keep > 0])
+    outside = free & ~reach
+    if not outside.any():
+        return outside
+    r = sensor.range
+    near = ndimage.binary_dilation(outside, structure=np.ones((2 * r + 1, 2 * r + 1), bool)) & reach
+    seen = np.zeros(free.size, dtype=bool)
+    if near.any():
+        _, tgt = footprints(grid, sensor).pairs(np.argwhere(near))
+        seen[tgt] = True
+    return outside & ~seen.reshape(free.shape)
 
 
 def cleared_unseen(free: np.ndarray, c: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -133,6 +164,8 @@ class Contamination:
         The events kept in detail (see :func:`simulate`), in time order.
     final : ndarray of bool, shape (H, W)
         ``C_T``: the cells still contaminated at the end.
+    sealed : ndarray of bool, shape (H, W), or None
+        The sealed cells (:func:`sealed_cells`): never reached nor seen; :attr:`left` leaves them out.
     masks : ndarray of bool, shape (T + 1, H, W), or None
         Every ``C_t``, when ``keep_masks=True``.
     kinds : ndarray of int8, shape (T + 1,), or None
@@ -146,10 +179,17 @@ class Contamination:
     masks: np.ndarray | None = None
     kinds: np.ndarray | None = None
 
+    sealed: np.ndarray | None = None
+
+    @property
+    def left(self) -> np.ndarray:
+        """``C_T`` without the sealed cells: what a plan could have cleared and did not."""
+        return self.final if self.sealed is None else self.final & ~self.sealed
+
     @property
     def secure(self) -> bool:
-        """True when nothing is contaminated at the last step."""
-        return not bool(self.final.any())
+        """True when nothing but sealed cells is contaminated at the last step."""
+        return not bool(self.left.any())
 
     @property
     def n_events(self) -> int:
@@ -477,5 +517,6 @@ def simulate(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike, *, keep_ma
             cells = np.stack([flat // w, flat % w], axis=1)
             gate, robots = _gate(grid, sensor, pos, t, new, st.c_prev, st.s_prev, st.s)
             events.append(Recontamination(step=t, cells=cells, breach=gate, robots=robots, kind=kind))
+    sealed = sealed_cells(grid, sensor, pos[0]) if n_steps and pos.shape[1] else None
     return Contamination(counts=counts, new_counts=new_counts, events=tuple(events),
-                         final=c.reshape(h, w).copy(), masks=masks, kinds=kinds)
+                         final=c.reshape(h, w).copy(), masks=masks, kinds=kinds, sealed=sealed)

@@ -1,13 +1,17 @@
 """The sweep checker: legal moves, no conflicts, and secure under the exact contamination rule.
 
 A sweep plan is ``valid`` when every step is a 4-move or a wait on a free cell, no two robots share a
-cell or swap, and nothing is contaminated at its last step (:mod:`.contamination`).
+cell or swap, and nothing is contaminated at its last step but sealed cells, which no plan can reach or
+see (:mod:`.contamination`).
 
 Metrics (plain names, JSON-ready):
 
 * ``secure``, ``robots``, ``mission_time`` (last step), ``total_distance`` (moves), ``total_waiting``
   (waits before each robot's last step), ``distances`` and ``waiting`` per robot;
-* ``contaminated_end`` (count) and ``contaminated_cells`` (``[r, c]``, at most ``MAX_CELLS``;
+* ``sealed_cells``: free cells the team can neither reach nor see (another component of free space, out
+  of sight); they may hold an intruder that can never leave, and no plan can clear them, so they do not
+  count against ``secure`` (:func:`.contamination.sealed_cells`);
+* ``contaminated_end`` (count, sealed cells left out) and ``contaminated_cells`` (``[r, c]``, at most ``MAX_CELLS``;
   ``contaminated_cells_truncated`` says when the list was cut);
 * ``recontaminations``: number of steps at which cleared cells were contaminated again (DESIGN.md's
   definition: every event), split into ``breaches`` (a cell clear and unseen at the step before, behind
@@ -164,7 +168,7 @@ def check_sweep(plan: Plan, grid: GridMap) -> Report:
         "line_axis": line_axis(direction),
     }
     if not legal:
-        metrics.update(secure=False, conflicts=None, swaps=None, contaminated_end=None, contaminated_cells=[],
+        metrics.update(secure=False, conflicts=None, swaps=None, contaminated_end=None, sealed_cells=None, contaminated_cells=[],
                        recontaminations=None, breaches=None, flickers=None, first_recontamination=None,
                        first_flicker=None, broken_lines=[])
         return Report(kind="sweep", valid=False, metrics=metrics, violations=tuple(violations))
@@ -183,7 +187,8 @@ def check_sweep(plan: Plan, grid: GridMap) -> Report:
             broken.extend(b[: MAX_LISTED - len(broken)])
         if not cont.secure:  # in a secure sweep every breach was swept clear again: not a violation
             violations.append(viol)
-    left = np.argwhere(cont.final)
+    left = np.argwhere(cont.left)
+    sealed = int(cont.sealed.sum()) if cont.sealed is not None else 0
     if len(left):
         rows = sorted(set(int(r) for r in left[:, 0]))
         violations.append(Violation(
@@ -195,6 +200,7 @@ def check_sweep(plan: Plan, grid: GridMap) -> Report:
         conflicts=n_vertex,
         swaps=n_swap,
         contaminated_end=int(len(left)),
+        sealed_cells=sealed,
         contaminated_cells=[[int(r), int(c)] for r, c in left[:MAX_CELLS]],
         contaminated_cells_truncated=bool(len(left) > MAX_CELLS),
         recontaminations=cont.n_events,

@@ -33,6 +33,7 @@ import numpy as np
 from ..check.contamination import cleared_unseen, spread, spread_lost
 from ..grid import GridMap
 from ..sensor import Sensor, footprints
+from .detour import Detours, Relief
 from .traffic import Legs, conflict_free, match, swap_goals
 from ..types import Cell
 
@@ -65,6 +66,8 @@ class Execution:
     breaches: list[list[Cell]] = field(default_factory=list)
     cleared_at: int | None = None
     released: int = 0
+    detours: int = 0
+    reliefs: int = 0
     stalled: bool = False
     hurried: bool = False
     steps: int = 0
@@ -102,6 +105,14 @@ class LineKeeper:
 
     guard: np.ndarray | None = None
     """Optional flat mask of cells that must not be contaminated again (the area behind the line)."""
+
+    sealed: np.ndarray | None = None
+    """Optional flat mask of sealed cells (:func:`sweepopt.check.contamination.sealed_cells`)."""
+
+    def all_clear(self) -> bool:
+        """Nothing contaminated but sealed cells: the sweep is secure whatever follows."""
+        c = self.contaminated if self.sealed is None else self.contaminated & ~self.sealed
+        return not c.any()
 
     def breach(self, contaminated_next: np.ndarray) -> np.ndarray:
         """Cells behind the line that ``contaminated_next`` would contaminate again.
@@ -165,7 +176,8 @@ class _Transit:
 def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Sequence[Sequence[Cell]], *,
             guards: Callable[[int], np.ndarray | None] | None = None, max_steps: int | None = None,
             deadline: Callable[[], bool] | None = None, transit: int | None = TRANSIT,
-            until_clear: bool = False) -> Execution:
+            until_clear: bool = False, max_forced: int | None = None,
+            sealed: np.ndarray | None = None) -> Execution:
     """Bring the robots through ``phases`` of target cells, holding back moves that would break the line.
 
     Parameters
@@ -192,6 +204,11 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     until_clear
         Stop as soon as nothing is contaminated (the sweep is then secure whatever follows), instead
         of walking the remaining stops.
+    sealed
+        Flat mask of the sealed cells, which ``until_clear`` leaves out.
+    max_forced
+        Give up (``stalled``) once more moves than this were forced: the line is lost, and the time
+        is better spent on another plan (a larger team).  None: never give up for that.
 
     Examples
     --------
@@ -205,18 +222,22 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     """
     n = len(starts)
     keeper = LineKeeper(grid, sensor, starts)
+    keeper.sealed = sealed
     legs = Legs(grid)
     paths: list[list[Cell]] = [[keeper.pos[i]] for i in range(n)]
     out = Execution(paths=paths)
     limit = max_steps if max_steps is not None else 50 * len(phases) + 20 * (grid.height + grid.width)
+    detours = Detours()
+    relief = Relief()
     t = 0
     for p, targets in enumerate(phases):
         keeper.guard = guards(p) if guards is not None else None
         legs.set_cleared(keeper.guard)
         goal = match(keeper.pos, targets)
+        relief.forget()
         streak = 0
         while any(keeper.pos[i] != goal[i] for i in range(n)):
-            if until_clear and not keeper.contaminated.any():
+            if until_clear and keeper.all_clear():
                 out.cleared_at = t
                 break
             if t >= limit:
@@ -230,31 +251,48 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                 out.swaps += k
                 if not k:
                     break
-            wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
+            wanted = _wanted(keeper, goal, legs, detours)
             moves, state = safe_moves(keeper, goal, wanted, transit, out)
             if not moves:
                 streak += 1
                 if streak > 1:
-                    unstuck = _unstall(keeper, goal, legs)
-                    if unstuck is not None:
-                        moves, state = unstuck
-                        out.swaps += 1
+                    unstuck = detours.find(keeper, goal, wanted)
+                    if unstuck is None and not relief.waiting() and relief.call(keeper, goal, wanted, t):
+                        streak = 0  # a helper is on its way: wait for it
                     else:
-                        moves, state = _least_harm(keeper, wanted)
-                    if not moves:
-                        out.stalled = True
-                        break
-                    record_forced(keeper, moves, state, t, out)
+                        if unstuck is None:
+                            unstuck = _unstall(keeper, goal, legs)
+                            out.swaps += unstuck is not None
+                        moves, state = unstuck if unstuck is not None else _least_harm(keeper, wanted)
+                        if not moves:
+                            out.stalled = True
+                            break
+                        record_forced(keeper, moves, state, t, out)
+                        if max_forced is not None and len(out.forced) > max_forced:
+                            out.stalled = True
+                            break
             if moves:
                 streak = 0
                 keeper.apply(moves, state)
             for i in range(n):
                 paths[i].append(keeper.pos[i])
             t += 1
+            relief.update(keeper, goal, t)
         out.phase_ends.append(t)
         if out.stalled or out.hurried or out.cleared_at is not None:
             break
     out.steps = t
+    out.detours = detours.found
+    out.reliefs = relief.called
+    return out
+
+
+def _wanted(keeper: LineKeeper, goal: Sequence[Cell], legs: Legs, detours: Detours) -> dict[int, Cell]:
+    """Each robot off its goal: the next cell of its detour if it follows one, else of its cheapest leg."""
+    out = {}
+    for i, here in enumerate(keeper.pos):
+        if here != goal[i]:
+            out[i] = detours.next_cell(i, here, goal[i]) or legs.next_cell(here, goal[i])
     return out
 
 

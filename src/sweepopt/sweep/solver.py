@@ -28,7 +28,9 @@ from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from .assign import assign_robots
+from ..check.contamination import sealed_cells
 from .executor import execute
+from .lookout import lookout_phases, lookouts
 from .setup import swept_component
 from .stops import wave_stops
 from .waves import STEPS, Waves, clearing_waves, least_team
@@ -259,6 +261,13 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     # phase p keeps clear what the stage before it cleared (nothing before the first stage)
     nothing = np.zeros(fgrid.height * fgrid.width, dtype=bool)
     guard_of = ([nothing] + list(stops.cleared[:-1])) if instance.starts is not None else list(stops.cleared[:-1])
+    # free cells off the swept area: those seen from it are looked at once the waves are done (each is
+    # cleared for good when seen whole); the sealed ones no plan can clear
+    look = lookouts(fgrid, sensor, comp)
+    extra = lookout_phases(look.cells, phases[-1] if phases else starts)
+    phases += extra
+    guard_of += [stops.cleared[-1]] * len(extra)
+    sealed = sealed_cells(fgrid, sensor, starts).ravel()
     if instance.goals is not None:
         phases.append([frame.to_frame_cell(c) for c in instance.goals])
         guard_of.append(stops.cleared[-1])
@@ -289,10 +298,12 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining)
             release = timing.depart if timing.solver.has_solution else None
             ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=deadline,
-                               until_clear=instance.goals is None)
+                               until_clear=instance.goals is None, sealed=sealed)
         else:
+            from .timing import MAX_FORCED
+
             ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline, transit=transit,
-                         until_clear=instance.goals is None)
+                         until_clear=instance.goals is None, max_forced=MAX_FORCED, sealed=sealed)
         t3 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
         plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
@@ -341,13 +352,14 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "pacing": chosen["mode"],
         "paced": [{"pacing": x["mode"], "secure": bool(x["report"]["secure"]),
                    "mission_time": x["report"]["mission_time"], "forced": len(x["ex"].forced)} for x in tried],
-        "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released,
+        "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released, "detours": ex.detours, "reliefs": ex.reliefs,
                      "forced_steps": [int(t) for t, _, _ in ex.forced[:20]],
                      "forced_cells": [list(map(list, frame.to_map_cells(np.asarray(b)).tolist())) if b else []
                                       for b in ex.breaches[:5]], "stalled": ex.stalled,
                      "hurried": ex.hurried, "steps": ex.steps, "cleared_at": ex.cleared_at},
         "stopped": stopped,
         "unreachable_cells": int(grid.free.sum() - zg_cells(zg)),
+        "lookouts": {"cells": len(look.cells), "pockets": look.pockets, "sealed": int(sealed.sum())},
         "timings": {k: round(v, 4) for k, v in timings.items()},
     }
     return Plan(kind="sweep", paths=plan.paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,

@@ -181,12 +181,14 @@ def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limi
 def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[int]]], ids: np.ndarray,
                   zone_at: np.ndarray,
                   *, release: np.ndarray | None = None, deadline: Callable[[], bool] | None = None,
-                  max_steps: int | None = None, until_clear: bool = False) -> Execution:
+                  max_steps: int | None = None, until_clear: bool = False,
+                  sealed: np.ndarray | None = None) -> Execution:
     """Walk the roles' routes with the robots (see the module docstring); ``route[r][0]`` are the starts."""
     n = len(route)
     stages = len(route[0])
     keeper = LineKeeper(grid, sensor, [route[r][0] for r in range(n)])
     keeper.guard = np.zeros(grid.height * grid.width, dtype=bool)
+    keeper.sealed = sealed
     ids_flat = ids.ravel()
     protected_zone = np.zeros(int(ids.max()) + 2, dtype=bool)
     legs = Legs(grid)
@@ -239,7 +241,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
 
     advance()
     while any(k[r] < stages - 1 or keeper.pos[i] != route[r][k[r]] for i, r in enumerate(role)):
-        if until_clear and not keeper.contaminated.any():
+        if until_clear and keeper.all_clear():
             out.cleared_at = t  # nothing left to clear: the sweep is secure whatever follows
             break
         if t >= limit:
