@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+from pathlib import Path
+
 import pytest
 
 from sweepopt import read_plan
@@ -55,12 +57,20 @@ def test_sweep_json_payload(capsys):
     assert d["report"]["secure"] is True and isinstance(d["rounds"], list)
 
 
-def test_sweep_not_secure_exits_1(tmp_path, capsys):
+def test_sweep_not_secure_exits_1(capsys):
+    default = Path(__file__).resolve().parents[1] / "instances" / "maps" / "default.txt"
+    assert main(["sweep", str(default), "--range", "1", "--max-rounds", "0", "--method", "heuristic"]) == 1
+    assert "NOT SECURE" in capsys.readouterr().out
+
+
+def test_a_sealed_pocket_is_reported_and_does_not_make_the_sweep_insecure(tmp_path, capsys):
+    # column 7, rows 0-1: walled in on every side, out of sight at R = 1: no plan can reach or see it
     pocket = tmp_path / "pocket.txt"
     pocket.write_text("......#.\n......#.\n......##\n........\n")
-    assert main(["sweep", str(pocket), "--range", "1", "--max-rounds", "1", "--method", "heuristic"]) == 1
+    assert main(["sweep", str(pocket), "--range", "1", "--max-rounds", "1", "--method", "heuristic"]) == 0
     out = capsys.readouterr().out
-    assert "NOT SECURE" in out and "unreachable free cells" in out
+    assert "SECURE" in out and "NOT SECURE" not in out
+    assert "unreachable free cells (not in the robots' area): 2" in out and "sealed_cells: 2" in out
 
 
 def test_sweep_bad_input_exits_2_with_one_line(capsys):

@@ -44,7 +44,7 @@ from ..grid import GridMap
 from ..sensor import Sensor, footprints
 
 __all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread",
-           "spread_lost", "cleared_unseen", "sealed_cells", "BREACH", "FLICKER"]
+           "spread_lost", "cleared_unseen", "sealed_cells", "Breached", "BREACH", "FLICKER"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)  # 4-connectivity
 
@@ -277,8 +277,12 @@ _FLOOD_ROUNDS = 12
 """Frontier rounds a local flood may take before :func:`spread` labels the whole map instead."""
 
 
+class Breached(Exception):
+    """Raised by :func:`spread_lost` when contamination reaches a cell of its ``stop`` mask."""
+
+
 def _flood(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev: np.ndarray,
-           s_next: np.ndarray, lost: np.ndarray) -> np.ndarray | None:
+           s_next: np.ndarray, lost: np.ndarray, stop: np.ndarray | None = None) -> np.ndarray | None:
     """The cells that :func:`spread` adds to ``C_t``, found from the cells lost next to it, or None.
 
     Exact by the invariant of the module docstring: ``C_t`` spreads only into cells of ``D_t`` (``lost``)
@@ -297,6 +301,8 @@ def _flood(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev:
     frontier = np.unique(lost[has])
     if not len(frontier):
         return frontier
+    if stop is not None and (stop[frontier] & ~s_next[frontier]).any():
+        raise Breached
     reached = [frontier]
     mark = np.zeros(free.shape, dtype=bool)
     mark[frontier] = True
@@ -306,18 +312,22 @@ def _flood(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev:
         if not len(cand):
             return np.concatenate(reached)
         frontier = np.unique(cand)
+        if stop is not None and (stop[frontier] & ~s_next[frontier]).any():
+            raise Breached
         mark[frontier] = True
         reached.append(frontier)
     return None
 
 
 def spread_lost(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_prev: np.ndarray,
-                s_next: np.ndarray, lost: np.ndarray) -> np.ndarray:
+                s_next: np.ndarray, lost: np.ndarray, stop: np.ndarray | None = None) -> np.ndarray:
     """:func:`spread`, found from the cells lost at the step: the same ``C_{t+1}``, usually much faster.
 
     ``lost`` holds the flat cells of ``S_t \\ S_{t+1}`` (or a superset of them among ``S_t``): the only
     cells through which contamination can leave ``C_t``.  A local flood from them decides the step;
-    a flood that keeps growing (a wide breach) falls back to labelling the whole map.
+    a flood that keeps growing (a wide breach) falls back to labelling the whole map.  With ``stop`` (a
+    flat mask), raises :class:`Breached` as soon as the flood reaches a cell of it not seen at ``t + 1``
+    (a planner that only wants moves keeping ``stop`` clear need not finish the flood).
 
     >>> f = np.ones(4, bool)
     >>> c = np.array([0, 0, 0, 1], bool)
@@ -329,9 +339,12 @@ def spread_lost(free: np.ndarray, shape: tuple[int, int], c_prev: np.ndarray, s_
         return c_prev.copy()
     lost = np.asarray(lost, dtype=np.int64)
     lost = lost[s_prev[lost] & ~s_next[lost]]
-    added = _flood(free, shape, c_prev, s_prev, s_next, lost)
+    added = _flood(free, shape, c_prev, s_prev, s_next, lost, stop)
     if added is None:
-        return spread(free, shape, c_prev, s_prev, s_next)
+        out = spread(free, shape, c_prev, s_prev, s_next)
+        if stop is not None and (out & stop).any():
+            raise Breached
+        return out
     out = c_prev.copy()
     out[added] = True
     out &= ~s_next

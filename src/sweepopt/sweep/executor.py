@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..check.contamination import cleared_unseen, spread, spread_lost
+from ..check.contamination import Breached, cleared_unseen, spread, spread_lost
 from ..grid import GridMap
 from ..sensor import Sensor, footprints
 from .detour import Detours, Relief
@@ -88,8 +88,13 @@ class LineKeeper:
         self.seen = self.counts > 0
         self.contaminated = self.free & ~self.seen
 
-    def trial(self, moves: dict[int, Cell]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(counts, seen, contaminated)`` after ``moves`` (robot -> cell), without applying them."""
+    def trial(self, moves: dict[int, Cell], stop: np.ndarray | None = None
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(counts, seen, contaminated)`` after ``moves`` (robot -> cell), without applying them.
+
+        With ``stop`` (a flat mask), raises :class:`~sweepopt.check.contamination.Breached` as soon as
+        contamination would reach one of its cells (the trial is then cut short).
+        """
         counts = self.counts.copy()
         old = []
         for i, cell in moves.items():
@@ -101,7 +106,7 @@ class LineKeeper:
         if not old:
             return counts, seen, self.contaminated.copy()
         lost = np.concatenate(old)
-        return counts, seen, spread_lost(self.free, self.shape, self.contaminated, self.seen, seen, lost)
+        return counts, seen, spread_lost(self.free, self.shape, self.contaminated, self.seen, seen, lost, stop)
 
     guard: np.ndarray | None = None
     """Optional flat mask of cells that must not be contaminated again (the area behind the line)."""
@@ -113,6 +118,12 @@ class LineKeeper:
         """Nothing contaminated but sealed cells: the sweep is secure whatever follows."""
         c = self.contaminated if self.sealed is None else self.contaminated & ~self.sealed
         return not c.any()
+
+    def behind(self) -> np.ndarray:
+        """The cells that must stay clear now (see :meth:`breach`)."""
+        if self.guard is not None:
+            return self.guard & ~self.contaminated
+        return cleared_unseen(self.free, self.contaminated, self.seen)
 
     def breach(self, contaminated_next: np.ndarray) -> np.ndarray:
         """Cells behind the line that ``contaminated_next`` would contaminate again.
@@ -131,7 +142,10 @@ class LineKeeper:
         With ``transit``, the moves must also keep the line as well without the robots in transit
         (far from their targets) as with them: a guard may not leave its post to a passer-by.
         """
-        st = self.trial(moves)
+        try:
+            st = self.trial(moves, stop=self.behind())
+        except Breached:
+            return None
         if self.breach(st[2]).any():
             return None
         if transit is not None and not transit.ok(self, moves):
@@ -350,12 +364,12 @@ def safe_moves(keeper: LineKeeper, goal: Sequence[Cell], wanted: dict[int, Cell]
     out.blocked += len(wanted) - len(moves)
     if not moves:
         return moves, None
-    state = keeper.trial(moves)
     n = len(goal)
     far = set() if transit is None else {
         i for i in range(n) if abs(keeper.pos[i][0] - goal[i][0]) + abs(keeper.pos[i][1] - goal[i][1]) > transit}
     watch = _Transit(keeper, far) if far else None
-    if keeper.breach(state[2]).any() or (watch is not None and not watch.ok(keeper, moves)):
+    state = keeper.safe(moves, watch)
+    if state is None:
         before = len(moves)
         moves, state = _greedy_safe(keeper, moves, watch)
         out.holds += before - len(moves)

@@ -37,11 +37,10 @@ class Lookouts:
 def lookouts(grid: GridMap, sensor: Sensor, swept: np.ndarray) -> Lookouts:
     """Cells of ``swept`` (a frame-shaped mask) that see every pocket of free cells outside it.
 
-    >>> import numpy as np
-    >>> free = np.ones((3, 5), bool); free[1, 1:4] = False; free[1, 2] = True   # (1, 2) is walled in
-    >>> g = GridMap(free)
-    >>> swept = free.copy(); swept[1, 2] = False
-    >>> lookouts(g, Sensor(1), swept).cells
+    >>> obstacles = np.zeros((3, 5), bool); obstacles[:, 3] = True     # column 4 is walled off
+    >>> g = GridMap(obstacles)
+    >>> swept = g.free.copy(); swept[:, 4] = False
+    >>> lookouts(g, Sensor(2, occlusion=False), swept).cells            # sees the whole of column 4
     [(0, 2)]
     """
     outside = grid.free & ~swept

@@ -197,8 +197,13 @@ def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
         raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
 
 
-SHARE_FIRST = 0.5
+SHARE_FIRST = 1.0
 """Share of the time limit the least team may use when larger teams may follow it."""
+
+RELAY_SHARE = 0.4
+"""Share of a plan's time the relay pacing may use under ``auto``: the stage pacing, slower but surer
+on large maps, keeps the rest (Berlin_1_256 at R = 2: the relay lost the line after 22 s, the stages
+then needed 61 s)."""
 
 
 def _team_row(plan: Plan) -> dict:
@@ -297,7 +302,13 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             link, zone_at = links(zg, route, stage_guards, ids, nodes)
             timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining)
             release = timing.depart if timing.solver.has_solution else None
-            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=deadline,
+            share = RELAY_SHARE if pacing == "auto" else 1.0
+            relay_stop = None if stop_at is None else min(stop_at, t_run + share * (stop_at - t_run))
+
+            def relay_deadline() -> bool:
+                return relay_stop is not None and time.perf_counter() > relay_stop
+
+            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=relay_deadline,
                                until_clear=instance.goals is None, sealed=sealed)
         else:
             from .timing import MAX_FORCED
@@ -325,8 +336,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         if tried:
             if tried[-1]["report"]["secure"] or any(x["report"]["secure"] for x in tried):
                 break
-            last = tried[-1]["seconds"]
-            if time_limit is not None and time.perf_counter() - t0 + 1.5 * last > 0.85 * time_limit:
+            if stop_at is not None and stop_at - time.perf_counter() < 0.25 * (stop_at - t0):
                 break  # no time for another try: keep the best so far
         tried.append(run(mode, transit))
     chosen = tried[0]

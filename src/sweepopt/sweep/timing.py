@@ -34,14 +34,17 @@ from ..solve import solve
 from ..solve.model import LinearModel
 from ..solve.result import SolveResult
 from ..types import Cell
-from .executor import TRANSIT, Execution, LineKeeper, _least_harm, record_forced, safe_moves
+from .detour import Detours
+from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _wanted, record_forced, safe_moves
 from .traffic import Legs, swap_goals
 from .zonegraph import ZoneGraph
 
 __all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
 
-MAX_FORCED = 25
-"""Forced moves after which the relay gives up (the stage pacing is tried next)."""
+MAX_FORCED = 5
+"""Forced moves after which an executor gives up: the line is lost, and a plan whose line gave way
+more than a few times is never swept clear again (measured on the shared maps: secure plans had at
+most 3).  The relay gives up for the stage pacing, the stage pacing for a larger team."""
 
 IDLE_LIMIT = 200
 """Steps without a move (and no departure time ahead) after which the relay gives up as stalled."""
@@ -192,6 +195,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
     ids_flat = ids.ravel()
     protected_zone = np.zeros(int(ids.max()) + 2, dtype=bool)
     legs = Legs(grid)
+    detours = Detours()
     role = list(range(n))  # role of robot i (robot i starts on role i's first stop)
     k = [0] * n  # per role: index of the stop it heads for (or stands on)
     arrived = [[-1] * stages for _ in range(n)]
@@ -266,12 +270,12 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
                 arrived[r][k[r]] = -1
         advance()  # a robot may now stand on its (new) role's stop
         goal = goal_list()
-        wanted = {i: legs.next_cell(keeper.pos[i], goal[i]) for i in range(n) if keeper.pos[i] != goal[i]}
+        wanted = _wanted(keeper, goal, legs, detours)
         moves, state = safe_moves(keeper, goal, wanted, TRANSIT, out)
         if not moves and wanted:
             streak += 1
             if streak > 2:
-                moves, state = _least_harm(keeper, wanted)
+                moves, state = detours.find(keeper, goal, wanted) or _least_harm(keeper, wanted)
                 if not moves:
                     out.stalled = True
                     break
@@ -301,4 +305,5 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
                 arrived[r][k[r]] = t
         advance()
     out.steps = t
+    out.detours = detours.found
     return out
