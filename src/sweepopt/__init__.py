@@ -40,6 +40,8 @@ from ._assemble import assemble as _assemble
 
 _assemble()  # the registries: coverage and sweep methods, instance formats
 
+from . import bench  # noqa: E402 - sweepopt.bench.load(...) after a plain `import sweepopt`
+
 __all__ = [
     "__version__",
     "Cell",

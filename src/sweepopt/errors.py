@@ -19,6 +19,7 @@ __all__ = [
     "ModelError",
     "ResultFormatError",
     "RegistrationError",
+    "BatchError",
 ]
 
 
@@ -74,3 +75,8 @@ class ModelError(SweepoptError, ValueError):
 
 class RegistrationError(SweepoptError, ValueError):
     """A registry entry added twice (a method, loader or checker name must be unique)."""
+
+
+class BatchError(SweepoptError):
+    """A batch that cannot run or be resumed: a results table that is not a bench table, an output
+    that cannot be written, a Dask scheduler that does not answer, a worker process that cannot start."""

@@ -1,0 +1,49 @@
+"""``python -m sweepopt.bench.worker``: a bench worker process (see :mod:`sweepopt.bench.isolate`).
+
+Reads one case a line (JSON) on stdin; writes ``{"ready": pid}`` once, then per case
+``{"sizes": {...}}`` and ``{"row": {...}}`` on its original stdout.  It ends at the end of its
+input, or when the process that started it is gone.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import threading
+import time
+
+
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(1.0)
+        if os.getppid() != parent:  # the batch was killed: nobody will read our rows
+            os._exit(0)
+
+
+def main() -> None:
+    channel = os.fdopen(os.dup(1), "w")
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)  # a solver's banner or any print goes nowhere, not into the messages
+    sys.stdout = open(os.devnull, "w")
+    threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
+
+    import sweepopt  # noqa: F401 - the registries, filled on import
+    from ..results import json_default
+    from .case_run import run_case
+    from .cases import Case
+
+    def send(msg: dict) -> None:
+        channel.write(json.dumps(msg, default=json_default) + "\n")
+        channel.flush()
+
+    send({"ready": os.getpid()})
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        case = Case(**json.loads(line))
+        send({"row": run_case(case, loaded=lambda sizes: send({"sizes": sizes}))})
+
+
+if __name__ == "__main__":
+    main()
