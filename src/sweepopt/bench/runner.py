@@ -16,9 +16,12 @@ from .cases import Case
 from .isolate import run_isolated, stop_all_workers
 from .table import Table, to_frame
 
-__all__ = ["run_cases", "pending"]
+__all__ = ["run_cases", "pending", "CONNECT_TIMEOUT"]
 
 Row = dict[str, Any]
+
+CONNECT_TIMEOUT = 10.0
+"""Seconds to wait for a Dask scheduler to answer before the batch is refused."""
 
 
 def pending(todo: Iterable[Case], out: str | Path | None) -> list[Case]:
@@ -39,7 +42,7 @@ def _dask_client(scheduler: Any):
     if not isinstance(scheduler, str) or not scheduler:
         raise InstanceError(f"scheduler must be an address such as tcp://127.0.0.1:8786 or a Client, got {scheduler!r}")
     try:
-        return Client(scheduler, timeout=15), True
+        return Client(scheduler, timeout=CONNECT_TIMEOUT), True
     except (OSError, TimeoutError, ValueError) as e:
         raise BatchError(f"cannot reach the Dask scheduler at {scheduler}: {e}") from None
 
@@ -60,22 +63,16 @@ def _run_local(todo: list[Case], workers: int, done: Callable[[Row], None]) -> N
             stop_all_workers()
 
 
-def _run_dask(todo: list[Case], scheduler: Any, done: Callable[[Row], None]) -> None:
+def _run_dask(todo: list[Case], client: Any, done: Callable[[Row], None]) -> None:
     from dask.distributed import as_completed as dask_completed
 
-    client, own = _dask_client(scheduler)
+    futures = [client.submit(run_isolated, c.to_dict(), pure=False) for c in todo]
     try:
-        futures = [client.submit(run_isolated, c.to_dict(), pure=False, key=f"sweepopt-case-{i}-{os.getpid()}")
-                   for i, c in enumerate(todo)]
-        try:
-            for fut in dask_completed(futures):
-                done(fut.result())
-        except BaseException:
-            client.cancel(futures)
-            raise
-    finally:
-        if own:
-            client.close()
+        for fut in dask_completed(futures):
+            done(fut.result())
+    except BaseException:
+        client.cancel(futures)
+        raise
 
 
 def run_cases(todo: Iterable[Case], *, workers: int | None = None, scheduler: Any = None,
@@ -107,7 +104,13 @@ def run_cases(todo: Iterable[Case], *, workers: int | None = None, scheduler: An
         raise InstanceError(f"workers must be a whole number at least 1, got {workers!r}")
     if len({c.key for c in todo}) != len(todo):
         raise InstanceError("the same case is listed twice (cases with equal keys)")
-    table = Table(out, resume=resume, overwrite=overwrite) if out is not None else None
+    client, own = _dask_client(scheduler) if scheduler is not None else (None, False)
+    try:
+        table = Table(out, resume=resume, overwrite=overwrite) if out is not None else None
+    except BaseException:
+        if own:
+            client.close()
+        raise
     rows: dict[str, Row] = {}
     if table is not None:
         rows.update({k: r for k, r in table.keys.items() if k in {c.key for c in todo}})
@@ -128,11 +131,13 @@ def run_cases(todo: Iterable[Case], *, workers: int | None = None, scheduler: An
             on_row(row)
 
     try:
-        if left and scheduler is not None:
-            _run_dask(left, scheduler, done)
+        if left and client is not None:
+            _run_dask(left, client, done)
         elif left:
             _run_local(left, min(workers or os.cpu_count() or 1, len(left)), done)
     finally:
         if table is not None:
             table.close()
+        if own:
+            client.close()
     return to_frame(rows[c.key] for c in todo)

@@ -28,8 +28,7 @@ def main() -> None:
     sys.stdout = open(os.devnull, "w")
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
 
-    import sweepopt  # noqa: F401 - the registries, filled on import
-    from ..results import json_default
+    from ..results import json_default  # importing the package filled its registries
     from .case_run import run_case
     from .cases import Case
 
