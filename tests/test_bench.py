@@ -50,7 +50,7 @@ def test_sweep_rows_carry_mission_time_waiting_distance_and_both_bounds(tmp_path
     assert df["secure"].all() and df["valid"].all()
     for col in ("mission_time", "waiting", "distance", "row_scan_bound", "assignment_bound", "lower_bound"):
         assert df[col].notna().all(), col
-    assert (df["robots"] >= df["lower_bound"]).all()
+    assert (df["lower_bound"] == df["row_scan_bound"]).all()  # the paper's count is the bound of record
     assert (df["ratio_to_bound"] == df["robots"] / df["lower_bound"]).all()
     assert df["makespan"].isna().all()  # a sweep has a mission time, not a cover makespan
     assert (df.loc[df["method"] == "milp", "solver_status"] == "optimal").all()

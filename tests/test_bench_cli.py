@@ -156,5 +156,5 @@ def test_exit_code_is_1_when_a_case_fails(tmp_path: Path, capsys: pytest.Capture
     out = tmp_path / "f.csv"
     assert main(["bench", OPEN, "--job", "sweep", "--ranges", "0,1", "--quiet", "--out", str(out)]) == 1
     text = capsys.readouterr().out
-    assert "1 not ok" in text and "R=0" in text and ": error:" in text
+    assert "1 not ok" in text and "range=0" in text and ": error:" in text
     assert list(bench.load(out)["status"]) == ["error", "ok"]

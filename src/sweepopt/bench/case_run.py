@@ -70,11 +70,11 @@ def _cover_figures(plan: Any, rep: Any) -> dict[str, Any]:
 def _sweep_figures(plan: Any, rep: Any) -> dict[str, Any]:
     bounds = plan.meta.get("bounds") or {}
     row_scan, assignment = bounds.get("row_scan"), bounds.get("assignment")
-    known = [b for b in (row_scan, assignment) if b is not None]
-    lower = max(known) if known else None
+    # the paper's count is the sweep's lower bound of record; like the assignment bound, it is an
+    # estimate, not a proof (DESIGN: what keeps a line), so a ratio below 1 can happen and is news
     return dict(secure=rep.get("secure"), mission_time=rep.get("mission_time"), waiting=rep.get("total_waiting"),
                 distance=rep.get("total_distance"), row_scan_bound=row_scan, assignment_bound=assignment,
-                lower_bound=lower, ratio_to_bound=plan.n_robots / lower if lower else None,
+                lower_bound=row_scan, ratio_to_bound=plan.n_robots / row_scan if row_scan else None,
                 direction=plan.meta.get("direction", rep.get("direction")))
 
 

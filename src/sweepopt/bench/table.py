@@ -39,7 +39,7 @@ DTYPES: dict[str, str] = {
     "makespan": "Int64",          # cover: steps until the last robot finishes
     "mission_time": "Int64",      # sweep: steps until the line is through
     "waiting": "Int64", "distance": "Int64",    # sweep: total over robots
-    "lower_bound": "Float64",     # cover: steps no plan beats; sweep: robots no secure sweep does with less
+    "lower_bound": "Float64",     # cover: steps no plan beats; sweep: the row-scan team (the paper's estimate)
     "ratio_to_bound": "Float64",  # makespan (cover) or robots (sweep) over lower_bound
     "row_scan_bound": "Int64", "assignment_bound": "Int64",     # sweep: the two team bounds
     "weighted_makespan": "Float64",

@@ -7,6 +7,7 @@ input, or when the process that started it is gone.
 
 from __future__ import annotations
 
+import importlib
 import json
 import os
 import sys
@@ -31,6 +32,12 @@ def main() -> None:
     from ..results import json_default  # importing the package filled its registries
     from .case_run import run_case
     from .cases import Case
+
+    for name in ("sweepopt.coverage", "sweepopt.sweep", "highspy", "cvxpy"):  # before any case, so that the
+        try:                                                                # memory a case adds is its own
+            importlib.import_module(name)
+        except ImportError:
+            pass
 
     def send(msg: dict) -> None:
         channel.write(json.dumps(msg, default=json_default) + "\n")

@@ -89,6 +89,12 @@ class _Reporter:
             self.bar.close()
 
 
+def _shown(v: Any) -> str:
+    import pandas as pd
+
+    return "-" if v is None or pd.isna(v) else str(v)
+
+
 def run(args: argparse.Namespace) -> int:
     if args.workers is not None and args.workers < 1:
         raise InstanceError(f"--workers must be at least 1, got {args.workers}")
@@ -118,8 +124,11 @@ def run(args: argparse.Namespace) -> int:
             f"{len(bad)} not ok or not passed by the checker", "", summary_text(df)]
     for r in bad.head(10).to_dict(orient="records"):
         err = r["error"] if isinstance(r["error"], str) else ""
-        text.append(f"  {r['instance']} {r['method']} robots={r['robots']} R={r['range']} seed={r['seed']}: "
-                    f"{r['status']}" + (f": {err[:120]}" if err else ""))
+        what = r["status"]
+        if what == "ok":  # a plan came back, and the checker did not pass it
+            what = "not secure" if r["job"] == "sweep" and _shown(r["secure"]) != "True" else "not passed by the checker"
+        asked = " ".join(f"{k}={_shown(r[k])}" for k in ("robots", "range", "seed"))
+        text.append(f"  {r['instance']} {r['method']} {asked}: {what}" + (f": {err[:120]}" if err else ""))
     if len(bad) > 10:
         text.append(f"  ... and {len(bad) - 10} more (see {args.out})")
     from .common import emit
