@@ -40,7 +40,7 @@ from ._assemble import assemble as _assemble
 
 _assemble()  # the registries: coverage and sweep methods, instance formats
 
-from . import bench  # noqa: E402 - sweepopt.bench.load(...) after a plain `import sweepopt`
+from . import bench  # sweepopt.bench.load(...) after a plain `import sweepopt`
 
 __all__ = [
     "__version__",
@@ -64,6 +64,7 @@ __all__ = [
     "cover",
     "sweep",
     "min_robots",
+    "bench",
     "SweepoptError",
     "InstanceError",
     "MapFormatError",

@@ -103,7 +103,9 @@ def run_cases(todo: Iterable[Case], *, workers: int | None = None, scheduler: An
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
         raise InstanceError(f"workers must be a whole number at least 1, got {workers!r}")
     if len({c.key for c in todo}) != len(todo):
-        raise InstanceError("the same case is listed twice (cases with equal keys)")
+        seen: set[str] = set()
+        twice = next(c.key for c in todo if c.key in seen or seen.add(c.key))
+        raise InstanceError(f"the same case is listed twice: {twice} (two files of one name?)")
     client, own = _dask_client(scheduler) if scheduler is not None else (None, False)
     try:
         table = Table(out, resume=resume, overwrite=overwrite) if out is not None else None
