@@ -126,25 +126,22 @@ def test_a_case_past_its_limit_is_killed_and_is_a_timeout_row(tmp_path: Path) ->
 
 def test_a_worker_that_dies_is_a_crash_row_and_the_batch_finishes(tmp_path: Path) -> None:
     slow = slow_map(tmp_path)
-    todo = bench.cases([slow, OPEN], job="sweep", methods=["heuristic"], ranges=[1])
+    todo = bench.cases([OPEN, slow, ROOM], job="sweep", methods=["heuristic"], ranges=[1])
     me = psutil.Process()
+    killers: list[threading.Timer] = []
 
-    def kill_the_worker_of_the_slow_case() -> None:
-        deadline = time.monotonic() + 30
-        while time.monotonic() < deadline:
-            kids = me.children()
-            if kids:
-                time.sleep(2.5)  # past its start-up, inside the case
-                kids[0].kill()
-                return
-            time.sleep(0.05)
+    def kill_the_worker(row: dict) -> None:
+        # the quick first case has ended: its worker, the only one, is now inside the slow case
+        if row["instance"] == "open-4x4.toml":
+            (kid,) = me.children()
+            killers.append(threading.Timer(1.0, kid.kill))
+            killers[-1].start()
 
-    killer = threading.Thread(target=kill_the_worker_of_the_slow_case)
-    killer.start()
-    df = bench.run_cases(todo, workers=1)
-    killer.join()
-    assert df.iloc[0]["status"] == "crash" and "killed by signal 9" in df.iloc[0]["error"]
-    assert df.iloc[1]["status"] == "ok"
+    t = time.monotonic()
+    df = bench.run_cases(todo, workers=1, on_row=kill_the_worker)
+    assert time.monotonic() - t < 20  # the slow case alone runs for half a minute
+    assert killers and list(df["status"]) == ["ok", "crash", "ok"]  # the third case ran in a new worker
+    assert "killed by signal 9" in df.iloc[1]["error"] and df.iloc[1]["height"] == 56
 
 
 def test_an_unexpected_exception_is_a_crash_row(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -4,7 +4,7 @@ under its own wall limit, on local cores or a Dask cluster; the table read back 
 >>> import sweepopt, sweepopt.bench as bench
 >>> todo = bench.cases([sweepopt.bundled_instance("open-4x4")], methods=["heuristic"], robots=[1, 2])
 >>> df = bench.run_cases(todo, workers=1)
->>> list(df["robots"]), list(df["status"]), bool(df["valid"].all())
+>>> df["robots"].tolist(), df["status"].tolist(), bool(df["valid"].all())
 ([1, 2], ['ok', 'ok'], True)
 """
 

@@ -133,7 +133,11 @@ def stop_all_workers() -> None:
 def _worker() -> Worker:
     w = getattr(_LOCAL, "worker", None)
     if w is None or w.proc.poll() is not None:
-        w = _LOCAL.worker = Worker()
+        try:
+            w = Worker()
+        except BatchError:  # once more: a start can be cut short from outside (a kill, memory pressure)
+            w = Worker()
+        _LOCAL.worker = w
     return w
 
 
