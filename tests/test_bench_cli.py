@@ -157,4 +157,4 @@ def test_exit_code_is_1_when_a_case_fails(tmp_path: Path, capsys: pytest.Capture
     assert main(["bench", OPEN, "--job", "sweep", "--ranges", "0,1", "--quiet", "--out", str(out)]) == 1
     text = capsys.readouterr().out
     assert "1 not ok" in text and "range=0" in text and ": error:" in text
-    assert list(bench.load(out)["status"]) == ["error", "ok"]
+    assert bench.load(out).sort_values("range")["status"].tolist() == ["error", "ok"]  # the file: in the order cases end
