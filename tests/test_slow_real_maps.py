@@ -46,3 +46,15 @@ def test_milp_sweep_of_real_maps_is_secure_within_a_quarter_of_the_row_scan(maps
     assert rep["valid"] and rep["secure"] and rep["conflicts"] == 0
     assert plan.n_robots == plan.meta["bounds"]["assignment"]
     assert plan.n_robots <= 1.25 * plan.meta["bounds"]["row_scan"]
+
+
+@pytest.mark.parametrize("name, radius", [("Boston_0_256.map", 4), ("random-64-64-10.map", 4)])
+def test_milp_sweep_keeps_the_line_where_it_used_to_give_way(maps_dir, name, radius):
+    # Boston: diagonal streets, where a robot alone at a gap needs a detour or a relief, and 117
+    # sealed cells; random-64-64-10 at R = 4: forced moves in every direction before detours
+    inst = sweepopt.load_instance(maps_dir / name, range=radius)
+    plan = sweepopt.sweep(inst, direction="best", time_limit=120)
+    rep = plan.report
+    assert rep["valid"] and rep["secure"] and plan.meta["executor"]["forced"] == 0
+    assert plan.n_robots <= 1.25 * plan.meta["bounds"]["row_scan"]
+    assert rep["sealed_cells"] == (117 if name.startswith("Boston") else 0)
