@@ -56,6 +56,16 @@ def run(args: argparse.Namespace) -> int:
                      + (f", bound {solver.bound:.6g}" if solver.bound is not None else "")
                      + (f", gap {100 * solver.gap:.2f} %" if solver.gap is not None else "")
                      + f", {solver.time:.2f} s")
+    mvc = plan.meta.get("model_vs_checked")
+    if mvc:
+        payload["model_vs_checked"] = mvc
+        obj = mvc.get("model_objective")
+        lines.append("model objective " + (f"{obj:.6g} ({mvc['model_unit']}, about {mvc['model_estimate']:.6g} fine steps)"
+                                           if obj is not None else "-")
+                     + f"; checked {mvc.get('figure', 'makespan')} of the model's plan {mvc.get('checked', '-')}"
+                     + (f", of the heuristic's {mvc['heuristic']:.6g}" if mvc.get("heuristic") is not None else "")
+                     + f"; plan kept: {mvc['kept']}'s")
+        lines.append(f"the bound is for {mvc['bound_for']}")
     for c in plan.meta.get("candidates", []):
         if c.get("error"):
             lines.append(f"candidate {c['method']}: error: {c['error']}")

@@ -6,7 +6,7 @@ import math
 
 import networkx as nx
 
-__all__ = ["trivial_bound"]
+__all__ = ["trivial_bound", "cover_lower_bound"]
 
 
 def trivial_bound(graph: nx.Graph, k: int, objective: str = "makespan", *, integral: bool = False) -> float:
@@ -27,3 +27,24 @@ def trivial_bound(graph: nx.Graph, k: int, objective: str = "makespan", *, integ
     if integral and all(x == round(x) for x in w):
         return math.ceil(bound - 1e-9)
     return bound
+
+
+def cover_lower_bound(graph: nx.Graph, k: int, offsets=None) -> float:
+    """:func:`trivial_bound` for graphs whose edges carry route terms (``extra``) and robots' offsets.
+
+    Every vertex but a tree's root pays its parent edge's term, so a tree weighs at least the sum over its
+    vertices of ``w_v + min(0, the most negative term at v)``; the trees cover every vertex, so the heaviest
+    weighs at least that total over ``k``, plus the smallest offset.  Without negative terms and offsets it
+    is ``W / k``.
+
+    >>> g = nx.path_graph(3)
+    >>> nx.set_node_attributes(g, 2.0, "weight")
+    >>> g.edges[0, 1]["extra"] = -1.0
+    >>> cover_lower_bound(g, 2), cover_lower_bound(g, 2, [0.5, 1.0])
+    (2.0, 2.5)
+    """
+    total = 0.0
+    for v, d in graph.nodes(data=True):
+        m = min((float(e.get("extra", 0.0)) for *_, e in graph.edges(v, data=True)), default=0.0)
+        total += float(d.get("weight", 1.0)) + min(0.0, m)
+    return total / k + (min(offsets) if offsets is not None and len(offsets) else 0.0)

@@ -34,7 +34,8 @@ from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
 from ..types import Cell
 from .split import build_paths, equal_cuts, part_costs, parts_of, split_makespan, step_costs
-from .stc import stc_tour, tree_options
+from .keep import keep_better as _keep_better
+from .stc import stc_tours, tree_options
 
 __all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "greedy_split", "improve_order", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
 
@@ -516,7 +517,8 @@ def _evaluate(move: np.ndarray, d_all: np.ndarray | None, cuts: np.ndarray, assi
 
 
 def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, objective: str | None = None,
-                     candidates: int = 240, refine: int = 2, formulation: str = "assign") -> Plan:
+                     candidates: int = 240, refine: int = 2, formulation: str = "assign",
+                     keep_better: bool = True) -> Plan:
     """The heuristic's tour, cut by the balanced-split MILP (cut points and robot-to-part assignment).
 
     ``objective`` is ``"cost"`` (weighted makespan) on weighted maps and ``"steps"`` otherwise, unless
@@ -524,14 +526,35 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     plan with ``plan.solver`` (one result for the whole split: status, bound valid for every cut,
     trivial and solver bounds), ``meta["split"]`` (equal-split figures beside the MILP's) and
     ``meta["patrol"]`` (the shared cycle and each robot's offset on it).
+
+    Free space in several regions: the robots are shared among the regions' tours as the heuristic
+    shares them, and each tour is split on its own (the time limit shared by tour length); the status is
+    then ``feasible`` at best, with the bound of that sharing.  With ``keep_better`` the heuristic's paths
+    are returned when the checker finds them shorter (labelled, ``meta["model_vs_checked"]``).
     """
     n = instance.require_robots()
     if objective is None:
         objective = "cost" if instance.grid.weighted else "steps"
+    if objective not in OBJECTIVES:
+        raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     timings: dict[str, float] = {}
     t = time.perf_counter()
-    tour = stc_tour(instance)
+    tours = stc_tours(instance)
     timings["tour"] = time.perf_counter() - t
+    if len(tours) == 1:
+        plan = _split_one(instance, tours[0], n, objective, candidates, refine, formulation, progress, timings)
+    else:
+        plan = _split_regions(instance, tours, objective, candidates, refine, formulation, progress, timings)
+    if keep_better:
+        unit = "weighted steps" if objective == "cost" else "steps"
+        plan = _keep_better(instance, plan, objective=plan.solver.objective if plan.solver else None, unit=1.0,
+                            unit_name=unit, bound_for=f"the split of the heuristic's tour ({unit}: travel + part, "
+                                                   "the checker's makespan of the split plan)")
+    return plan
+
+
+def _split_one(instance: Instance, tour, n: int, objective: str, candidates: int, refine: int, formulation: str,
+               progress: Progress, timings: dict) -> Plan:
     t = time.perf_counter()
     grid = tour.grid
     cycle = np.asarray(tour.cells, dtype=np.int64)
@@ -564,3 +587,52 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     }
     return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=instance.grid.shape,
                 map_source=instance.grid.source, method="split-milp", meta=meta, solver=out["result"])
+
+
+def _split_regions(instance: Instance, tours: list, objective: str, candidates: int, refine: int, formulation: str,
+                   progress: Progress, timings: dict) -> Plan:
+    """Several regions: the heuristic's sharing of robots among tours, each tour split by :func:`split_cycle`."""
+    from .stc import heuristic_cover
+
+    t = time.perf_counter()
+    heur = heuristic_cover(instance)
+    timings["heuristic"] = time.perf_counter() - t
+    used = [tr for tr, reg in zip(tours, heur.meta["regions"]) if reg["robots"] > 0]
+    covering = [r for r in range(len(heur.paths)) if r not in set(heur.meta.get("idle_robots", []))]
+    groups: list[list[int]] = [[] for _ in used]
+    for r, (ci, _cut) in zip(covering, heur.meta["patrol"]["robots"]):
+        groups[ci].append(r)
+    paths = list(heur.paths)
+    starts = list(instance.starts) if instance.starts is not None else None
+    total = float(sum(tr.length for tr in used))
+    results, regions, offsets = [], [], [None] * len(paths)
+    t = time.perf_counter()
+    for ci, (tr, robots) in enumerate(zip(used, groups)):
+        cycle = np.asarray(tr.cells, dtype=np.int64)
+        rstarts = [starts[r] for r in robots] if starts is not None else None
+        share = max(0.5, instance.time_limit * tr.length / total)
+        out = split_cycle(tr.grid, cycle, len(robots), rstarts, objective=objective, time_limit=share, gap=instance.gap,
+                          candidates=candidates, refine=refine, formulation=formulation)
+        assignment = list(range(len(robots))) if out["assign"] is None else [int(j) for j in out["assign"]]
+        built = build_paths(tr.grid, parts_of(cycle, out["cuts"]), rstarts, assignment, weighted=objective == "cost")
+        for r, p, j in zip(robots, built, assignment):
+            paths[r] = p
+            offsets[r] = [ci, int(out["cuts"][j])]
+        results.append(out["result"])
+        regions.append({"moves": tr.length, "robots": len(robots), "makespan": out["makespan"],
+                        "status": out["result"].status, "bound": out["result"].bound})
+    timings["split"] = time.perf_counter() - t
+    worst = max(range(len(results)), key=lambda i: regions[i]["makespan"])
+    bounds = [r.bound for r in results if r.bound is not None]
+    obj = regions[worst]["makespan"]
+    bound = max(bounds) if bounds else None
+    result = SolveResult("feasible", objective=obj, bound=None if bound is None else min(bound, obj),
+                         time=float(sum(r.time for r in results)), backend="highs", model="split",
+                         message=f"{len(used)} regions split one by one, robots shared among them as the heuristic "
+                                 "shares them; the bound holds for that sharing",
+                         bounds={"trivial": max((r.bounds.get("trivial") or 0.0) for r in results)})
+    meta = {**{k: v for k, v in heur.meta.items() if k not in ("timings",)}, "timings": timings,
+            "patrol": {"cycles": heur.meta["patrol"]["cycles"], "robots": [o for o in offsets if o is not None]},
+            "split": {"objective": objective, "makespan": obj, "regions": regions}}
+    return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=instance.grid.shape,
+                map_source=instance.grid.source, method="split-milp", meta=meta, solver=result)

@@ -26,12 +26,14 @@ from dataclasses import dataclass, field, replace
 import networkx as nx
 import numpy as np
 
-from ..errors import InfeasibleError, InstanceError
+from ..errors import InfeasibleError, InstanceError, NoPathError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
-from .bounds import trivial_bound
+from .bounds import cover_lower_bound, trivial_bound
+from .keep import keep_better as _keep_better
+from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
 from .stc import tree_options
 from .tree_plans import cover_plan, local_search_time, tree_setup
@@ -41,6 +43,7 @@ __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover",
            "milp_cover", "trivial_bound"]
 
 OBJECTIVES = ("makespan", "tau")
+COSTS = ("route", "mega-cells")
 _TOL = 1e-6
 
 
@@ -74,6 +77,8 @@ class TreeCoverModel:
     costs: np.ndarray | None = None
     upper: float | None = None
     info: dict = field(default_factory=dict)
+    extra: np.ndarray | None = None
+    offsets: np.ndarray | None = None
 
     @property
     def k(self) -> int:
@@ -124,7 +129,10 @@ class TreeCoverModel:
                 worst = max(worst, float(sum(self.costs[arc[(idx[p], idx[v])]] for v, p in parent.items()
                                              if p is not None)))
             else:
-                worst = max(worst, float(sum(self.weights[idx[v]] for v in s)))
+                tree_extra = 0.0 if self.extra is None else float(sum(
+                    self.extra[arc[(idx[p], idx[v])]] for v, p in parent.items() if p is not None))
+                off = 0.0 if self.offsets is None or self.unrooted else float(self.offsets[i])
+                worst = max(worst, float(sum(self.weights[idx[v]] for v in s)) + tree_extra + off)
         x[self.T] = worst
         return x
 
@@ -144,7 +152,8 @@ def _vertex_cap(weights: np.ndarray, root_w: float, upper: float | None) -> int:
 
 
 def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
-                    upper: float | None = None, dominators: bool = True) -> TreeCoverModel:
+                    upper: float | None = None, dominators: bool = True,
+                    offsets: Sequence[float] | None = None) -> TreeCoverModel:
     """Build the tree-cover MILP (see ``models/treecover.md``).
 
     Parameters
@@ -160,6 +169,10 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         flow capacities and removes vertices too far from a root.
     dominators : bool
         Add ``y[i, v] <= y[i, d]`` for every cut vertex ``d`` that separates ``r_i`` from ``v``.
+    offsets : sequence of float, optional
+        A constant per tree added to its weight (``makespan``): the robot's travel to its root.  Edges may
+        carry ``extra`` (default 0), added to the tree's weight for every tree edge: with the node weights,
+        the fine-grid route costs of :func:`~sweepopt.coverage.realcost.route_graph`.
 
     >>> g = nx.path_graph([(0, j) for j in range(4)])
     >>> m = build_treecover(g, [(0, 0), (0, 3)])
@@ -174,20 +187,33 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     idx = {v: j for j, v in enumerate(nodes)}
     w = np.array([float(graph.nodes[v].get("weight", 1.0)) for v in nodes])
     edges = sorted((min(idx[u], idx[v]), max(idx[u], idx[v])) for u, v in graph.edges)
-    ecost = []
+    ecost, eextra = [], []
     for a, b in edges:
         d = graph.edges[nodes[a], nodes[b]]
         ecost.append(float(d.get("cost", 0.5 * (w[a] + w[b]))))
+        eextra.append(float(d.get("extra", 0.0)) if objective == "makespan" else 0.0)
+    k = len(roots)
+    off = np.zeros(k) if offsets is None or objective != "makespan" else np.asarray(offsets, dtype=float)
+    if len(off) != k:
+        raise InstanceError(f"offsets: {len(off)} values for {k} robots")
+    # lower weights: every tree weighs at least these summed over its vertices (each vertex but the root pays
+    # its parent edge's term), so the reach, capacity and bound computations below stay valid with edge terms
+    wl = w.copy()
+    for e, (a, b) in enumerate(edges):
+        if eextra[e] < 0:
+            wl[a] = min(wl[a], w[a] + eextra[e])
+            wl[b] = min(wl[b], w[b] + eextra[e])
     E = len(edges)
     tail = np.array([a for a, b in edges] + [b for a, b in edges], dtype=np.int64)
     head = np.array([b for a, b in edges] + [a for a, b in edges], dtype=np.int64)
     cost = np.array(ecost + ecost)
+    extra = np.array(eextra + eextra)
     m2 = 2 * E
-    k = len(roots)
     unrooted = roots[0] is None
     name = "treecover_unrooted" if unrooted else "treecover"
     M = LinearModel(name)
-    weights_int = _is_integral(w) if objective == "makespan" else _is_integral(cost)
+    weights_int = (_is_integral(w) and _is_integral(extra) and _is_integral(off)) if objective == "makespan" \
+        else _is_integral(cost)
     T = M.add_var("T", lb=0.0, ub=math.inf if upper is None else upper + _TOL, integer=weights_int, cost=1.0)
     if weights_int and upper is not None:
         M.set_bounds([T], ub=math.floor(upper + _TOL))
@@ -200,26 +226,28 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     g_idx.add_nodes_from(range(n))
     for e, (a, b) in enumerate(edges):
         # "c": the edge's share of a path's weight (makespan: mean node weight; tau: the edge cost)
-        g_idx.add_edge(a, b, c=0.5 * (w[a] + w[b]) if objective == "makespan" else ecost[e])
+        g_idx.add_edge(a, b, c=0.5 * (wl[a] + wl[b]) if objective == "makespan" else ecost[e])
     nearest = np.full(n, math.inf)
     ys, zs, fs, qs, ss, Qs = [], [], [], [], [], []
     info: dict = {"fixed_zero": 0, "dominator_rows": 0}
-    lower = trivial_bound(graph, k, objective)
+    lower = trivial_bound(graph, k, objective) if not np.any(extra) else float(wl.sum() / k)
+    lower += float(off.min()) if k else 0.0
     for i in range(k):
         y = M.add_vars(f"y{i}", [nodes[j] for j in range(n)], ub=1.0, integer=True)
         z = M.add_vars(f"z{i}", [(nodes[tail[a]], nodes[head[a]]) for a in range(m2)], ub=1.0, integer=True)
         yub = np.ones(n)
         if unrooted:
-            cap_v = _vertex_cap(w, float(w.min()), upper if objective == "makespan" else None)
+            cap_v = _vertex_cap(wl, float(wl.min()), upper if objective == "makespan" and wl.min() > 0 else None)
             fcap = np.full(m2, float(max(cap_v - 1, 0)))
         else:
             r = idx[roots[i]]
             hop = nx.single_source_shortest_path_length(g_idx, r)
-            cap_v = _vertex_cap(w, float(w[r]), upper if objective == "makespan" else None)
+            cap_v = _vertex_cap(wl, float(wl[r]), upper - off[i] if objective == "makespan" and wl.min() > 0
+                                and upper is not None else None)
             dist = nx.single_source_dijkstra_path_length(g_idx, r, weight="c")
             far = np.array([dist.get(j, math.inf) for j in range(n)])
             if objective == "makespan":  # a path's node weights: its edge form plus half of both ends
-                far = far + 0.5 * (w[r] + w)
+                far = far + 0.5 * (wl[r] + wl) + off[i]
             nearest = np.minimum(nearest, far)
             if upper is not None:
                 yub[far > upper + _TOL] = 0.0
@@ -288,7 +316,9 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                 row([(int(f[a]), 1.0), (int(z[a]), -float(fcap[a]))], -math.inf, 0.0)
                 row([(int(f[a]), 1.0), (int(z[a]), -1.0)], 0.0, math.inf)
         if objective == "makespan":
-            row([(int(y[j]), float(w[j])) for j in range(n)] + [(T, -1.0)], -math.inf, 0.0)
+            row([(int(y[j]), float(w[j])) for j in range(n)]
+                + [(int(z[a]), float(extra[a])) for a in range(m2) if extra[a] != 0 and zub[a] > 0]
+                + [(T, -1.0)], -math.inf, -float(off[i]))
         else:
             row([(int(z[a]), float(cost[a])) for a in range(m2)] + [(T, -1.0)], -math.inf, 0.0)
         M.add_rows_coo(rows, cols, vals, lb, ub, prefix=f"t{i}")
@@ -300,7 +330,7 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if not unrooted:
         # robots that share a root are interchangeable: order their trees by weight
         for i in range(k):
-            j = next((j for j in range(i + 1, k) if roots[j] == roots[i]), None)
+            j = next((j for j in range(i + 1, k) if roots[j] == roots[i] and off[j] == off[i]), None)
             if j is not None:
                 M.add_row((np.concatenate([ys[i], ys[j]]), np.concatenate([w, -w])), lb=0.0, name=f"same_root_{i}_{j}")
                 info["symmetry_rows"] = info.get("symmetry_rows", 0) + 1
@@ -317,7 +347,8 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     M.set_bounds([T], lb=lower)
     info.update(columns=M.num_cols, rows=M.num_rows, n=n, edges=E, k=k)
     return TreeCoverModel(model=M, nodes=nodes, tail=tail, head=head, roots=tuple(roots), objective=objective,
-                          y=ys, z=zs, f=fs, T=T, q=qs, s=ss, Q=Qs, weights=w, costs=cost, upper=upper, info=info)
+                          y=ys, z=zs, f=fs, T=T, q=qs, s=ss, Q=Qs, weights=w, costs=cost, upper=upper, info=info,
+                          extra=extra, offsets=off)
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,7 +392,7 @@ def _lp_bound(model: LinearModel, time_limit: float | None, t_start: float) -> t
 def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
                     time_limit: float | None = 60.0, gap: float | None = 1e-4, seed: int | None = 0,
                     ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
-                    lp_bound: bool = True, threads: int | None = None,
+                    lp_bound: bool = True, threads: int | None = None, offsets: Sequence[float] | None = None,
                     progress: Progress = no_progress) -> TreeCoverResult:
     """Local search, then the MILP warm-started from it; never raises for an infeasible request.
 
@@ -389,14 +420,16 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     heur = forest_cover(graph, roots, seed=seed, rounds=ls_rounds, time_limit=local_search_time(time_limit, ls_time, 0.2),
                         progress=progress)
     timings["local_search"] = time.perf_counter() - t
+    heur = _with_model_weights(graph, heur, offsets)
     t = time.perf_counter()
     upper = heur.makespan if objective == "makespan" and warm_start else None
-    tcm = build_treecover(graph, roots, objective=objective, upper=upper)
+    tcm = build_treecover(graph, roots, objective=objective, upper=upper, offsets=offsets)
     x0 = tcm.encode(heur.sets, graph) if warm_start else None
     if objective == "tau" and warm_start:
         tcm.model.set_bounds([tcm.T], ub=float(x0[tcm.T]) + _TOL)
     timings["build"] = time.perf_counter() - t
-    bounds = {"trivial": trivial_bound(graph, k, objective), "lp": None}
+    bounds = {"trivial": trivial_bound(graph, k, objective) if objective == "tau"
+              else cover_lower_bound(graph, k, offsets if not tcm.unrooted else None), "lp": None}
     if lp_bound:
         t = time.perf_counter()
         bounds["lp"], tcm.info["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
@@ -419,44 +452,107 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                 roots_used = [None] * k
             else:
                 roots_used = list(roots)
-            best = cover_from_sets(graph, roots_used, sets, method="milp")
-            source = "milp"
+            cand = _with_model_weights(graph, cover_from_sets(graph, roots_used, sets, method="milp"), offsets)
+            if cand.makespan <= heur.makespan + _TOL or not warm_start:
+                best = cand
+                source = "milp"
     res = replace(res, bounds={**res.bounds, **{k: v for k, v in bounds.items() if v is not None}})
     return TreeCoverResult(best, res, bounds, source, heur, timings, tcm.info)
+
+
+def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[float] | None) -> TreeCover:
+    """The cover with each tree's weight as the model counts it: node weights, the edge terms of its edges
+    (``extra``, see :mod:`~sweepopt.coverage.realcost`) and the robot's offset."""
+    if offsets is None and not any("extra" in d for *_, d in graph.edges(data=True)):
+        return cover
+    off = [0.0] * len(cover.trees) if offsets is None or cover.roots[0] is None else list(offsets)
+    weights = tuple(model_value(graph, t, o) for t, o in zip(cover.trees, off))
+    return replace(cover, weights=weights)
 
 
 # -- the coverage method ---------------------------------------------------------------------------------
 def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
                objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
-               warm_start: bool = True, threads: int | None = None) -> Plan:
+               warm_start: bool = True, threads: int | None = None, costs: str = "route",
+               keep_better: bool = True) -> Plan:
     """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
     ``i``'s start; unrooted trees are handed to the robots in order and each robot starts on its tour.
-    Time limit and gap are the instance's.  ``plan.solver`` is HiGHS's result with the LP, trivial and
-    solver bounds (MIP-MCPP unit: a tree's node weights; the checker's steps are ``4 (2R + 1)`` times
-    that on whole mega-cells).
+    Time limit and gap are the instance's.
+
+    ``costs="route"`` (default) builds the model on the fine-grid cost of each tree's route (ring moves,
+    crossings, A* detours, partial mega-cells, each robot's travel to its root:
+    :mod:`~sweepopt.coverage.realcost`); ``"mega-cells"`` on the node weights alone (the MIP-MCPP model).
+    Both are in the MIP-MCPP unit (one whole free mega-cell = 1; the checker's steps are ``4 (2R + 1)``
+    times that), and on whole free mega-cells they are the same model.  ``plan.solver`` is HiGHS's result:
+    its objective and bound are the model's.  With ``keep_better`` the paper's heuristic is run too and
+    its paths are returned when the checker finds them shorter (``meta["source"] == "heuristic"``);
+    ``meta["model_vs_checked"]`` gives the model's objective beside the checked figures.
 
     Raises
     ------
     InfeasibleError
         When the request has no cover (a component of the graph without a robot).
     """
+    if costs not in COSTS:
+        raise InstanceError(f"costs must be one of {', '.join(COSTS)}, got {costs!r}")
+    if costs == "route" and objective != "makespan":
+        raise InstanceError("costs 'route' needs objective 'makespan' (tau counts tree edges, not steps)")
     decomp, roots, timings = tree_setup(instance, rooted)
     t = time.perf_counter()
-    res = solve_treecover(decomp.graph, roots, objective=objective, time_limit=instance.time_limit, gap=instance.gap,
+    graph, offsets, note = decomp.graph, None, None
+    if costs == "route":
+        route, offsets, rc = route_graph(decomp, starts=list(instance.starts) if instance.starts else None, roots=roots)
+        bad = [v for v, d in route.nodes(data=True) if not math.isfinite(d["weight"])]
+        if bad or nx.number_connected_components(route) != nx.number_connected_components(decomp.graph):
+            note = (f"route costs not used: {len(bad)} mega-cell(s) hold free cells that are not connected to each "
+                    "other (separate regions); the model counts mega-cells")
+            offsets = None
+        else:
+            graph = route
+        timings["route_costs"] = time.perf_counter() - t
+    t = time.perf_counter()
+    res = solve_treecover(graph, roots, objective=objective, time_limit=instance.time_limit, gap=instance.gap,
                           seed=instance.seed, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
-                          threads=threads, progress=progress)
+                          threads=threads, offsets=offsets, progress=progress)
     if res.cover is None:
         raise InfeasibleError(res.solver.message)
     timings["trees"] = time.perf_counter() - t
     timings.update({f"trees_{key}": v for key, v in res.timings.items()})
     cover = res.cover
+    used = "route" if graph is not decomp.graph else "mega-cells"
     meta: dict = {
         **tree_options(instance), "objective": objective, "rooted": roots[0] is not None,
-        "source": res.source, "model": res.model_info,
+        "source": res.source, "model": res.model_info, "costs": used,
         "local_search_makespan": res.heuristic.makespan if res.heuristic is not None else None,
         "tree_weights": list(cover.weights), "makespan_mcpp": cover.makespan, "timings": timings,
     }
-    plan = cover_plan(instance, decomp, cover, "milp", meta)
-    return replace(plan, solver=res.solver)
+    if note:
+        meta["costs_note"] = note
+    solver = res.solver
+    try:
+        plan = cover_plan(instance, decomp, cover, "milp", meta)
+    except NoPathError as e:  # a tree whose tour cannot be walked (mega-cells across separate regions)
+        if not keep_better:
+            raise
+        plan = None
+        meta["plan_error"] = str(e)
+    unit = 4.0 * decomp.side
+    bound_for = ("the model objective: the heaviest tree's route cost estimate (fine-grid steps / "
+                 f"{unit:g}), not the checked makespan" if used == "route" else
+                 f"the model objective: the heaviest tree's mega-cells (x {unit:g} steps on whole free mega-cells)")
+    if plan is None:
+        from .stc import heuristic_cover
+
+        heur = heuristic_cover(instance)
+        info = {"model_objective": cover.makespan, "model_unit": "mega-cells", "bound_for": bound_for,
+                "kept": "heuristic", "reason": meta["plan_error"]}
+        return replace(heur, method="milp", solver=solver,
+                       meta={**heur.meta, **{k: v for k, v in meta.items() if k != "timings"},
+                             "source": "heuristic", "model_vs_checked": info})
+    plan = replace(plan, solver=solver)
+    if keep_better:
+        plan = _keep_better(instance, plan, objective=cover.makespan, unit=unit,
+                            unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for)
+    return plan
