@@ -541,7 +541,7 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     t = time.perf_counter()
     tours = stc_tours(instance)
     timings["tour"] = time.perf_counter() - t
-    if len(tours) == 1:
+    if len(tours) == 1 and n <= tours[0].length:
         plan = _split_one(instance, tours[0], n, objective, candidates, refine, formulation, progress, timings)
     else:
         plan = _split_regions(instance, tours, objective, candidates, refine, formulation, progress, timings)
@@ -591,7 +591,8 @@ def _split_one(instance: Instance, tour, n: int, objective: str, candidates: int
 
 def _split_regions(instance: Instance, tours: list, objective: str, candidates: int, refine: int, formulation: str,
                    progress: Progress, timings: dict) -> Plan:
-    """Several regions: the heuristic's sharing of robots among tours, each tour split by :func:`split_cycle`."""
+    """Several regions (or more robots than tour cells): the heuristic's sharing of robots among tours (robots
+    it leaves idle stay idle), each tour split by :func:`split_cycle`."""
     from .stc import heuristic_cover
 
     t = time.perf_counter()
@@ -628,7 +629,7 @@ def _split_regions(instance: Instance, tours: list, objective: str, candidates: 
     bound = max(bounds) if bounds else None
     result = SolveResult("feasible", objective=obj, bound=None if bound is None else min(bound, obj),
                          time=float(sum(r.time for r in results)), backend="highs", model="split",
-                         message=f"{len(used)} regions split one by one, robots shared among them as the heuristic "
+                         message=f"{len(used)} region(s) split one by one, robots shared among them as the heuristic "
                                  "shares them; the bound holds for that sharing",
                          bounds={"trivial": max((r.bounds.get("trivial") or 0.0) for r in results)})
     meta = {**{k: v for k, v in heur.meta.items() if k not in ("timings",)}, "timings": timings,

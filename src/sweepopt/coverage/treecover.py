@@ -393,10 +393,12 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                     time_limit: float | None = 60.0, gap: float | None = 1e-4, seed: int | None = 0,
                     ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
                     lp_bound: bool = True, threads: int | None = None, offsets: Sequence[float] | None = None,
-                    progress: Progress = no_progress) -> TreeCoverResult:
+                    max_columns: int | None = None, progress: Progress = no_progress) -> TreeCoverResult:
     """Local search, then the MILP warm-started from it; never raises for an infeasible request.
 
-    ``time_limit`` is the whole budget: the local search (``ls_time``, default ``min(10, 0.2 *
+    ``max_columns``: when the model would have more columns, it is not built and the local search's cover
+    is returned with status ``no-solution`` (building and relaxing a model of that size takes longer than
+    any sensible time limit).  ``time_limit`` is the whole budget: the local search (``ls_time``, default ``min(10, 0.2 *
     time_limit)``), the LP bound (at most a quarter) and the MIP share it.
 
     An infeasible request (a component of the graph with no root) gives ``solver.status ==
@@ -421,6 +423,17 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                         progress=progress)
     timings["local_search"] = time.perf_counter() - t
     heur = _with_model_weights(graph, heur, offsets)
+    size = k * (graph.number_of_nodes() + 4 * graph.number_of_edges()) + (3 * k * graph.number_of_nodes()
+                                                                           if roots[0] is None else 0)
+    if max_columns is not None and size > max_columns:
+        msg = (f"model of about {size} columns not built (max_columns {max_columns}): the local search's cover "
+               "is returned, without a MILP bound")
+        trivial = trivial_bound(graph, k, objective) if objective == "tau" else cover_lower_bound(
+            graph, k, offsets if roots[0] is not None else None)
+        res = SolveResult("no-solution", objective=None, backend="highs", model="treecover", message=msg,
+                          columns=size, bounds={"trivial": trivial})
+        return TreeCoverResult(heur, res, {"trivial": trivial, "lp": None}, "local-search", heur, timings,
+                               {"columns": size, "skipped": msg})
     t = time.perf_counter()
     upper = heur.makespan if objective == "makespan" and warm_start else None
     tcm = build_treecover(graph, roots, objective=objective, upper=upper, offsets=offsets)
@@ -474,7 +487,7 @@ def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[flo
 def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
                objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
                warm_start: bool = True, threads: int | None = None, costs: str = "route",
-               keep_better: bool = True) -> Plan:
+               keep_better: bool = True, max_columns: int | None = 150_000) -> Plan:
     """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
@@ -489,6 +502,8 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     its objective and bound are the model's.  With ``keep_better`` the paper's heuristic is run too and
     its paths are returned when the checker finds them shorter (``meta["source"] == "heuristic"``);
     ``meta["model_vs_checked"]`` gives the model's objective beside the checked figures.
+    ``max_columns`` caps the model's size; a larger model is not built and the local search's cover is
+    used (status ``no-solution``; the published instances need at most about 40 000 columns).
 
     Raises
     ------
@@ -515,7 +530,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     t = time.perf_counter()
     res = solve_treecover(graph, roots, objective=objective, time_limit=instance.time_limit, gap=instance.gap,
                           seed=instance.seed, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
-                          threads=threads, offsets=offsets, progress=progress)
+                          threads=threads, offsets=offsets, max_columns=max_columns, progress=progress)
     if res.cover is None:
         raise InfeasibleError(res.solver.message)
     timings["trees"] = time.perf_counter() - t
