@@ -27,3 +27,20 @@ def grids(draw, min_side: int = 3, max_side: int = 14, max_density: float = 0.3,
             keep = 1 + int(np.argmax(sizes))
             obs = lab != keep
     return GridMap(obs, name=f"random-{h}x{w}-{seed}")
+
+
+@st.composite
+def cover_instances(draw, max_side: int = 12, max_robots: int = 4, with_starts: bool | None = None):
+    """A coverage instance on a connected random grid: 1..``max_robots`` robots, range 0 or 1, with start
+    cells (distinct free cells) or without (``with_starts=None``: either)."""
+    from sweepopt import Instance, Sensor
+
+    grid = draw(grids(min_side=3, max_side=max_side, max_density=0.25))
+    free = [tuple(map(int, c)) for c in np.argwhere(grid.free)]
+    k = draw(st.integers(1, min(max_robots, len(free))))
+    r = draw(st.integers(0, 1))
+    starts = None
+    if with_starts if with_starts is not None else draw(st.booleans()):
+        picks = draw(st.lists(st.integers(0, len(free) - 1), min_size=k, max_size=k, unique=True))
+        starts = tuple(free[i] for i in picks)
+    return Instance(grid=grid, sensor=Sensor(r), robots=k, starts=starts, time_limit=2.0, name=grid.name)

@@ -1,0 +1,172 @@
+"""The tree cover on the user's costs (issue 9, part 2): route costs, the model on them, and the solver
+methods never returning a longer plan than the heuristic."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+
+import sweepopt
+from sweepopt import GridMap, Instance, Sensor
+from sweepopt.coverage.bounds import cover_lower_bound
+from sweepopt.coverage.decompose import decompose
+from sweepopt.coverage.keep import judged_makespan
+from sweepopt.coverage.realcost import model_value, route_costs, route_graph
+from sweepopt.coverage.split import step_costs
+from sweepopt.coverage.tour import circumnavigate, tour_cells
+from sweepopt.coverage.treecover import build_treecover, solve_treecover
+from sweepopt.errors import InstanceError
+
+from .strategies import cover_instances
+
+
+def _grid(rows: list[str]) -> GridMap:
+    return GridMap(np.array([[c == "#" for c in r] for r in rows]))
+
+
+def _tour_cost(decomp, tree) -> float:
+    cells = tour_cells(decomp, circumnavigate(tree))
+    return float(step_costs(decomp.grid, cells).sum()) if len(cells) > 1 else 0.0
+
+
+def test_whole_free_mega_cells_are_the_mip_mcpp_model():
+    d = decompose(GridMap(np.zeros((6, 12), bool)), Sensor(1), "improved")  # 1 x 2 mega-cells of 6 x 6
+    rc = route_costs(d)
+    assert rc.unit == 12.0
+    assert rc.node == {(0, 0): 1.0, (0, 1): 1.0}
+    assert rc.edge == {((0, 0), (0, 1)): 0.0}
+    assert rc.detours == 0
+
+
+def test_blocked_centre_is_charged_half_of_its_repairs():
+    # R = 0: mega-cells of 2 x 2 cells.  The wall (0, 2) is the top-left centre of mega-cell (0, 1).  The lines
+    # that end there first meet free cells (0, 1), (0, 3) and (1, 2); shortest joins: (0, 3)-(1, 2) 2,
+    # (1, 2)-(0, 1) 2, (0, 1)-(0, 3) 4 (round the wall).  Each line is charged half its mean join:
+    # from (0, 3) 1.5, from (1, 2) 1, from (0, 1) 1.5.
+    g = _grid(["..#.",
+               "....",
+               "...."])
+    d = decompose(g, Sensor(0), "improved")
+    rc = route_costs(d)
+    a, b = (0, 0), (0, 1)
+    assert rc.unit == 4.0
+    assert rc.node[a] == 1.0
+    # ring of (0, 1): top 1.5 (from (0, 3)), right 1, bottom 1, left 1 (from (1, 2))
+    assert rc.node[b] * rc.unit == pytest.approx(4.5)
+    # the edge: crossings 1.5 (from (0, 1)) + 1, minus a's right side 1 and b's left side 1
+    assert rc.edge[(a, b)] * rc.unit == pytest.approx(0.5)
+    tree = nx.Graph([(a, b)])
+    # the model's 9 moves against the tour's 10 (the repair (0, 1) -> (0, 3) goes round the wall: 4, not 3)
+    assert model_value(route_graph(d)[0], tree) * rc.unit == pytest.approx(9.0)
+    assert _tour_cost(d, tree) == 10.0
+
+
+def test_exact_when_every_sub_cell_centre_is_free():
+    # obstacles only off the centres (R = 1: centres at rows and columns 1, 4, 7, 10): every move is its line
+    # or an A* join inside it, so the model's cost of every tree is the tour's length exactly
+    obs = np.zeros((12, 12), bool)
+    for r, c in [(1, 2), (2, 4), (4, 6), (5, 7), (9, 4), (10, 8), (3, 3)]:
+        obs[r, c] = True
+    d = decompose(GridMap(obs), Sensor(1), "improved")
+    g, _, rc = route_graph(d)
+    assert rc.detours > 0
+    rng = np.random.default_rng(3)
+    nodes = sorted(g.nodes)
+    for _ in range(15):
+        s = {nodes[int(rng.integers(len(nodes)))]}
+        while len(s) < int(rng.integers(1, len(nodes) + 1)):
+            u = sorted(s)[int(rng.integers(len(s)))]
+            s.add(sorted(g.adj[u])[int(rng.integers(len(g.adj[u])))])
+        tree = nx.minimum_spanning_tree(g.subgraph(s), weight="weight")
+        tree.add_nodes_from(s)
+        assert model_value(g, tree) * rc.unit == pytest.approx(_tour_cost(d, tree))
+
+
+def test_offsets_are_the_travel_to_the_root():
+    d = decompose(GridMap(np.zeros((6, 12), bool)), Sensor(1), "improved")
+    # start (5, 11) is in mega-cell (0, 1); its nearest sub-cell centre (4, 10) is 2 moves away
+    _, off, rc = route_graph(d, starts=[(0, 0), (5, 11)], roots=[(0, 0), (0, 1)])
+    assert off == [pytest.approx(2 / 12), pytest.approx(2 / 12)]
+
+
+def test_model_counts_edge_terms_and_offsets():
+    g = nx.path_graph([(0, 0), (0, 1), (0, 2)])  # mega-cells in a row
+    nx.set_node_attributes(g, 1.0, "weight")
+    g.edges[(0, 0), (0, 1)]["extra"] = 2.0
+    m = build_treecover(g, [(0, 0), (0, 2)], offsets=[0.0, 0.5])
+    res = solve_treecover(g, [(0, 0), (0, 2)], offsets=[0.0, 0.5], time_limit=10)
+    # robot 0 alone: 1 node; vertex 1 to robot 2 (2 nodes + 0.5) rather than robot 0 (2 nodes + the edge's 2)
+    assert res.cover.makespan == pytest.approx(2.5)
+    assert res.solver.status == "optimal" and res.solver.objective == pytest.approx(2.5)
+    assert m.info["k"] == 2
+    assert cover_lower_bound(g, 2, [0.0, 0.5]) == pytest.approx(1.5)
+
+
+def test_negative_edge_terms_lower_the_reported_bound():
+    g = nx.path_graph([(0, 0), (0, 1), (0, 2)])
+    nx.set_node_attributes(g, 2.0, "weight")
+    g.edges[(0, 0), (0, 1)]["extra"] = -1.0
+    res = solve_treecover(g, [(0, 0), (0, 2)], time_limit=10)
+    assert res.bounds["trivial"] <= res.cover.makespan + 1e-9
+    assert res.solver.bound <= res.cover.makespan + 1e-9
+    # the optimum: robot 0 takes (0, 0)-(0, 1) for 2 + 2 - 1 = 3; the plain W / k = 3 would not be a bound
+    # had the term been larger, and the reported one is W / k lowered by the negative term
+    assert res.cover.makespan == pytest.approx(3.0)
+    assert res.bounds["trivial"] == pytest.approx((6 - 2) / 2)
+
+
+def test_bad_options_are_typed_errors():
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("open-4x4"))
+    with pytest.raises(InstanceError, match="costs must be one of"):
+        sweepopt.cover(inst, method="milp", costs="bogus")
+    with pytest.raises(InstanceError, match="needs objective 'makespan'"):
+        sweepopt.cover(inst, method="milp", objective="tau")
+    with pytest.raises(InstanceError, match="offsets: 1 values for 2 robots"):
+        build_treecover(nx.path_graph(3), [0, 2], offsets=[0.0])
+
+
+def test_default_terrain_keeps_the_shorter_heuristic_plan_labelled():
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("default"), range=2)
+    heur = sweepopt.cover(inst, method="heuristic")
+    plan = sweepopt.cover(inst, method="milp", time_limit=5)
+    mvc = plan.meta["model_vs_checked"]
+    assert plan.report.valid and plan.report["makespan"] <= heur.report["makespan"]
+    assert mvc["kept"] == "heuristic" and plan.meta["source"] == "heuristic"
+    assert mvc["checked"] > heur.report["makespan"] == mvc["heuristic"]
+    assert "not the checked makespan" in mvc["bound_for"]
+    assert plan.solver is not None and plan.method == "milp"
+
+
+def test_report_shows_model_objective_beside_checked(capsys):
+    from sweepopt.cli import main
+
+    code = main(["cover", str(sweepopt.bundled_instance("default")), "--range", "2", "--method", "milp",
+                 "--time-limit", "5"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "model objective" in out and "of the heuristic's" in out and "the bound is for" in out
+
+
+def test_split_milp_plans_every_region():
+    g = _grid(["....#....",
+               "....#....",
+               "....#....",
+               "....#...."])
+    inst = Instance(grid=g, sensor=Sensor(0), robots=3, starts=((0, 0), (3, 8), (0, 8)), time_limit=5)
+    heur = sweepopt.cover(inst, method="heuristic")
+    plan = sweepopt.cover(inst, method="split-milp")
+    assert plan.report.valid and plan.report["coverage"] == 1.0
+    assert plan.report["makespan"] <= heur.report["makespan"]
+    assert plan.solver.status == "feasible" and "region(s) split one by one" in plan.solver.message
+
+
+@settings(max_examples=12)
+@given(cover_instances())
+def test_milp_is_never_above_the_heuristic(inst):
+    heur = sweepopt.cover(inst, method="heuristic")
+    plan = sweepopt.cover(inst, method="milp", time_limit=2)
+    assert plan.report.valid
+    assert judged_makespan(inst, plan, plan.report)[0] <= judged_makespan(inst, heur, heur.report)[0]
+    assert plan.meta["model_vs_checked"]["kept"] in ("model", "heuristic")
