@@ -170,3 +170,13 @@ def test_milp_is_never_above_the_heuristic(inst):
     assert plan.report.valid
     assert judged_makespan(inst, plan, plan.report)[0] <= judged_makespan(inst, heur, heur.report)[0]
     assert plan.meta["model_vs_checked"]["kept"] in ("model", "heuristic")
+
+
+def test_whole_free_map_solves_the_same_model_either_way():
+    inst = Instance(grid=GridMap(np.zeros((8, 8), bool)), sensor=Sensor(0), robots=3,
+                    starts=((0, 0), (7, 7), (0, 7)), time_limit=10)
+    a = sweepopt.cover(inst, method="milp", costs="route", keep_better=False)
+    b = sweepopt.cover(inst, method="milp", costs="mega-cells", keep_better=False)
+    assert a.meta["tree_weights"] == b.meta["tree_weights"]
+    assert a.solver.objective == b.solver.objective and a.solver.status == b.solver.status == "optimal"
+    assert a.report["makespan"] == b.report["makespan"]

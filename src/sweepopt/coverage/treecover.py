@@ -524,6 +524,9 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
             note = (f"route costs not used: {len(bad)} mega-cell(s) hold free cells that are not connected to each "
                     "other (separate regions); the model counts mega-cells")
             offsets = None
+        elif (all(d["extra"] == 0.0 for *_, d in route.edges(data=True)) and not any(offsets or [])
+              and all(route.nodes[v]["weight"] == decomp.graph.nodes[v].get("weight", 1.0) for v in route)):
+            offsets = None  # whole free mega-cells: the route costs are the node weights, the same model
         else:
             graph = route
         timings["route_costs"] = time.perf_counter() - t
@@ -536,7 +539,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     timings["trees"] = time.perf_counter() - t
     timings.update({f"trees_{key}": v for key, v in res.timings.items()})
     cover = res.cover
-    used = "route" if graph is not decomp.graph else "mega-cells"
+    used = "route" if costs == "route" and note is None else "mega-cells"
     meta: dict = {
         **tree_options(instance), "objective": objective, "rooted": roots[0] is not None,
         "source": res.source, "model": res.model_info, "costs": used,
