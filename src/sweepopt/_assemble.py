@@ -25,11 +25,13 @@ def assemble() -> None:
     COVER_METHODS.add("heuristic", heuristic_cover,
                       "the paper's pipeline: one spanning-tree tour cut into near-equal parts")
     COVER_METHODS.add("split-milp", split_milp_cover,
-                      "the heuristic's tour, cut points and robot-to-part assignment by a MILP (min makespan)")
+                      "the heuristic's tour, cut points and robot-to-part assignment by a MILP (min makespan); "
+                      "the heuristic's plan if the checker finds it shorter")
     COVER_METHODS.add("forest", forest_method,
                       "local search over N rooted trees, one closed tour per robot")
     COVER_METHODS.add("milp", milp_cover,
-                      "min-max tree cover MILP (warm start from forest), with LP and trivial bounds")
+                      "min-max tree cover MILP on the routes' fine-grid costs (warm start from forest), with LP "
+                      "and trivial bounds; the heuristic's plan if the checker finds it shorter")
     COVER_METHODS.add("best", best_cover,
                       "runs heuristic, split-milp and milp and keeps the best checked plan")
     SWEEP_METHODS.add("milp", milp_method,
