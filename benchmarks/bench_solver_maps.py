@@ -5,7 +5,8 @@ For every map of MAPS_DIR up to ``--max-side`` cells a side, 20 robots (no start
 every range R, runs ``cover`` with the three methods and prints the **checked** makespans, which plan
 each solver method kept (``model``: its own; ``heur``: the heuristic's paths, shorter), the model's
 objective as an estimate in fine steps (tree cover: route cost of the heaviest tree; split: its makespan)
-and the solver status.  ``ok`` when both solver makespans are at or below the heuristic's.
+and the solver status.  ``ok`` when both solver makespans are at or below the heuristic's.  Maps with more
+separate regions than robots are planned by every method with ``regions="largest"`` (marked ``*``).
 
     python benchmarks/bench_solver_maps.py MAPS_DIR [--ranges 1,2,3] [--robots 20] [--time-limit 20]
                                                     [--maps den312d,room] [--max-side 256]
@@ -19,16 +20,20 @@ import time
 from pathlib import Path
 
 import sweepopt
-from sweepopt.errors import SweepoptError
+from sweepopt.errors import SweepoptError, TooFewRobotsError
 from sweepopt.io.maps import load_map
 
 
 def run(path: Path, robots: int, r: int, limit: float) -> dict:
     inst = sweepopt.load_instance(path, robots=robots, range=r, variant="improved")
-    out = {}
+    out = {"regions": "all"}
+    try:
+        sweepopt.cover(inst, method="heuristic")
+    except TooFewRobotsError:  # more separate regions than robots: every method covers the largest ones
+        out["regions"] = "largest"
     for m in ("heuristic", "split-milp", "milp"):
         t = time.perf_counter()
-        plan = sweepopt.cover(inst, method=m, time_limit=limit)
+        plan = sweepopt.cover(inst, method=m, time_limit=limit, regions=out["regions"])
         rep = plan.report
         mvc = plan.meta.get("model_vs_checked", {})
         out[m] = {"makespan": rep["makespan"], "valid": rep.valid, "coverage": rep["coverage"],
@@ -80,7 +85,8 @@ def main() -> int:
             def est(x):
                 return f"{x['estimate']:7.1f}" if x["estimate"] is not None else f"{'-':>7}"
             cov = f"{100 * h['coverage']:.1f}/{100 * s['coverage']:.1f}/{100 * m['coverage']:.1f}"
-            print(f"{p.stem:<24} {r:>1} {h['makespan']:>6} {s['makespan']:>6} {s['kept']:>5} {est(s)} {s['status']:>11} "
+            name = p.stem + ("*" if o["regions"] == "largest" else "")
+            print(f"{name:<24} {r:>1} {h['makespan']:>6} {s['makespan']:>6} {s['kept']:>5} {est(s)} {s['status']:>11} "
                   f"{m['makespan']:>6} {m['kept']:>5} {est(m)} {m['status']:>11} {cov:>17} "
                   f"{s['seconds']:5.1f}/{m['seconds']:5.1f} {'ok' if ok else 'ABOVE'}", flush=True)
     print(f"\n{bad} case(s) where a solver method's checked makespan is above the heuristic's (or failed)")

@@ -180,3 +180,20 @@ def test_whole_free_map_solves_the_same_model_either_way():
     assert a.meta["tree_weights"] == b.meta["tree_weights"]
     assert a.solver.objective == b.solver.objective and a.solver.status == b.solver.status == "optimal"
     assert a.report["makespan"] == b.report["makespan"]
+
+
+def test_more_regions_than_robots_with_largest():
+    g = _grid(["....#..#.",
+               "....#..#.",
+               "....#..#.",
+               "....#..#."])
+    inst = Instance(grid=g, sensor=Sensor(0), robots=2, time_limit=5)
+    with pytest.raises(sweepopt.errors.TooFewRobotsError):
+        sweepopt.cover(inst, method="split-milp")
+    with pytest.raises(InstanceError, match="unknown regions policy"):
+        sweepopt.cover(inst, method="milp", regions="most")
+    heur = sweepopt.cover(inst, method="heuristic", regions="largest")
+    for m in ("split-milp", "milp"):
+        plan = sweepopt.cover(inst, method=m, regions="largest")
+        assert plan.report.valid and plan.report["makespan"] <= heur.report["makespan"]
+        assert plan.report["coverage"] == heur.report["coverage"] < 1.0

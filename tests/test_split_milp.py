@@ -14,7 +14,7 @@ import sweepopt
 from sweepopt import GridMap, Instance, Sensor
 from sweepopt.coverage import METHODS, stc_tour
 from sweepopt.coverage.split_milp import FORMULATIONS, greedy_split, split_cycle
-from sweepopt.errors import InstanceError, UnknownOptionError
+from sweepopt.errors import InstanceError, TooFewRobotsError, UnknownOptionError
 from sweepopt.paths.astar import bfs_distances
 
 from .strategies import grids
@@ -168,12 +168,17 @@ def test_more_robots_than_tour_cells():
         sweepopt.cover(inst, "split-milp")
 
 
-def test_two_regions_are_refused():
+def test_two_regions_get_a_split_each():
     obs = np.zeros((4, 6), bool)
     obs[:, 2:4] = True
     inst = Instance(grid=GridMap(obs), sensor=Sensor(range=0), robots=2)
-    with pytest.raises(InstanceError, match="regions"):
-        sweepopt.cover(inst, "split-milp")
+    plan = sweepopt.cover(inst, "split-milp")
+    assert plan.report.valid and plan.report["coverage"] == 1.0
+    assert [r["robots"] for r in plan.meta["split"]["regions"]] == [1, 1]
+    assert plan.report["makespan"] == 7  # each robot walks its 4 x 2 region's 8-cell tour: 7 moves
+    # one robot cannot reach both: the heuristic's sharing refuses, with the way out
+    with pytest.raises(TooFewRobotsError, match="regions"):
+        sweepopt.cover(inst.replace(robots=1), "split-milp")
 
 
 @settings(max_examples=12)

@@ -21,7 +21,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", "-m", help="coverage method, one of those listed below (default: the instance's)")
     p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space")
     p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
-    p.add_argument("--regions", choices=["all", "largest"], help="heuristic: cover every separate region (default) or only the largest ones")
+    p.add_argument("--regions", choices=["all", "largest"], help="heuristic, split-milp, milp: cover every separate region (default) or only as many of the largest as there are robots")
     p.add_argument("--time-limit", type=float, help="solver methods: time limit in seconds")
     p.add_argument("--gap", type=float, help="solver methods: relative MIP gap to stop at")
     p.set_defaults(run=run)

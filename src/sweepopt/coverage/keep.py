@@ -34,12 +34,13 @@ def judged_makespan(instance: Instance, plan: Plan, report) -> tuple[float, str]
 
 
 def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit: float, unit_name: str,
-                bound_for: str) -> Plan:
+                bound_for: str, regions: str = "all") -> Plan:
     """``plan`` (a solver method's, unchecked) or the heuristic's paths, whichever the checker finds shorter.
 
     ``objective`` is the model's objective in its unit, ``unit`` the fine steps (or terrain cost) of one
     model unit, ``unit_name`` its name and ``bound_for`` what the solver's bound bounds.  Ties keep the
-    model's plan.  ``meta["model_vs_checked"]`` gives both side by side.
+    model's plan.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
+    region policy (``"largest"``: as many of the largest regions as there are robots).
     """
     from .stc import heuristic_cover  # the pipeline imports the methods' modules: import when used
 
@@ -50,7 +51,7 @@ def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit
     mine, figure = judged_makespan(instance, plan, rep)
     info.update(figure=figure, checked=mine, kept="model")
     try:
-        heur = heuristic_cover(instance)
+        heur = heuristic_cover(instance, regions=regions)
     except SweepoptError as e:  # e.g. fewer robots than regions: the heuristic has no plan to offer
         info["heuristic"] = None
         info["heuristic_error"] = str(e)

@@ -35,7 +35,7 @@ from ..solve import LinearModel, SolveResult, solve
 from ..types import Cell
 from .split import build_paths, equal_cuts, part_costs, parts_of, split_makespan, step_costs
 from .keep import keep_better as _keep_better
-from .stc import stc_tours, tree_options
+from .stc import REGION_POLICIES, stc_tours, tree_options
 
 __all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "greedy_split", "improve_order", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
 
@@ -518,7 +518,7 @@ def _evaluate(move: np.ndarray, d_all: np.ndarray | None, cuts: np.ndarray, assi
 
 def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, objective: str | None = None,
                      candidates: int = 240, refine: int = 2, formulation: str = "assign",
-                     keep_better: bool = True) -> Plan:
+                     keep_better: bool = True, regions: str = "all") -> Plan:
     """The heuristic's tour, cut by the balanced-split MILP (cut points and robot-to-part assignment).
 
     ``objective`` is ``"cost"`` (weighted makespan) on weighted maps and ``"steps"`` otherwise, unless
@@ -531,7 +531,11 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     shares them, and each tour is split on its own (the time limit shared by tour length); the status is
     then ``feasible`` at best, with the bound of that sharing.  With ``keep_better`` the heuristic's paths
     are returned when the checker finds them shorter (labelled, ``meta["model_vs_checked"]``).
+    ``regions="largest"`` covers only as many of the largest regions as there are robots (the heuristic's
+    policy), for maps with more regions than robots.
     """
+    if regions not in REGION_POLICIES:
+        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
     n = instance.require_robots()
     if objective is None:
         objective = "cost" if instance.grid.weighted else "steps"
@@ -544,12 +548,12 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     if len(tours) == 1 and n <= tours[0].length:
         plan = _split_one(instance, tours[0], n, objective, candidates, refine, formulation, progress, timings)
     else:
-        plan = _split_regions(instance, tours, objective, candidates, refine, formulation, progress, timings)
+        plan = _split_regions(instance, tours, objective, candidates, refine, formulation, progress, timings, regions)
     if keep_better:
         unit = "weighted steps" if objective == "cost" else "steps"
         plan = _keep_better(instance, plan, objective=plan.solver.objective if plan.solver else None, unit=1.0,
                             unit_name=unit, bound_for=f"the split of the heuristic's tour ({unit}: travel + part, "
-                                                   "the checker's makespan of the split plan)")
+                                                   "the checker's makespan of the split plan)", regions=regions)
     return plan
 
 
@@ -590,13 +594,13 @@ def _split_one(instance: Instance, tour, n: int, objective: str, candidates: int
 
 
 def _split_regions(instance: Instance, tours: list, objective: str, candidates: int, refine: int, formulation: str,
-                   progress: Progress, timings: dict) -> Plan:
+                   progress: Progress, timings: dict, regions: str = "all") -> Plan:
     """Several regions (or more robots than tour cells): the heuristic's sharing of robots among tours (robots
     it leaves idle stay idle), each tour split by :func:`split_cycle`."""
     from .stc import heuristic_cover
 
     t = time.perf_counter()
-    heur = heuristic_cover(instance)
+    heur = heuristic_cover(instance, regions=regions)
     timings["heuristic"] = time.perf_counter() - t
     used = [tr for tr, reg in zip(tours, heur.meta["regions"]) if reg["robots"] > 0]
     covering = [r for r in range(len(heur.paths)) if r not in set(heur.meta.get("idle_robots", []))]
@@ -606,7 +610,7 @@ def _split_regions(instance: Instance, tours: list, objective: str, candidates: 
     paths = list(heur.paths)
     starts = list(instance.starts) if instance.starts is not None else None
     total = float(sum(tr.length for tr in used))
-    results, regions, offsets = [], [], [None] * len(paths)
+    results, per_region, offsets = [], [], [None] * len(paths)
     t = time.perf_counter()
     for ci, (tr, robots) in enumerate(zip(used, groups)):
         cycle = np.asarray(tr.cells, dtype=np.int64)
@@ -620,12 +624,12 @@ def _split_regions(instance: Instance, tours: list, objective: str, candidates: 
             paths[r] = p
             offsets[r] = [ci, int(out["cuts"][j])]
         results.append(out["result"])
-        regions.append({"moves": tr.length, "robots": len(robots), "makespan": out["makespan"],
+        per_region.append({"moves": tr.length, "robots": len(robots), "makespan": out["makespan"],
                         "status": out["result"].status, "bound": out["result"].bound})
     timings["split"] = time.perf_counter() - t
-    worst = max(range(len(results)), key=lambda i: regions[i]["makespan"])
+    worst = max(range(len(results)), key=lambda i: per_region[i]["makespan"])
     bounds = [r.bound for r in results if r.bound is not None]
-    obj = regions[worst]["makespan"]
+    obj = per_region[worst]["makespan"]
     bound = max(bounds) if bounds else None
     result = SolveResult("feasible", objective=obj, bound=None if bound is None else min(bound, obj),
                          time=float(sum(r.time for r in results)), backend="highs", model="split",
@@ -634,6 +638,6 @@ def _split_regions(instance: Instance, tours: list, objective: str, candidates: 
                          bounds={"trivial": max((r.bounds.get("trivial") or 0.0) for r in results)})
     meta = {**{k: v for k, v in heur.meta.items() if k not in ("timings",)}, "timings": timings,
             "patrol": {"cycles": heur.meta["patrol"]["cycles"], "robots": [o for o in offsets if o is not None]},
-            "split": {"objective": objective, "makespan": obj, "regions": regions}}
+            "split": {"objective": objective, "makespan": obj, "regions": per_region}}
     return Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=instance.grid.shape,
                 map_source=instance.grid.source, method="split-milp", meta=meta, solver=result)

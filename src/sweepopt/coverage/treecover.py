@@ -35,7 +35,7 @@ from .bounds import cover_lower_bound, trivial_bound
 from .keep import keep_better as _keep_better
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
-from .stc import tree_options
+from .stc import REGION_POLICIES, tree_options
 from .tree_plans import cover_plan, local_search_time, tree_setup
 from .trees import TreeCover, check_request, cover_from_sets
 
@@ -487,7 +487,7 @@ def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[flo
 def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
                objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
                warm_start: bool = True, threads: int | None = None, costs: str = "route",
-               keep_better: bool = True, max_columns: int | None = 150_000) -> Plan:
+               keep_better: bool = True, max_columns: int | None = 150_000, regions: str = "all") -> Plan:
     """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
@@ -504,6 +504,8 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     ``meta["model_vs_checked"]`` gives the model's objective beside the checked figures.
     ``max_columns`` caps the model's size; a larger model is not built and the local search's cover is
     used (status ``no-solution``; the published instances need at most about 40 000 columns).
+    ``regions="largest"`` (unrooted) covers only as many of the mega-cell graph's largest components as
+    there are robots, for maps with more separate regions than robots (the heuristic's policy).
 
     Raises
     ------
@@ -514,7 +516,12 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
         raise InstanceError(f"costs must be one of {', '.join(COSTS)}, got {costs!r}")
     if costs == "route" and objective != "makespan":
         raise InstanceError("costs 'route' needs objective 'makespan' (tau counts tree edges, not steps)")
+    if regions not in REGION_POLICIES:
+        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
     decomp, roots, timings = tree_setup(instance, rooted)
+    if regions == "largest" and roots[0] is None and nx.number_connected_components(decomp.graph) > len(roots):
+        comps = sorted(nx.connected_components(decomp.graph), key=lambda c: (-len(c), min(c)))[:len(roots)]
+        decomp = replace(decomp, graph=decomp.graph.subgraph(set().union(*comps)).copy())
     t = time.perf_counter()
     graph, offsets, note = decomp.graph, None, None
     if costs == "route":
@@ -563,7 +570,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     if plan is None:
         from .stc import heuristic_cover
 
-        heur = heuristic_cover(instance)
+        heur = heuristic_cover(instance, regions=regions)
         info = {"model_objective": cover.makespan, "model_unit": "mega-cells", "bound_for": bound_for,
                 "kept": "heuristic", "reason": meta["plan_error"]}
         return replace(heur, method="milp", solver=solver,
@@ -572,5 +579,6 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     plan = replace(plan, solver=solver)
     if keep_better:
         plan = _keep_better(instance, plan, objective=cover.makespan, unit=unit,
-                            unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for)
+                            unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for,
+                            regions=regions)
     return plan
