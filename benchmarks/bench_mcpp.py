@@ -11,6 +11,7 @@ the best published number of the row.  ``verdict`` is
 makespan is no worse than the row's best published number, ``MISS`` otherwise.
 
     python benchmarks/bench_mcpp.py [MCPP_DIR] [--time-limit 60] [--time-limit-other 120] [--rows floor_small]
+                                    [--gap-rows]
 
 Weighted rows (terrain_*) minimise the checked makespan (sum of the tree's node weights); the
 published MIP minimised tau (sum of the tree's edge weights), so its makespan is not the optimum of
@@ -50,6 +51,10 @@ ROWS = [
     ("terrain_large_1-32x32-k4", 4, 419.092, None),
     ("terrain_large_2-32x32-k4", 4, 454.402, None),
 ]
+
+
+# the rows that stop at the time limit; issue 9's target is a gap of at most 2 % at 120 s
+GAP_ROWS = {("maze_medium-20x20-k6", 4), ("maze_large-30x30-k8", 8), ("terrain_large_1-32x32-k4", 4)}
 
 
 def mcpp_unit(report: dict) -> float:
@@ -98,6 +103,8 @@ def main() -> int:
     ap.add_argument("--rows", nargs="*", help="only instances whose name contains one of these")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--tau", action="store_true", help="also solve terrain_small k=2 with the published tau objective")
+    ap.add_argument("--gap-rows", action="store_true",
+                    help="only the rows that stop at the time limit (issue 9 target: gap <= 2 %% at 120 s)")
     args = ap.parse_args()
     base = Path(args.mcpp) / "mip-mcpp" / "instances"
     if not base.exists():
@@ -108,8 +115,11 @@ def main() -> int:
     print(head)
     print("-" * len(head))
     misses = 0
+    gaps = []
     for name, k, best, optimum in ROWS:
         if args.rows and not any(r in name for r in args.rows):
+            continue
+        if args.gap_rows and (name, k) not in GAP_ROWS:
             continue
         limit = args.time_limit if optimum is not None else args.time_limit_other
         r = run_row(base / f"{name}.istc.json", k, limit, args.seed)
@@ -122,6 +132,7 @@ def main() -> int:
             verdict = "MISS"
             misses += 1
         gap = None if r["gap"] is None else 100 * r["gap"]
+        gaps.append((name, k, gap))
         print(f"{name:<26} {k:>2} {fmt(r['heuristic'])} {fmt(r['forest'])} {fmt(ms)} {fmt(r['bound'])} "
               f"{fmt(gap, 6, 2)} {fmt(r['lp'])} {r['status']:>9} {r['time']:>6.1f} {r['wall']:>6.1f} {best:>8.3f} {verdict:>8} "
               f"{'yes' if r['valid'] else 'NO'}", flush=True)
@@ -137,6 +148,11 @@ def main() -> int:
         print(f"\nterrain_small k=2, objective tau: tau {s.objective:.3f} (published 91.647), bound {s.bound:.3f}, "
               f"{s.status}, {s.time:.1f} s; makespan of that cover {res.cover.makespan:.3f}")
     print(f"\n{misses} row(s) missed")
+    if args.gap_rows:
+        over = [(n, k, g) for n, k, g in gaps if g is None or g > 2.0 + 1e-9]
+        print("gap target (<= 2 % at the time limit): " + ", ".join(
+            f"{n} k={k} {'-' if g is None else f'{g:.2f} %'}" for n, k, g in gaps)
+              + f"; {len(over)} row(s) above it")
     return 0
 
 
