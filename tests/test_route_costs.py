@@ -197,3 +197,14 @@ def test_more_regions_than_robots_with_largest():
         plan = sweepopt.cover(inst, method=m, regions="largest")
         assert plan.report.valid and plan.report["makespan"] <= heur.report["makespan"]
         assert plan.report["coverage"] == heur.report["coverage"] < 1.0
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, radius, method", [("den312d", 1, "milp"), ("warehouse-10-20-10-2-2", 1, "milp"),
+                                                  ("Berlin_1_256", 3, "split-milp")])
+def test_real_maps_solver_methods_not_above_the_heuristic(maps_dir, name, radius, method):
+    inst = sweepopt.load_instance(maps_dir / f"{name}.map", robots=20, range=radius, time_limit=20)
+    heur = sweepopt.cover(inst, method="heuristic")
+    plan = sweepopt.cover(inst, method=method)
+    assert plan.report.valid and plan.report["makespan"] <= heur.report["makespan"]
+    assert plan.meta["model_vs_checked"]["heuristic"] == heur.report["makespan"]
