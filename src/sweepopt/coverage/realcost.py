@@ -8,12 +8,14 @@ each other and adds two *crossing* moves.  So the tour of a tree ``T`` costs exa
     sum_{v in T} ring(v)  +  sum_{uv in T} (cross(uv) - side(u, uv) - side(v, uv))
 
 once every move has a cost: a node term and an edge term, what a MILP can carry.  A move costs its
-straight line (``s = 2R + 1`` steps, or their terrain cost) when the line is free, else the shortest path
-(A*) between its two ends; an end whose centre is an obstacle is stood in for by the free cell of its
-sub-cell (else of its mega-cell) nearest to the centre, the cell the tour's repair passes.  On whole
-free mega-cells every move is a straight line, the edge terms are 0 and ``ring(v) = 4 s w_v``: the
-MIP-MCPP model exactly.  With obstacles it is an estimate (the repair joins the free cells on either side
-of a blocked run, which the stand-in cells approximate); the checker measures the plan.
+straight line (``s = 2R + 1`` steps, or their terrain cost) when the line is free, else its free cells one
+step apart with the gaps joined by A* (as the tour's repair does); at an end whose centre is an obstacle
+the move is charged half of the mean repair there (the repair joins the line the tour comes in on to the
+one it leaves on, which depends on the tree); a line with no free cell at all costs the shortest path
+between the stand-in cells of its two sub-cells (the free cell of the sub-cell, else of its mega-cell,
+nearest the centre).  On whole free mega-cells every move is a straight line, the edge terms are 0 and
+``ring(v) = 4 s w_v``: the MIP-MCPP model exactly.  When every sub-cell centre is free it is exact; else
+an estimate; the checker measures the plan.
 
 Costs are returned in the model unit ``4 s`` (one whole free unweighted mega-cell = 1), so that the
 published instances keep their unit.  A robot's travel from its start to its root's nearest stand-in cell
@@ -146,7 +148,12 @@ class _Mover:
         idx = [j for j, c in enumerate(line) if self._free(c)]
         wts = self.grid.weights
         if not idx:
-            val = float(n)
+            # no free cell on the line: the repair joins cells near both ends; charge the shortest path
+            # between the ends' stand-in cells (their sub-cells' free cells nearest the centres)
+            pa, pb = self.rep(key[0]), self.rep(key[1])
+            val = float(n) if pa is None or pb is None else self._astar(pa, pb)
+            if not math.isfinite(val):
+                val = float(n)
         else:
             val = 0.0
             if idx[0] > 0:
