@@ -21,7 +21,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", "-m", help="coverage method, one of those listed below (default: the instance's)")
     p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space")
     p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
-    p.add_argument("--regions", choices=["all", "largest"], help="heuristic: cover every separate region (default) or only the largest ones")
+    p.add_argument("--regions", choices=["all", "largest"], help="heuristic, split-milp, milp: cover every separate region (default) or only as many of the largest as there are robots")
     p.add_argument("--time-limit", type=float, help="solver methods: time limit in seconds")
     p.add_argument("--gap", type=float, help="solver methods: relative MIP gap to stop at")
     p.set_defaults(run=run)
@@ -56,6 +56,16 @@ def run(args: argparse.Namespace) -> int:
                      + (f", bound {solver.bound:.6g}" if solver.bound is not None else "")
                      + (f", gap {100 * solver.gap:.2f} %" if solver.gap is not None else "")
                      + f", {solver.time:.2f} s")
+    mvc = plan.meta.get("model_vs_checked")
+    if mvc:
+        payload["model_vs_checked"] = mvc
+        obj = mvc.get("model_objective")
+        lines.append("model objective " + (f"{obj:.6g} ({mvc['model_unit']}, about {mvc['model_estimate']:.6g} fine steps)"
+                                           if obj is not None else "-")
+                     + f"; checked {mvc.get('figure', 'makespan')} of the model's plan {mvc.get('checked', '-')}"
+                     + (f", of the heuristic's {mvc['heuristic']:.6g}" if mvc.get("heuristic") is not None else "")
+                     + f"; plan kept: {mvc['kept']}'s")
+        lines.append(f"the bound is for {mvc['bound_for']}")
     for c in plan.meta.get("candidates", []):
         if c.get("error"):
             lines.append(f"candidate {c['method']}: error: {c['error']}")
