@@ -58,7 +58,7 @@ __all__ = [
     "DIRECTIONS",
 ]
 
-VARIANTS = ("basic", "improved")
+VARIANTS = ("basic", "improved", "complete")
 PREFERENCES = ("none", "horizontal", "vertical")
 
 

@@ -12,6 +12,10 @@ Definitions (DESIGN.md, "Exact semantics"):
 * ``stc_bound``: ``s * (ceil(M / N) - 1)`` steps with ``M`` the sub-cells of side ``s = 2R + 1`` (tiled
   from (0, 0)) that hold free space: a plan that visits every sub-cell centre (the STC model) has some
   robot visit ``ceil(M / N)`` centres, ``s`` steps apart;
+* visible cells: the free cells that some free cell a robot can reach senses (a robot's 4-connected
+  region of free space, and whatever its sensor sees beyond it); ``coverage_visible`` is the covered
+  share of them, ``unseeable`` lists the free cells outside them (no route can sense those), and
+  ``complete_visible`` says that every visible cell is covered;
 * ``worst_revisit``: with ``meta["patrol"]`` (closed cycles that the robots keep following), the
   longest time between two sensings of a covered cell, in steady state.
 """
@@ -24,11 +28,13 @@ import numpy as np
 
 from ..grid import GridMap
 from ..plan import Plan
+from scipy import ndimage
+
 from ..sensor import footprint_offsets, footprints
 from .moves import conflicts, move_counts, step_violations, turn_counts, weighted_lengths
 from .report import Report
 
-__all__ = ["check_coverage", "subcell_count", "revisit_intervals", "footprint_growth"]
+__all__ = ["check_coverage", "subcell_count", "revisit_intervals", "footprint_growth", "visible_cells"]
 
 
 def subcell_count(grid: GridMap, side: int) -> int:
@@ -53,6 +59,26 @@ def footprint_growth(radius: int, shape: str, within: tuple[int, int] | None = N
     pts = {tuple(o) for o in offs.tolist()}
     m = max(len(pts - {(a + dr, b + dc) for a, b in pts}) for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0)))
     return len(pts), max(m, 1)
+
+
+def visible_cells(grid: GridMap, sensor, cells: np.ndarray) -> np.ndarray:
+    """Boolean (H, W) mask of the free cells that a robot standing anywhere it can reach senses.
+
+    ``cells`` (n, 2) are cells the robots occupy (their paths); a robot reaches the 4-connected
+    region of free space it is in.  Every reached cell is visible (a robot senses its own cell);
+    beyond the regions, the cells that the sensor sees from a reached cell within range are too.
+    """
+    lab, _ = ndimage.label(grid.free)
+    cells = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
+    regions = np.unique(lab[cells[:, 0], cells[:, 1]])
+    reach = np.isin(lab, regions[regions > 0])
+    other = grid.free & ~reach
+    if not other.any():
+        return reach
+    # only reached cells within range of another region can see into it
+    r = sensor.range
+    near = ndimage.binary_dilation(other, structure=np.ones((3, 3), bool), iterations=max(r, 1)) & reach
+    return reach | footprints(grid, sensor).mask(np.argwhere(near))
 
 
 def _cycle_ok(grid: GridMap, cycle: np.ndarray) -> bool:
@@ -140,6 +166,13 @@ def check_coverage(plan: Plan, grid: GridMap) -> Report:
             conflicts=n_vertex,
             swaps=n_swap,
         )
+        visible = visible_cells(grid, plan.sensor, all_cells).ravel()
+        n_vis = int(visible.sum())
+        metrics.update(
+            visible_cells=n_vis,
+            coverage_visible=int((covered & visible).sum()) / max(n_vis, 1),
+            unseeable=[list(divmod(int(k), grid.width)) for k in np.flatnonzero(free & ~visible)],
+        )
     steps = [len(p) - 1 for p in plan.paths]
     makespan = max(steps)
     side = plan.sensor.side
@@ -166,6 +199,7 @@ def check_coverage(plan: Plan, grid: GridMap) -> Report:
         worst, _ = revisit_intervals(grid, plan, patrol)
         metrics["worst_revisit"] = worst
     metrics["complete"] = bool(legal and metrics.get("coverage", 0) == 1.0)
+    metrics["complete_visible"] = bool(legal and metrics.get("coverage_visible", 0) == 1.0)
     return Report(kind="coverage", valid=legal, metrics=metrics, violations=tuple(violations))
 
 

@@ -107,6 +107,8 @@ def decompose(grid: GridMap, sensor: Sensor, variant: str = "improved", prefer: 
     """
     if variant not in VARIANTS:
         raise InstanceError(f"unknown variant {variant!r}; valid: {', '.join(VARIANTS)}")
+    if variant == "complete":  # complete coverage adds viewpoints to the improved routes
+        variant = "improved"
     if prefer not in PREFERENCES:
         raise InstanceError(f"unknown edge preference {prefer!r}; valid: {', '.join(PREFERENCES)}")
     side = sensor.side

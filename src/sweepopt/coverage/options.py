@@ -14,13 +14,14 @@ from dataclasses import replace
 from typing import Any, Callable
 
 from ..check import check
+from .complete import complete_plan
 from ..errors import InstanceError, UnknownOptionError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import COVER_METHODS
 
-__all__ = ["cover", "resolve", "method_options", "check_options", "INSTANCE_OPTIONS"]
+__all__ = ["cover", "resolve", "run_method", "method_options", "check_options", "INSTANCE_OPTIONS"]
 
 INSTANCE_OPTIONS = ("variant", "prefer", "seed", "time_limit", "gap")
 """Options that every coverage method takes, resolved into the instance."""
@@ -62,6 +63,17 @@ def resolve(instance: Instance, method: str | None = None, **opts: Any) -> tuple
     return name, instance, opts
 
 
+def run_method(name: str, instance: Instance, progress: Progress = no_progress, **opts: Any) -> Plan:
+    """Run method ``name`` on ``instance`` (unchecked plan); with ``variant="complete"`` the method
+    builds its routes with the improved decomposition and :func:`~sweepopt.coverage.complete.complete_plan`
+    adds the viewpoints that sense what they miss (``best`` does so for each of its candidates)."""
+    fn = COVER_METHODS[name]
+    if instance.variant != "complete" or name == "best":
+        return fn(instance, progress=progress, **opts)
+    plan = fn(instance.replace(variant="improved"), progress=progress, **opts)
+    return complete_plan(plan, instance)
+
+
 def cover(instance: Instance, method: str | None = None, *, progress: Progress | None = None, **opts: Any) -> Plan:
     """Plan surveillance coverage with ``method`` (default: the instance's) and check the plan.
 
@@ -78,7 +90,7 @@ def cover(instance: Instance, method: str | None = None, *, progress: Progress |
     (True, 1.0, 15, None)
     """
     name, instance, opts = resolve(instance, method, **opts)
-    plan = COVER_METHODS[name](instance, progress=progress or no_progress, **opts)
+    plan = run_method(name, instance, progress or no_progress, **opts)
     t = time.perf_counter()
     report = check(plan, instance.grid)
     timings = dict(plan.meta.get("timings", {}))

@@ -1,0 +1,186 @@
+"""Complete coverage (variant ``"complete"``): the free cells that no route senses get sensed.
+
+After a method has built its routes (with the improved decomposition), three steps:
+
+1. **Missed cells.** The free cells that the routes do not sense (the checker's footprint model), less
+   those that no cell a robot can reach senses (:func:`~sweepopt.check.coverage.visible_cells`): those
+   are named in ``meta["complete"]["unseeable"]``, never an exception.
+2. **Viewpoints.** The fewest free cells whose occlusion-aware footprints together hold every missed
+   cell: a set-cover MILP (:func:`viewpoint_model`, HiGHS; the greedy cover is kept if it is no worse), ties
+   broken towards cells near the routes.  A run that ends without a solution falls back to the greedy
+   cover, and the result says so.
+3. **Insertion.** :func:`~sweepopt.coverage.insertion.insert_viewpoints` puts each viewpoint into a
+   robot's route where it raises the makespan least, then moves viewpoints off the longest route
+   while that shortens it (shortest-path detours on BFS fields).
+
+The model is documented in ``models/coverage-complete.md``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+from ..check.coverage import visible_cells
+from ..grid import GridMap
+from ..instance import Instance
+from ..paths.astar import grid_graph
+from ..plan import Plan
+from ..sensor import Sensor, footprints
+from ..solve import LinearModel, SolveResult, solve
+from .insertion import insert_viewpoints
+
+__all__ = ["complete_plan", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
+           "COMPLETE_TIME"]
+
+COMPLETE_TIME = 10.0
+"""At most this many seconds for the set cover (and as much again for the local moves)."""
+
+
+def missed_cells(grid: GridMap, sensor: Sensor, paths) -> tuple[np.ndarray, np.ndarray]:
+    """Flat indices of the free cells the paths miss that some reachable cell senses, and of the
+    free cells that nothing a robot can reach senses (``unseeable``)."""
+    cells = np.concatenate([np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in paths])
+    sensed = footprints(grid, sensor).mask(cells).ravel()
+    visible = visible_cells(grid, sensor, cells).ravel()
+    free = grid.free.ravel()
+    return np.flatnonzero(free & visible & ~sensed), np.flatnonzero(free & ~visible)
+
+
+def _reach(grid: GridMap, paths) -> np.ndarray:
+    from scipy import ndimage
+
+    lab, _ = ndimage.label(grid.free)
+    cells = np.concatenate([np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in paths])
+    regions = np.unique(lab[cells[:, 0], cells[:, 1]])
+    return np.isin(lab, regions[regions > 0]).ravel()
+
+
+def _cover_matrix(grid: GridMap, sensor: Sensor, missed: np.ndarray, reach: np.ndarray):
+    """``(A, candidates)``: ``A[i, j] = 1`` when candidate cell ``candidates[j]`` (flat) senses missed
+    cell ``missed[i]``.  The footprint relation is symmetric, so the cells that sense ``q`` are the
+    footprint of ``q``; only cells a robot can reach are candidates."""
+    w = grid.width
+    pos = np.column_stack(np.divmod(missed, w))
+    owner, target = footprints(grid, sensor).pairs(pos)
+    keep = reach[target]
+    owner, target = owner[keep], target[keep]
+    candidates, col = np.unique(target, return_inverse=True)
+    A = sp.csr_matrix((np.ones(len(owner)), (owner, col)), shape=(len(missed), len(candidates)))
+    return A, candidates
+
+
+def greedy_cover(A: sp.csr_matrix, cost: np.ndarray) -> np.ndarray:
+    """Column indices of a greedy set cover: repeatedly the column that covers the most uncovered rows
+    (ties: the cheaper).  Every row must have a column."""
+    Ar = A.tocsr().astype(np.int64)
+    A = Ar.tocsc()
+    uncovered = np.ones(A.shape[0], dtype=np.int64)
+    chosen = []
+    gain = np.asarray(Ar.T @ uncovered).ravel()
+    while uncovered.any():
+        score = gain - cost / (cost.max() + 1.0)  # most rows first, then the cheaper column
+        j = int(np.argmax(score))
+        chosen.append(j)
+        rows = A.indices[A.indptr[j]:A.indptr[j + 1]]
+        newly = rows[uncovered[rows] > 0]
+        uncovered[newly] = 0
+        # columns that covered the newly covered rows lose one each
+        lost = np.asarray(Ar[newly].sum(axis=0)).ravel() if len(newly) else 0
+        gain = gain - lost
+    return np.asarray(chosen, dtype=np.int64)
+
+
+def viewpoint_model(A: sp.csr_matrix, cost: np.ndarray, names: list | None = None) -> tuple[LinearModel, np.ndarray]:
+    """Set cover: minimise ``sum_j cost_j x_j`` s.t. every row has a chosen column, ``x`` binary."""
+    m = LinearModel("complete_viewpoints")
+    keys = names if names is not None else range(A.shape[1])
+    x = m.add_vars("x", keys, lb=0, ub=1, integer=True, cost=cost)
+    coo = A.tocoo()
+    m.add_rows_coo(coo.row, x[coo.col], coo.data, lb=np.ones(A.shape[0]), ub=np.full(A.shape[0], np.inf),
+                   prefix="see")
+    return m, x
+
+
+def choose_viewpoints(grid: GridMap, sensor: Sensor, paths, missed: np.ndarray, *, time_limit: float,
+                      gap: float) -> tuple[np.ndarray, SolveResult | None, dict]:
+    """Viewpoint cells (flat indices) that together sense every ``missed`` cell, the set cover's
+    :class:`SolveResult` (``None`` when nothing is missed) and figures (candidates, greedy count, how
+    the answer was found)."""
+    if len(missed) == 0:
+        return np.zeros(0, np.int64), None, {"candidates": 0, "greedy": 0, "chosen_by": "none needed"}
+    reach = _reach(grid, paths)
+    A, cand = _cover_matrix(grid, sensor, missed, reach)
+    # tie-break: a cell near the routes costs less; the whole tie-break stays below one viewpoint
+    cells = np.concatenate([np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in paths])
+    src = np.unique(cells[:, 0] * grid.width + cells[:, 1])
+    d = dijkstra(grid_graph(grid), unweighted=True, directed=False, indices=src, min_only=True)[cand]
+    d = np.where(np.isfinite(d), d, 0.0)
+    eps = 0.5 / (len(missed) * (d.max() + 1.0))
+    cost = 1.0 + eps * d
+    greedy = greedy_cover(A, cost)
+    info = {"candidates": int(len(cand)), "greedy": int(len(greedy)), "rows": int(A.shape[0])}
+    names = [tuple(int(v) for v in divmod(int(c), grid.width)) for c in cand]
+    model, x = viewpoint_model(A, cost, names)
+    # no warm start: with highspy 1.16 a MIP start on this model came back with the start's column
+    # values and an objective one viewpoint below the proven optimum; the greedy cover is compared below
+    res = solve(model, time_limit=time_limit, gap=gap)
+    chosen = None
+    if res.has_solution and res.values is not None:
+        pick = np.flatnonzero(res.values[x] > 0.5)
+        if np.all(np.asarray(A[:, pick].sum(axis=1)).ravel() >= 1):
+            chosen = pick
+    if chosen is None or len(chosen) > len(greedy):
+        info["chosen_by"] = "greedy (the set cover gave no better cover)"
+        chosen = greedy
+    else:
+        info["chosen_by"] = "set cover MILP"
+    res = replace(res, values=None)
+    return cand[chosen], res, info
+
+
+def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = None) -> Plan:
+    """``plan`` with viewpoints inserted so that every visible free cell is sensed (see the module).
+
+    ``meta["complete"]`` gains the figures: cells missed before, viewpoints (``[row, col]``, in the
+    order chosen), which robot visits each, the set cover's result, the makespan before and after,
+    and the cells nothing can see.  ``meta["variant"]`` becomes ``"complete"``.
+    """
+    t0 = time.perf_counter()
+    grid, sensor = instance.grid, instance.sensor
+    budget = min(COMPLETE_TIME, instance.time_limit if time_limit is None else time_limit)
+    missed, unseeable = missed_cells(grid, sensor, plan.paths)
+    vps, res, info = choose_viewpoints(grid, sensor, plan.paths, missed, time_limit=max(budget, 0.1),
+                                       gap=instance.gap)
+    t1 = time.perf_counter()
+    out = insert_viewpoints(grid, plan.paths, plan.meta.get("patrol"), vps, starts=instance.starts,
+                            idle=plan.meta.get("idle_robots", ()), time_limit=max(budget, 0.1))
+    t2 = time.perf_counter()
+    w = grid.width
+    before = max(len(p) for p in plan.paths) - 1
+    after = max(len(p) for p in out["paths"]) - 1
+    figures = {
+        "missed": int(len(missed)),
+        "viewpoints": [list(divmod(int(v), w)) for v in vps],
+        "robot_of_viewpoint": out["robot_of"],
+        "set_cover": None if res is None else res.to_dict(),
+        **info,
+        "makespan_before": before,
+        "makespan_after": after,
+        "insertion": out["info"],
+        "unseeable": [list(divmod(int(v), w)) for v in unseeable],
+    }
+    meta = dict(plan.meta)
+    if out["patrol"] is not None:
+        meta["patrol"] = out["patrol"]
+    else:
+        meta.pop("patrol", None)
+    timings = dict(meta.get("timings", {}))
+    timings["viewpoints"] = t1 - t0
+    timings["insertion"] = t2 - t1
+    meta.update(timings=timings, variant="complete", complete=figures)
+    return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)
