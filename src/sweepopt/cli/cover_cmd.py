@@ -19,7 +19,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                        epilog=f"coverage methods:\n{listing}", formatter_class=argparse.RawDescriptionHelpFormatter)
     add_instance_args(p)
     p.add_argument("--method", "-m", help="coverage method, one of those listed below (default: the instance's)")
-    p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space")
+    p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space; "
+                        "complete: improved, plus viewpoints so that every visible free cell is sensed")
     p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
     p.add_argument("--regions", choices=["all", "largest"], help="heuristic: cover every separate region (default) or only the largest ones")
     p.add_argument("--time-limit", type=float, help="solver methods: time limit in seconds")
@@ -31,6 +32,23 @@ def _plot(plan, path, grid):
     from ..plotting import plot_coverage, save_figure
 
     save_figure(plot_coverage(plan, grid), path)
+
+
+def _complete_lines(c: dict | None) -> list[str]:
+    """What complete coverage added: viewpoints, the set cover's verdict, makespans, unseeable cells."""
+    if not c:
+        return []
+    sc = c.get("set_cover") or {}
+    out = [f"complete: {c['missed']} cells missed by the routes, {len(c['viewpoints'])} viewpoints added "
+           f"({c['objective']} cover"
+           + (f", set cover {sc['status']}, objective {sc['objective']:.6g}, bound {sc['bound']:.6g}"
+              if sc.get("objective") is not None and sc.get("bound") is not None else "")
+           + f"), makespan {c['makespan_before']} -> {c['makespan_after']}"]
+    bad = c.get("unseeable") or []
+    if bad:
+        shown = ", ".join(str(v) for v in bad[:10]) + (f" and {len(bad) - 10} more" if len(bad) > 10 else "")
+        out.append(f"complete: {len(bad)} free cells no robot can see (no reachable cell senses them): {shown}")
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,8 +79,12 @@ def run(args: argparse.Namespace) -> int:
             lines.append(f"candidate {c['method']}: error: {c['error']}")
         else:
             lines.append(f"candidate {c['method']}: makespan {c['makespan']}, coverage {100 * (c['coverage'] or 0):.2f} %"
+                         + (", complete" if c.get("complete") else "")
+                         + (f", {c['viewpoints']} viewpoints added" if c.get("viewpoints") is not None else "")
+                         + f", checker {'PASSED' if c.get('valid') else 'FAILED'}"
                          + (f", solver {c['status']}" if c.get("status") else "") + f", {c['seconds']:.2f} s"
                          + ("  <- chosen" if c["method"] == plan.meta.get("chosen") else ""))
+    lines.extend(_complete_lines(plan.meta.get("complete")))
     for k, v in (solver.bounds if solver is not None else {}).items():
         if k != "solver":
             lines.append(f"bound ({k}): {v}")

@@ -3,7 +3,10 @@
 The methods optimise different things (the paper's split and ``split-milp``: the cover time of open
 paths; ``milp``: the heaviest closed route of a tree cover), and a model's optimum is only as good as
 its model: on terrain with many obstacles the tree model counts mega-cells, not the cells of the A*
-detours.  So the choice is made on the checker's figures: valid first, then coverage, then makespan.
+detours.  So the choice is made on the checker's figures, like with like: valid plans first, then complete plans
+(every visible free cell sensed), then higher coverage of the visible cells, then the shortest checked
+makespan.  With ``variant="complete"`` every candidate is completed before it is judged, so the
+candidates compare on makespan at equal (full) coverage.
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import COVER_METHODS
-from .options import method_options
+from .options import method_options, run_method
 
 __all__ = ["best_cover", "DEFAULT_CANDIDATES"]
 
@@ -27,7 +30,8 @@ DEFAULT_CANDIDATES = ("heuristic", "split-milp", "milp")
 
 def best_cover(instance: Instance, *, progress: Progress = no_progress,
                candidates: tuple[str, ...] = DEFAULT_CANDIDATES, **options: Any) -> Plan:
-    """Run several methods, judge each plan with the checker and keep the best (valid, coverage, makespan).
+    """Run several methods, judge each plan with the checker and keep the best (valid, complete,
+    coverage of the visible cells, makespan).
 
     Every candidate's figures are kept in ``meta["candidates"]`` and the winner's name in
     ``meta["chosen"]``; ``plan.solver`` is the winner's.  The instance-level options (time limit, gap,
@@ -52,17 +56,20 @@ def best_cover(instance: Instance, *, progress: Progress = no_progress,
         t = time.perf_counter()
         mine = {k: v for k, v in options.items() if takes[name] is None or k in takes[name]}
         try:
-            plan = COVER_METHODS[name](instance, progress=progress, **mine)
+            plan = run_method(name, instance, progress, **mine)
         except SweepoptError as e:
             last_error = e
             results.append((None, {"method": name, "error": str(e), "seconds": time.perf_counter() - t}))
             continue
         rep = check(plan, instance.grid)
         solver = plan.solver
+        added = plan.meta.get("complete")
         row = {"method": name, "valid": rep.valid, "coverage": rep["coverage"] if rep.valid else None,
-               "makespan": rep["makespan"], "status": solver and solver.status, "bound": solver and solver.bound,
+               "coverage_visible": rep.get("coverage_visible"), "complete": rep["complete_visible"],
+               "makespan": rep["makespan"], "viewpoints": None if added is None else len(added["viewpoints"]),
+               "status": solver and solver.status, "bound": solver and solver.bound,
                "gap": solver and solver.gap, "seconds": time.perf_counter() - t}
-        key = (not rep.valid, -(rep.get("coverage") or 0.0), rep["makespan"])
+        key = (not rep.valid, not rep["complete_visible"], -(rep.get("coverage_visible") or 0.0), rep["makespan"])
         results.append(((key, i, plan), row))
     progress("candidates", len(candidates), len(candidates))
     scored = [r for r in results if r[0] is not None]

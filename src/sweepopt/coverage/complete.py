@@ -6,7 +6,8 @@ After a method has built its routes (with the improved decomposition), three ste
    those that no cell a robot can reach senses (:func:`~sweepopt.check.coverage.visible_cells`): those
    are named in ``meta["complete"]["unseeable"]``, never an exception.
 2. **Viewpoints.** The fewest free cells whose occlusion-aware footprints together hold every missed
-   cell: a set-cover MILP (:func:`viewpoint_model`, HiGHS; the greedy cover is kept if it is no worse), ties
+   cell (and, as a second cover, the cells nearest the routes: see :data:`OBJECTIVES`; the plan keeps
+   the cover whose insertion gives the shorter makespan): a set-cover MILP (:func:`viewpoint_model`, HiGHS; the greedy cover is kept if it is no worse), ties
    broken towards cells near the routes.  A run that ends without a solution falls back to the greedy
    cover, and the result says so.
 3. **Insertion.** :func:`~sweepopt.coverage.insertion.insert_viewpoints` puts each viewpoint into a
@@ -26,6 +27,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from ..check.coverage import visible_cells
+from ..errors import InstanceError
 from ..grid import GridMap
 from ..instance import Instance
 from ..paths.astar import grid_graph
@@ -35,7 +37,7 @@ from ..solve import LinearModel, SolveResult, solve
 from .insertion import insert_viewpoints
 
 __all__ = ["complete_plan", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
-           "COMPLETE_TIME"]
+           "COMPLETE_TIME", "OBJECTIVES"]
 
 COMPLETE_TIME = 10.0
 """At most this many seconds for the set cover (and as much again for the local moves)."""
@@ -106,13 +108,21 @@ def viewpoint_model(A: sp.csr_matrix, cost: np.ndarray, names: list | None = Non
     return m, x
 
 
+OBJECTIVES = ("fewest", "nearest")
+"""Set-cover objectives: the fewest viewpoints (ties: nearest the routes), or the least total distance
+from the routes (each viewpoint costs its distance, a detour of about twice that)."""
+
+
 def choose_viewpoints(grid: GridMap, sensor: Sensor, paths, missed: np.ndarray, *, time_limit: float,
-                      gap: float) -> tuple[np.ndarray, SolveResult | None, dict]:
+                      gap: float, objective: str = "fewest") -> tuple[np.ndarray, SolveResult | None, dict]:
     """Viewpoint cells (flat indices) that together sense every ``missed`` cell, the set cover's
     :class:`SolveResult` (``None`` when nothing is missed) and figures (candidates, greedy count, how
     the answer was found)."""
+    if objective not in OBJECTIVES:
+        raise InstanceError(f"unknown viewpoint objective {objective!r}; valid: {', '.join(OBJECTIVES)}")
     if len(missed) == 0:
-        return np.zeros(0, np.int64), None, {"candidates": 0, "greedy": 0, "chosen_by": "none needed"}
+        return np.zeros(0, np.int64), None, {"candidates": 0, "greedy": 0, "chosen_by": "none needed",
+                                             "objective": objective}
     reach = _reach(grid, paths)
     A, cand = _cover_matrix(grid, sensor, missed, reach)
     # tie-break: a cell near the routes costs less; the whole tie-break stays below one viewpoint
@@ -120,10 +130,13 @@ def choose_viewpoints(grid: GridMap, sensor: Sensor, paths, missed: np.ndarray, 
     src = np.unique(cells[:, 0] * grid.width + cells[:, 1])
     d = dijkstra(grid_graph(grid), unweighted=True, directed=False, indices=src, min_only=True)[cand]
     d = np.where(np.isfinite(d), d, 0.0)
-    eps = 0.5 / (len(missed) * (d.max() + 1.0))
-    cost = 1.0 + eps * d
+    if objective == "fewest":
+        cost = 1.0 + 0.5 * d / (len(missed) * (d.max() + 1.0))
+    else:
+        cost = np.maximum(d, 1.0)
     greedy = greedy_cover(A, cost)
-    info = {"candidates": int(len(cand)), "greedy": int(len(greedy)), "rows": int(A.shape[0])}
+    info = {"objective": objective, "candidates": int(len(cand)), "greedy": int(len(greedy)),
+            "rows": int(A.shape[0])}
     names = [tuple(int(v) for v in divmod(int(c), grid.width)) for c in cand]
     model, x = viewpoint_model(A, cost, names)
     # no warm start: with highspy 1.16 a MIP start on this model came back with the start's column
@@ -134,7 +147,7 @@ def choose_viewpoints(grid: GridMap, sensor: Sensor, paths, missed: np.ndarray, 
         pick = np.flatnonzero(res.values[x] > 0.5)
         if np.all(np.asarray(A[:, pick].sum(axis=1)).ravel() >= 1):
             chosen = pick
-    if chosen is None or len(chosen) > len(greedy):
+    if chosen is None or cost[chosen].sum() > cost[greedy].sum():
         info["chosen_by"] = "greedy (the set cover gave no better cover)"
         chosen = greedy
     else:
@@ -154,24 +167,33 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     grid, sensor = instance.grid, instance.sensor
     budget = min(COMPLETE_TIME, instance.time_limit if time_limit is None else time_limit)
     missed, unseeable = missed_cells(grid, sensor, plan.paths)
-    vps, res, info = choose_viewpoints(grid, sensor, plan.paths, missed, time_limit=max(budget, 0.1),
-                                       gap=instance.gap)
-    t1 = time.perf_counter()
-    out = insert_viewpoints(grid, plan.paths, plan.meta.get("patrol"), vps, starts=instance.starts,
-                            idle=plan.meta.get("idle_robots", ()), time_limit=max(budget, 0.1))
-    t2 = time.perf_counter()
-    w = grid.width
     before = max(len(p) for p in plan.paths) - 1
-    after = max(len(p) for p in out["paths"]) - 1
+    tried, best = [], None
+    for objective in OBJECTIVES if len(missed) else OBJECTIVES[:1]:
+        t = time.perf_counter()
+        vps, res, info = choose_viewpoints(grid, sensor, plan.paths, missed, time_limit=max(budget / 2, 0.1),
+                                           gap=instance.gap, objective=objective)
+        t1 = time.perf_counter()
+        out = insert_viewpoints(grid, plan.paths, plan.meta.get("patrol"), vps, starts=instance.starts,
+                                idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1))
+        after = max(len(p) for p in out["paths"]) - 1
+        row = {**info, "viewpoints": int(len(vps)), "makespan": after,
+               "set_cover": None if res is None else res.to_dict(), "insertion": out["info"],
+               "seconds": {"viewpoints": t1 - t, "insertion": time.perf_counter() - t1}}
+        tried.append(row)
+        if best is None or (after, len(vps)) < (best[0], len(best[1])):
+            best = (after, vps, out, row)
+    after, vps, out, row = best
+    w = grid.width
     figures = {
         "missed": int(len(missed)),
         "viewpoints": [list(divmod(int(v), w)) for v in vps],
         "robot_of_viewpoint": out["robot_of"],
-        "set_cover": None if res is None else res.to_dict(),
-        **info,
+        "objective": row["objective"],
+        "set_cover": row["set_cover"],
+        "covers": tried,
         "makespan_before": before,
         "makespan_after": after,
-        "insertion": out["info"],
         "unseeable": [list(divmod(int(v), w)) for v in unseeable],
     }
     meta = dict(plan.meta)
@@ -180,7 +202,6 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     else:
         meta.pop("patrol", None)
     timings = dict(meta.get("timings", {}))
-    timings["viewpoints"] = t1 - t0
-    timings["insertion"] = t2 - t1
+    timings["complete"] = time.perf_counter() - t0
     meta.update(timings=timings, variant="complete", complete=figures)
     return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)

@@ -293,7 +293,7 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
                 best_d[other[better], r] = cand[better]
                 best_t[other[better], r] = t
     info["estimate_inserted"] = max(R.est(r) for r in range(nR))
-    info["relocations"] = _relocate(R, elem_of, route_of, t0 + time_limit)
+    info["relocations"] = _relocate(R, elem_of, route_of, max(t0 + time_limit, time.perf_counter() + 0.05))
     info["estimate_final"] = max(R.est(r) for r in range(nR))
     return _finish(grid, R, owner, paths, cycles, on, tl, patrol, elem_of, route_of, info)
 

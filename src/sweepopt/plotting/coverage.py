@@ -27,8 +27,10 @@ def plot_map(grid: GridMap, ax: Any = None, *, sensed: np.ndarray | None = None,
 
 
 def plot_coverage(plan: Plan, grid: GridMap, ax: Any = None, *, tree: bool = True, paths: bool = True,
-                  sensed: bool = True, title: str | None = None) -> Any:
-    """Map, spanning tree(s), each robot's path in its own colour, sensed area and never-sensed cells."""
+                  sensed: bool = True, viewpoints: bool = True, title: str | None = None) -> Any:
+    """Map, spanning tree(s), each robot's path in its own colour, sensed area and never-sensed cells;
+    with ``viewpoints`` the cells that complete coverage added (``meta["complete"]``) as stars in the
+    colour of the robot that visits them."""
     ax = figure_axes(grid) if ax is None else ax
     fp = footprints(grid, plan.sensor)
     covered = fp.mask(np.concatenate(plan.paths)) if sensed else None
@@ -45,12 +47,21 @@ def plot_coverage(plan: Plan, grid: GridMap, ax: Any = None, *, tree: bool = Tru
         for p, col in zip(plan.paths, robot_colours(plan.n_robots)):
             ax.plot(p[:, 1], p[:, 0], color=col, lw=lw, zorder=3)
             ax.plot(p[0, 1], p[0, 0], "o", color=col, ms=3 + lw, mec="k", mew=0.5, zorder=4)
+    added = (plan.meta.get("complete") or {}) if isinstance(plan.meta, dict) else {}
+    if viewpoints and added.get("viewpoints"):
+        cols = robot_colours(plan.n_robots)
+        vp = np.asarray(added["viewpoints"])
+        who = added.get("robot_of_viewpoint") or [-1] * len(vp)
+        ax.scatter(vp[:, 1], vp[:, 0], marker="*", s=(6 + 3 * lw) ** 2, c=[cols[r] if r >= 0 else "k" for r in who],
+                   edgecolors="k", linewidths=0.6, zorder=5, label=f"{len(vp)} viewpoints added")
     rep = plan.report or {}
     if title is None:
         cov = rep.get("coverage")
         title = f"{plan.method}: {plan.n_robots} robots, R = {plan.sensor.range}"
         if cov is not None:
             title += f", makespan {rep.get('makespan')}, coverage {100 * cov:.1f} %"
+            if added.get("viewpoints"):
+                title += f" ({len(added['viewpoints'])} viewpoints added)"
     ax.set_title(title, fontsize=9)
     return ax
 
