@@ -1,0 +1,204 @@
+"""Complete coverage (variant "complete"): viewpoints for the cells no route senses, inserted into routes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import sweepopt
+from sweepopt import GridMap, Instance, Sensor
+from sweepopt.check.moves import step_violations
+from sweepopt.cli import main
+from sweepopt.coverage.complete import choose_viewpoints, greedy_cover, missed_cells
+from sweepopt.errors import InstanceError
+from sweepopt.sensor import footprints
+
+from .strategies import grids
+
+# open ground above, a dead-end corridor (column 9) running down behind a wall
+NOOK = [
+    "............",
+    "............",
+    "............",
+    "............",
+    "............",
+    "............",
+    "#########.##",
+    "#########.##",
+    "#########.##",
+    "#########.##",
+]
+
+
+def _grid(rows: list[str]) -> GridMap:
+    return GridMap(np.array([[c == "#" for c in r] for r in rows]), name="hand-drawn")
+
+
+def _nook(robots: int = 1, **kw) -> Instance:
+    return Instance(grid=_grid(NOOK), sensor=Sensor(range=1), robots=robots, **kw)
+
+
+def test_nook_behind_a_wall_gets_the_one_viewpoint_that_sees_it_and_the_route_walks_there():
+    inst = _nook()
+    improved = sweepopt.cover(inst, variant="improved")
+    # the tour runs along row 5 above the corridor and senses (6, 9) only
+    assert improved.report["uncovered"] == [[7, 9], [8, 9], [9, 9]]
+    plan = sweepopt.cover(inst, variant="complete")
+    c = plan.meta["complete"]
+    # (8, 9) is the only cell whose 3 x 3 footprint holds (7, 9) and (9, 9): one viewpoint, that one
+    assert c["missed"] == 3 and c["viewpoints"] == [[8, 9]] and c["robot_of_viewpoint"] == [0]
+    assert c["set_cover"]["status"] == "optimal" and round(c["set_cover"]["objective"]) == 1
+    path = plan.paths[0].tolist()
+    i = path.index([5, 9])
+    # the detour leaves the tour at (5, 9), walks down to (8, 9) and back, then the tour goes on
+    assert path[i:i + 9] == [[5, 9], [6, 9], [7, 9], [8, 9], [7, 9], [6, 9], [5, 9], [5, 8], [5, 7]]
+    assert path[:i] + path[i + 6:] == improved.paths[0].tolist()
+    assert plan.report.valid and plan.report["complete"] and plan.report["complete_visible"]
+    assert plan.report["makespan"] == improved.report["makespan"] + 6 == c["makespan_after"]
+    assert plan.meta["variant"] == "complete"
+
+
+def test_nook_with_a_shared_tour_the_detour_is_shared_out_by_cutting_the_longer_tour_again():
+    inst = _nook(robots=2)
+    improved = sweepopt.cover(inst, variant="improved")
+    plan = sweepopt.cover(inst, variant="complete")
+    assert plan.meta["complete"]["viewpoints"] == [[8, 9]]
+    assert plan.report["complete"] and plan.report.valid
+    # 6 more cells on a tour of 26, cut in two: each part grows by 3, not one by 6
+    assert plan.report["makespan"] == improved.report["makespan"] + 3
+    cyc = plan.meta["patrol"]["cycles"][0]
+    assert len(cyc) == len(improved.meta["patrol"]["cycles"][0]) + 6 and [8, 9] in cyc
+    assert plan.report["worst_revisit"] is not None
+
+
+def test_a_region_no_robot_reaches_is_named_not_an_exception():
+    rows = ["......#...", "......#...", "......#...", "......#..."]
+    inst = Instance(grid=_grid(rows), sensor=Sensor(range=1), robots=1, starts=((0, 0),))
+    plan = sweepopt.cover(inst, variant="complete", regions="largest")
+    rep = plan.report
+    behind = sorted([r, c] for r in range(4) for c in range(7, 10))
+    assert sorted(rep["unseeable"]) == behind == sorted(plan.meta["complete"]["unseeable"])
+    assert rep["coverage_visible"] == 1.0 and rep["complete_visible"] and not rep["complete"]
+    assert rep["visible_cells"] == 24
+
+
+@pytest.mark.parametrize("method", ["heuristic", "split-milp", "forest", "milp"])
+def test_every_method_is_completed_and_its_patrol_stays_a_closed_walk(method):
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("default")).replace(robots=6, time_limit=5.0)
+    improved = sweepopt.cover(inst, method, variant="improved")
+    assert not improved.report["complete"]
+    plan = sweepopt.cover(inst, method, variant="complete")
+    rep = plan.report
+    assert rep.valid and rep["complete_visible"] and rep["coverage"] == 1.0
+    grid = inst.grid
+    for cyc in plan.meta["patrol"]["cycles"]:
+        walk = np.asarray(cyc + cyc[:1])
+        assert not step_violations(grid, (walk,))
+    assert rep["worst_revisit"] is not None
+    # the viewpoints are on the routes of the robots said to visit them
+    c = plan.meta["complete"]
+    for v, r in zip(c["viewpoints"], c["robot_of_viewpoint"]):
+        assert v in plan.paths[r].tolist()
+
+
+@pytest.mark.parametrize("prefer,seed", [("vertical", 0), ("horizontal", 3)])
+def test_alternate_trees_and_edge_preferences_are_completed(prefer, seed):
+    inst = _nook(robots=2)
+    plan = sweepopt.cover(inst, variant="complete", prefer=prefer, seed=seed)
+    assert plan.report["complete"] and plan.meta["prefer"] == prefer and plan.meta["seed"] == seed
+
+
+@settings(max_examples=30, deadline=None, derandomize=True)
+@given(grid=grids(min_side=4, max_side=14, max_density=0.35), robots=st.integers(1, 3),
+       radius=st.integers(0, 2), method=st.sampled_from(["heuristic", "forest"]))
+def test_complete_plans_sense_every_visible_free_cell(grid, robots, radius, method):
+    robots = min(robots, grid.n_free)
+    inst = Instance(grid=grid, sensor=Sensor(range=radius), robots=robots, time_limit=2.0)
+    plan = sweepopt.cover(inst, method, variant="complete")
+    rep = plan.report
+    assert rep.valid
+    # independent of the report: the union of footprints holds every free cell (one region, so all visible)
+    sensed = footprints(grid, inst.sensor).mask(np.concatenate(plan.paths))
+    assert sensed[grid.free].all()
+    assert rep["complete"] and rep["unseeable"] == []
+
+
+def test_greedy_and_milp_covers_cover_and_the_milp_is_no_larger():
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("default"))
+    plan = sweepopt.cover(inst, variant="improved")
+    missed, _ = missed_cells(inst.grid, inst.sensor, plan.paths)
+    vps, res, info = choose_viewpoints(inst.grid, inst.sensor, plan.paths, missed, time_limit=10, gap=0)
+    assert res.status == "optimal" and len(vps) <= info["greedy"]
+    sensed = footprints(inst.grid, inst.sensor).mask(np.column_stack(np.divmod(vps, inst.grid.width)))
+    assert sensed.ravel()[missed].all()
+    import scipy.sparse as sp
+
+    A = sp.csr_matrix(np.array([[1, 1, 0], [0, 1, 1], [0, 0, 1]]))
+    assert sorted(greedy_cover(A, np.ones(3)).tolist()) == [1, 2]
+
+
+def test_unknown_viewpoint_objective_is_refused():
+    with pytest.raises(InstanceError, match="unknown viewpoint objective 'most'; valid: fewest, nearest"):
+        choose_viewpoints(_grid(NOOK), Sensor(1), [np.array([[0, 0]])], np.array([5]), time_limit=1, gap=0,
+                          objective="most")
+
+
+def test_best_with_complete_lists_every_candidate_and_keeps_the_shortest_complete_plan():
+    inst = _nook(robots=2, time_limit=5.0)
+    plan = sweepopt.cover(inst, "best", variant="complete")
+    cands = plan.meta["candidates"]
+    assert [c["method"] for c in cands] == ["heuristic", "split-milp", "milp"]
+    assert all(c["complete"] and c["valid"] and c["viewpoints"] >= 1 for c in cands)
+    assert plan.report["makespan"] == min(c["makespan"] for c in cands)
+    assert plan.report["complete"]
+
+
+def test_best_puts_complete_plans_before_shorter_incomplete_ones():
+    from sweepopt.coverage.best import best_cover
+
+    inst = _nook(robots=1, time_limit=5.0)
+    plan = best_cover(inst.replace(variant="complete"), candidates=("heuristic",))
+    assert plan.meta["candidates"][0]["complete"]
+    short = sweepopt.cover(inst, variant="improved")
+    assert plan.meta["candidates"][0]["makespan"] > short.report["makespan"]
+
+
+def test_cli_complete_writes_plan_and_figure_and_names_what_was_added(tmp_path, capsys):
+    out, fig = tmp_path / "p.json", tmp_path / "p.png"
+    inst = tmp_path / "nook.toml"
+    (tmp_path / "nook.txt").write_text("\n".join(NOOK) + "\n")
+    inst.write_text('map = "nook.txt"\nrobots = 1\n[sensor]\nrange = 1\n')
+    code = main(["cover", str(inst), "--variant", "complete", "--out", str(out), "--plot", str(fig)])
+    text = capsys.readouterr().out
+    assert code == 0 and out.exists() and fig.stat().st_size > 0
+    assert "3 cells missed by the routes, 1 viewpoints added" in text and "makespan 25 -> 31" in text
+    plan = sweepopt.read_plan(out)
+    assert plan.meta["complete"]["viewpoints"] == [[8, 9]] and plan.report["complete"]
+
+
+def test_cli_unknown_variant_is_one_line_and_exit_code_2(tmp_path, capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["cover", str(sweepopt.bundled_instance("open-4x4")), "--variant", "full"])
+    assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'full'" in err and "complete" in err and len(err.strip().splitlines()) == 1
+    with pytest.raises(InstanceError, match="unknown variant 'full'; valid: basic, improved, complete"):
+        sweepopt.cover(_nook(), variant="full")
+
+
+def test_figure_marks_the_added_viewpoints():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from sweepopt.plotting import plot_coverage
+
+    plan = sweepopt.cover(_nook(), variant="complete")
+    ax = plot_coverage(plan, _grid(NOOK))
+    marks = [c for c in ax.collections if c.get_label().endswith("viewpoints added")]
+    assert len(marks) == 1 and marks[0].get_offsets().tolist() == [[9.0, 8.0]]  # (x = col, y = row)
+    assert "1 viewpoints added" in ax.get_title()
+    import matplotlib.pyplot as plt
+
+    plt.close(ax.figure)
