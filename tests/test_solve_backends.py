@@ -23,7 +23,7 @@ def hard_model(n: int = 120, k: int = 6, seed: int = 3) -> LinearModel:
     """A multi-dimensional 0-1 knapsack that no solver closes in 10 ms."""
     rng = np.random.default_rng(seed)
     m = LinearModel("mdk")
-    x = m.add_vars("x", n, ub=1, integer=True, cost=-rng.integers(50, 100, n))
+    m.add_vars("x", n, ub=1, integer=True, cost=-rng.integers(50, 100, n))
     W = rng.integers(20, 60, (k, n))
     m.add_rows(W, ub=W.sum(axis=1) // 2, prefix="cap")
     return m

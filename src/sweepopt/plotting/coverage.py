@@ -10,9 +10,9 @@ import numpy as np
 from ..grid import GridMap
 from ..plan import Plan
 from ..sensor import footprints
-from ._common import OBSTACLE, RED, SENSED, figure_axes, frame_axes, line_width, map_image, robot_colours  # noqa: F401  (colours re-exported)
+from ._common import OBSTACLE, RED, SENSED, figure_axes, frame_axes, line_width, map_image, robot_colours
 
-__all__ = ["plot_map", "plot_coverage", "save_figure", "robot_colours"]
+__all__ = ["plot_map", "plot_coverage", "save_figure", "robot_colours", "OBSTACLE", "SENSED"]  # colours re-exported
 
 UNSENSED = RED
 
