@@ -175,7 +175,11 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
                                            gap=instance.gap, objective=objective)
         t1 = time.perf_counter()
         out = insert_viewpoints(grid, plan.paths, plan.meta.get("patrol"), vps, starts=instance.starts,
-                                idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1))
+                                idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1),
+                                sensor=sensor)
+        keep = np.asarray(out["robot_of"], dtype=np.int64) >= 0
+        vps = vps[keep] if len(vps) else vps
+        out["robot_of"] = [int(r) for r in np.asarray(out["robot_of"], dtype=np.int64)[keep]] if len(keep) else []
         after = max(len(p) for p in out["paths"]) - 1
         row = {**info, "viewpoints": int(len(vps)), "makespan": after,
                "set_cover": None if res is None else res.to_dict(), "insertion": out["info"],

@@ -213,12 +213,16 @@ def _patrol_robots(patrol: dict | None, n: int, idle) -> dict[int, tuple[int, in
 
 
 def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.ndarray, *, starts=None,
-                      idle=(), time_limit: float = 10.0) -> dict:
+                      idle=(), time_limit: float = 10.0, sensor=None) -> dict:
     """Put every viewpoint (flat cell index) into a route; see the module docstring.
 
     Returns ``{"paths", "patrol", "robot_of", "info"}``: the new paths (one per robot), the patrol with
     the detours (``None`` when the plan had none), the robot that visits each viewpoint (in the order
-    of ``viewpoints``) and figures (estimate before and after the local moves, moves made).
+    of ``viewpoints``; -1 for a viewpoint dropped because the detours to the others sense all it would)
+    and figures (estimate before and after the local moves, moves made).
+
+    With ``sensor``, a viewpoint whose detour can go without any cell losing its last sensing (the walks
+    to the other viewpoints see what it would) is taken out again, largest saving first.
     """
     t0 = time.perf_counter()
     w = grid.width
@@ -293,9 +297,60 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
                 best_d[other[better], r] = cand[better]
                 best_t[other[better], r] = t
     info["estimate_inserted"] = max(R.est(r) for r in range(nR))
+    if sensor is not None:
+        info["dropped"] = _drop_redundant(grid, sensor, R, elem_of, route_of)
     info["relocations"] = _relocate(R, elem_of, route_of, max(t0 + time_limit, time.perf_counter() + 0.05))
     info["estimate_final"] = max(R.est(r) for r in range(nR))
     return _finish(grid, R, owner, paths, cycles, on, tl, patrol, elem_of, route_of, info)
+
+
+def _drop_redundant(grid: GridMap, sensor, R: _Routes, elem_of: np.ndarray, route_of: np.ndarray) -> int:
+    """Take out the viewpoints whose detours no cell needs (see :func:`insert_viewpoints`)."""
+    from ..sensor import footprints
+
+    fp = footprints(grid, sensor)
+    w = grid.width
+    hw = grid.height * w
+
+    def sensed(cells: list[int]) -> np.ndarray:
+        if not cells:
+            return np.zeros(0, np.int64)
+        arr = np.asarray(cells, dtype=np.int64)
+        return fp.pairs(np.column_stack(np.divmod(arr, w)))[1]
+
+    allc = [c for r in range(len(R.order)) for c in R.cells_of(r)[0]]
+    counts = np.bincount(sensed(allc), minlength=hw)
+    saving = []
+    for v in np.flatnonzero(route_of >= 0):
+        r, e = int(route_of[v]), int(elem_of[v])
+        o = R.order[r]
+        i = o.index(e)
+        a, b = o[i - 1], o[(i + 1) % len(o)]
+        saving.append((R.seg[a] + R.seg[e] - R.dist(a, b), int(v)))
+    dropped = 0
+    for gain, v in sorted(saving, reverse=True):
+        if gain <= 0:
+            break
+        r, e = int(route_of[v]), int(elem_of[v])
+        o = R.order[r]
+        i = o.index(e)
+        a, b = o[i - 1], o[(i + 1) % len(o)]
+        old = R._expand(a, e) + R._expand(e, b)
+        new = R._expand(a, b)
+        if R.closed[r] and b == o[0]:
+            pass  # the closing edge's last cell is the route's first: counted once either way
+        lost, got = sensed(old), sensed(new)
+        after = counts.copy()
+        np.subtract.at(after, lost, 1)
+        np.add.at(after, got, 1)
+        touched = np.unique(lost)
+        if np.any(after[touched] <= 0):
+            continue
+        counts = after
+        R.remove(r, e)
+        route_of[v], elem_of[v] = -1, -1
+        dropped += 1
+    return dropped
 
 
 def _score(R: _Routes) -> tuple[float, int, float]:
