@@ -12,6 +12,7 @@ from sweepopt import GridMap, Instance, Sensor
 from sweepopt.check.moves import step_violations
 from sweepopt.cli import main
 from sweepopt.coverage.complete import choose_viewpoints, greedy_cover, missed_cells
+from sweepopt.coverage.insertion import _travel_length
 from sweepopt.errors import InstanceError
 from sweepopt.sensor import footprints
 
@@ -71,6 +72,7 @@ def test_nook_with_a_shared_tour_the_detour_is_shared_out_by_cutting_the_longer_
     cyc = plan.meta["patrol"]["cycles"][0]
     assert len(cyc) == len(improved.meta["patrol"]["cycles"][0]) + 6 and [8, 9] in cyc
     assert plan.report["worst_revisit"] is not None
+    _assert_paths_follow_their_patrol(plan)
 
 
 def test_a_region_no_robot_reaches_is_named_not_an_exception():
@@ -97,10 +99,34 @@ def test_every_method_is_completed_and_its_patrol_stays_a_closed_walk(method):
         walk = np.asarray(cyc + cyc[:1])
         assert not step_violations(grid, (walk,))
     assert rep["worst_revisit"] is not None
+    _assert_paths_follow_their_patrol(plan)
     # the viewpoints are on the routes of the robots said to visit them
     c = plan.meta["complete"]
     for v, r in zip(c["viewpoints"], c["robot_of_viewpoint"]):
         assert v in plan.paths[r].tolist()
+
+
+def _assert_paths_follow_their_patrol(plan):
+    """Each patrolling robot's path, after its travel, walks its cycle from its offset (the patrol the
+    checker's revisit figures are for is the plan's own)."""
+    patrol = plan.meta["patrol"]
+    idle = set(plan.meta.get("idle_robots", ()))
+    robots = [r for r in range(plan.n_robots) if r not in idle]
+    assert len(robots) == len(patrol["robots"])
+    for r, (ci, off) in zip(robots, patrol["robots"]):
+        cyc = np.asarray(patrol["cycles"][ci])
+        assert _travel_length(plan.paths[r], cyc, off) >= 0, f"robot {r} leaves its patrol cycle"
+
+
+@pytest.mark.parametrize("method", ["heuristic", "forest"])
+def test_with_start_cells_the_travel_is_kept_and_the_detour_goes_into_the_patrol(method):
+    inst = _nook(robots=2, starts=((0, 0), (0, 11)), time_limit=3.0)
+    plan = sweepopt.cover(inst, method, variant="complete")
+    assert plan.report["complete"] and plan.report.valid
+    assert [p[0].tolist() for p in plan.paths] == [[0, 0], [0, 11]]
+    assert plan.meta["complete"]["viewpoints"] == [[8, 9]]
+    assert any([8, 9] in c for c in plan.meta["patrol"]["cycles"])
+    _assert_paths_follow_their_patrol(plan)
 
 
 @pytest.mark.parametrize("prefer,seed", [("vertical", 0), ("horizontal", 3)])
@@ -123,6 +149,8 @@ def test_complete_plans_sense_every_visible_free_cell(grid, robots, radius, meth
     sensed = footprints(grid, inst.sensor).mask(np.concatenate(plan.paths))
     assert sensed[grid.free].all()
     assert rep["complete"] and rep["unseeable"] == []
+    if "patrol" in plan.meta:
+        _assert_paths_follow_their_patrol(plan)
 
 
 def test_greedy_and_milp_covers_cover_and_the_milp_is_no_larger():

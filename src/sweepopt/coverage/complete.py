@@ -171,30 +171,44 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     tried, best = [], None
     for objective in OBJECTIVES if len(missed) else OBJECTIVES[:1]:
         t = time.perf_counter()
-        vps, res, info = choose_viewpoints(grid, sensor, plan.paths, missed, time_limit=max(budget / 2, 0.1),
-                                           gap=instance.gap, objective=objective)
-        t1 = time.perf_counter()
-        out = insert_viewpoints(grid, plan.paths, plan.meta.get("patrol"), vps, starts=instance.starts,
-                                idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1),
-                                sensor=sensor)
-        keep = np.asarray(out["robot_of"], dtype=np.int64) >= 0
-        vps = vps[keep] if len(vps) else vps
-        out["robot_of"] = [int(r) for r in np.asarray(out["robot_of"], dtype=np.int64)[keep]] if len(keep) else []
-        after = max(len(p) for p in out["paths"]) - 1
-        row = {**info, "viewpoints": int(len(vps)), "makespan": after,
-               "set_cover": None if res is None else res.to_dict(), "insertion": out["info"],
-               "seconds": {"viewpoints": t1 - t, "insertion": time.perf_counter() - t1}}
+        paths, patrol, vps, robot_of, rounds = plan.paths, plan.meta.get("patrol"), [], [], []
+        todo, obj = missed, objective
+        while len(todo) and len(rounds) < 3:
+            v, res, info = choose_viewpoints(grid, sensor, paths, todo, time_limit=max(budget / 4, 0.1),
+                                             gap=instance.gap, objective=obj)
+            out = insert_viewpoints(grid, paths, patrol, v, starts=instance.starts,
+                                    idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1),
+                                    sensor=sensor)
+            keep = np.asarray(out["robot_of"], dtype=np.int64) >= 0
+            vps.extend(int(x) for x in v[keep])
+            robot_of.extend(int(r) for r in np.asarray(out["robot_of"], dtype=np.int64)[keep])
+            paths, patrol = out["paths"], out["patrol"]
+            rounds.append({**info, "viewpoints": int(keep.sum()), "missed": int(len(todo)),
+                           "set_cover": None if res is None else res.to_dict(), "insertion": out["info"]})
+            todo, _ = missed_cells(grid, sensor, paths)
+            obj = "fewest"  # a safety net: each round senses every cell it was given
+        after = max(len(p) for p in paths) - 1
+        row = {"objective": objective, "viewpoints": len(vps), "makespan": after, "left": int(len(todo)),
+               "rounds": rounds, "seconds": time.perf_counter() - t}
         tried.append(row)
-        if best is None or (after, len(vps)) < (best[0], len(best[1])):
-            best = (after, vps, out, row)
+        if best is None or (len(todo), after, len(vps)) < (best[3]["left"], best[0], len(best[1])):
+            best = (after, np.asarray(vps, dtype=np.int64),
+                    {"paths": paths, "patrol": patrol, "robot_of": robot_of}, row)
     after, vps, out, row = best
     w = grid.width
+    # who visits each viewpoint, on the final paths (a later round may cut a shared tour again)
+    on_path: dict[int, int] = {}
+    for r in range(len(out["paths"]) - 1, -1, -1):
+        p = np.asarray(out["paths"][r])
+        on_path.update((int(c), r) for c in p[:, 0] * w + p[:, 1])
+    out["robot_of"] = [on_path.get(int(v), -1) for v in vps]
     figures = {
         "missed": int(len(missed)),
         "viewpoints": [list(divmod(int(v), w)) for v in vps],
         "robot_of_viewpoint": out["robot_of"],
         "objective": row["objective"],
-        "set_cover": row["set_cover"],
+        "set_cover": row["rounds"][0]["set_cover"] if row["rounds"] else None,
+        "left": row["left"],
         "covers": tried,
         "makespan_before": before,
         "makespan_after": after,
