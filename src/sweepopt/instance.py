@@ -15,7 +15,7 @@ An instance file (paths relative to the file)::
     occlusion = true
 
     [coverage]
-    variant = "improved"           # or "basic"
+    variant = "improved"           # or "basic", "complete" (improved + viewpoints: every visible cell sensed)
     prefer = "horizontal"          # or "vertical", "none"
     method = "heuristic"
 

@@ -297,9 +297,9 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
                 best_d[other[better], r] = cand[better]
                 best_t[other[better], r] = t
     info["estimate_inserted"] = max(R.est(r) for r in range(nR))
-    if sensor is not None:
-        info["dropped"] = _drop_redundant(grid, sensor, R, elem_of, route_of)
     info["relocations"] = _relocate(R, elem_of, route_of, max(t0 + time_limit, time.perf_counter() + 0.05))
+    if sensor is not None:  # last: a relocated detour may no longer pass what a dropped one relied on
+        info["dropped"] = _drop_redundant(grid, sensor, R, elem_of, route_of)
     info["estimate_final"] = max(R.est(r) for r in range(nR))
     return _finish(grid, R, owner, paths, cycles, on, tl, patrol, elem_of, route_of, info)
 
