@@ -109,27 +109,22 @@ class _Routes:
         return abs(r1 - r2) + abs(c1 - c2)  # consecutive cells of the original route
 
     def add_route(self, cells: np.ndarray, closed: bool, k: int) -> int:
-        ids = [self.new(int(c), orig=i) for i, c in enumerate(cells)]
+        """A route through ``cells`` (flat), closed (a cycle shared by ``k`` robots) or open (ends in END)."""
+        o = [self.new(int(c), orig=i) for i, c in enumerate(cells)]
         if not closed:
-            ids.append(self.new(END))
-        self.order.append(ids)
+            o.append(self.new(END))
+        n = len(o) if closed else len(o) - 1  # edges; END has none out of it
+        for i in range(n):
+            self.seg[o[i]] = self.dist(o[i], o[(i + 1) % len(o)])
+        self.order.append(o)
         self.closed.append(closed)
         self.k.append(k)
-        self._reseg(len(self.order) - 1)
+        self.total.append(sum(self.seg[o[i]] for i in range(n)))
         return len(self.order) - 1
 
     def _next(self, r: int, i: int) -> int:
         o = self.order[r]
         return o[(i + 1) % len(o)]
-
-    def _reseg(self, r: int) -> None:
-        o = self.order[r]
-        n = len(o) if self.closed[r] else len(o) - 1
-        for i in range(n):
-            self.seg[o[i]] = self.dist(o[i], o[(i + 1) % len(o)])
-        self.seg[o[-1]] = self.seg[o[-1]] if self.closed[r] else 0
-        self.total = self.total + [0] * (len(self.order) - len(self.total))
-        self.total[r] = sum(self.seg[o[i]] for i in range(n))
 
     def est(self, r: int, total: float | None = None) -> float:
         t = self.total[r] if total is None else total
@@ -337,8 +332,6 @@ def _drop_redundant(grid: GridMap, sensor, R: _Routes, elem_of: np.ndarray, rout
         a, b = o[i - 1], o[(i + 1) % len(o)]
         old = R._expand(a, e) + R._expand(e, b)
         new = R._expand(a, b)
-        if R.closed[r] and b == o[0]:
-            pass  # the closing edge's last cell is the route's first: counted once either way
         lost, got = sensed(old), sensed(new)
         after = counts.copy()
         np.subtract.at(after, lost, 1)
