@@ -4,7 +4,9 @@ For each map (both sides at most ``--max-side``), range and method, plans the im
 complete one (the same method, then viewpoints for the cells it misses), both checked, and prints one
 row: coverage of the visible free cells, checked makespan, ratio to the checker's lower bound and
 seconds, for each; the complete plan's viewpoints, its makespan over the improved one's and whether
-the checker passed it.  A summary follows (maps at 100 %, worst ratio, worst seconds).
+the checker passed it.  A summary follows (maps at 100 %, worst ratio, worst seconds).  A map with more
+separate regions than robots is planned with ``regions="largest"`` (method shown as ``heur/larg``): the
+regions no robot reaches are unseeable, counted in the row and the summary.
 
     python benchmarks/bench_cover_complete.py MAPS_DIR [--ranges 1 2 3] [--methods heuristic] [--robots 20]
 """
@@ -17,13 +19,13 @@ import time
 from pathlib import Path
 
 import sweepopt
-from sweepopt.errors import SweepoptError
+from sweepopt.errors import SweepoptError, TooFewRobotsError
 from sweepopt.io.maps import load_map
 
 
-def _run(inst, method: str, variant: str, time_limit: float):
+def _run(inst, method: str, variant: str, time_limit: float, **opts):
     t = time.perf_counter()
-    plan = sweepopt.cover(inst, method=method, variant=variant, time_limit=time_limit)
+    plan = sweepopt.cover(inst, method=method, variant=variant, time_limit=time_limit, **opts)
     return plan, time.perf_counter() - t
 
 
@@ -57,23 +59,33 @@ def main(argv: list[str] | None = None) -> int:
         for method in args.methods:
             for r in args.ranges:
                 inst = sweepopt.load_instance(f).replace(robots=args.robots, range=r)
+                opts, label = {}, method
                 try:
-                    imp, ti = _run(inst, method, "improved", args.time_limit)
-                    com, tc = _run(inst, method, "complete", args.time_limit)
+                    try:
+                        imp, ti = _run(inst, method, "improved", args.time_limit)
+                    except TooFewRobotsError:
+                        if method != "heuristic":
+                            raise
+                        # more regions than robots: cover the largest; the others are named unseeable
+                        opts, label = {"regions": "largest"}, "heur/larg"
+                        imp, ti = _run(inst, method, "improved", args.time_limit, **opts)
+                    com, tc = _run(inst, method, "complete", args.time_limit, **opts)
                 except SweepoptError as e:
-                    print(f"{f.stem:<24} {method:<10} {r:>1} | error: {e}")
+                    print(f"{f.stem:<24} {label:<10} {r:>1} | error: {e}")
                     continue
                 a, b = imp.report, com.report
                 ratio = b["makespan"] / a["makespan"] if a["makespan"] else 1.0
-                row = dict(map=f.stem, method=method, R=r, imp_cov=a["coverage_visible"], imp_mk=a["makespan"],
+                row = dict(map=f.stem, method=label, R=r, imp_cov=a["coverage_visible"], imp_mk=a["makespan"],
                            imp_lb=a["ratio_to_bound"], imp_s=ti, cov=b["coverage_visible"], mk=b["makespan"],
                            lb=b["ratio_to_bound"], s=tc, vps=len(com.meta.get("complete", {}).get("viewpoints", [])),
                            ratio=ratio, valid=b.valid, unseeable=len(b["unseeable"]))
                 rows.append(row)
                 lb = (lambda x: f"{x:5.2f}" if x else "    -")
-                print(f"{f.stem:<24} {method:<10} {r:>1} | {100 * row['imp_cov']:9.2f} {row['imp_mk']:5d} {lb(row['imp_lb'])} "
+                print(f"{f.stem:<24} {label:<10} {r:>1} | {100 * row['imp_cov']:9.2f} {row['imp_mk']:5d} {lb(row['imp_lb'])} "
                       f"{ti:5.1f} | {100 * row['cov']:9.2f} {row['mk']:5d} {lb(row['lb'])} {tc:5.1f} {row['vps']:4d} "
-                      f"{ratio:6.3f} {'PASSED' if row['valid'] else 'FAILED':>6}", flush=True)
+                      f"{ratio:6.3f} {'PASSED' if row['valid'] else 'FAILED':>6}"
+                      + (f"  ({row['unseeable']} cells in regions no robot reaches)" if row["unseeable"] else ""),
+                      flush=True)
     if not rows:
         return 1
     full = sum(1 for x in rows if x["cov"] == 1.0 and x["valid"])
