@@ -168,7 +168,7 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     budget = min(COMPLETE_TIME, instance.time_limit if time_limit is None else time_limit)
     missed, unseeable = missed_cells(grid, sensor, plan.paths)
     before = max(len(p) for p in plan.paths) - 1
-    tried, best = [], None
+    tried, best, fields, seen = [], None, {}, set()
     for objective in OBJECTIVES if len(missed) else OBJECTIVES[:1]:
         t = time.perf_counter()
         paths, patrol, vps, robot_of, rounds = plan.paths, plan.meta.get("patrol"), [], [], []
@@ -176,9 +176,14 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
         while len(todo) and len(rounds) < 3:
             v, res, info = choose_viewpoints(grid, sensor, paths, todo, time_limit=max(budget / 4, 0.1),
                                              gap=instance.gap, objective=obj)
+            if not rounds:
+                key = tuple(sorted(int(x) for x in v))
+                if key in seen:  # the same viewpoints as an earlier cover: the same plan
+                    break
+                seen.add(key)
             out = insert_viewpoints(grid, paths, patrol, v, starts=instance.starts,
                                     idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1),
-                                    sensor=sensor)
+                                    sensor=sensor, fields=fields)
             keep = np.asarray(out["robot_of"], dtype=np.int64) >= 0
             vps.extend(int(x) for x in v[keep])
             robot_of.extend(int(r) for r in np.asarray(out["robot_of"], dtype=np.int64)[keep])
@@ -187,6 +192,9 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
                            "set_cover": None if res is None else res.to_dict(), "insertion": out["info"]})
             todo, _ = missed_cells(grid, sensor, paths)
             obj = "fewest"  # a safety net: each round senses every cell it was given
+        if not rounds and len(todo):
+            tried.append({"objective": objective, "same_as_earlier": True, "seconds": time.perf_counter() - t})
+            continue
         after = max(len(p) for p in paths) - 1
         row = {"objective": objective, "viewpoints": len(vps), "makespan": after, "left": int(len(todo)),
                "rounds": rounds, "seconds": time.perf_counter() - t}

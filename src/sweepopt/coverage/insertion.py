@@ -38,14 +38,20 @@ BIG = 1 << 40
 END = -1
 
 
-def distance_fields(grid: GridMap, cells: np.ndarray, chunk: int = 64) -> np.ndarray:
+def distance_fields(grid: GridMap, cells: np.ndarray, chunk: int = 64, cache: dict | None = None) -> np.ndarray:
     """BFS move counts from each flat cell index in ``cells`` to every cell: ``(n, H * W)`` int16,
-    :data:`FAR` where unreachable."""
+    :data:`FAR` where unreachable.  ``cache`` (flat cell -> field) keeps fields between calls."""
+    cache = {} if cache is None else cache
+    todo = [int(c) for c in dict.fromkeys(int(c) for c in cells) if int(c) not in cache]
     g = grid_graph(grid)
+    for s in range(0, len(todo), chunk):
+        d = shortest_path(g, unweighted=True, directed=False, indices=np.asarray(todo[s:s + chunk]))
+        d = np.minimum(np.where(np.isfinite(d), d, FAR), FAR).astype(np.int16)
+        for c, row in zip(todo[s:s + chunk], d):
+            cache[c] = row
     out = np.empty((len(cells), grid.height * grid.width), dtype=np.int16)
-    for s in range(0, len(cells), chunk):
-        d = shortest_path(g, unweighted=True, directed=False, indices=np.asarray(cells[s:s + chunk]))
-        out[s:s + chunk] = np.minimum(np.nan_to_num(d, posinf=FAR), FAR).astype(np.int16)
+    for i, c in enumerate(cells):
+        out[i] = cache[int(c)]
     return out
 
 
@@ -208,7 +214,7 @@ def _patrol_robots(patrol: dict | None, n: int, idle) -> dict[int, tuple[int, in
 
 
 def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.ndarray, *, starts=None,
-                      idle=(), time_limit: float = 10.0, sensor=None) -> dict:
+                      idle=(), time_limit: float = 10.0, sensor=None, fields: dict | None = None) -> dict:
     """Put every viewpoint (flat cell index) into a route; see the module docstring.
 
     Returns ``{"paths", "patrol", "robot_of", "info"}``: the new paths (one per robot), the patrol with
@@ -216,7 +222,7 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
     of ``viewpoints``; -1 for a viewpoint dropped because the detours to the others sense all it would)
     and figures (estimate before and after the local moves, moves made).
 
-    With ``sensor``, a viewpoint whose detour can go without any cell losing its last sensing (the walks
+    ``fields`` caches the BFS fields (flat cell -> field) between calls.  With ``sensor``, a viewpoint whose detour can go without any cell losing its last sensing (the walks
     to the other viewpoints see what it would) is taken out again, largest saving first.
     """
     t0 = time.perf_counter()
@@ -227,7 +233,7 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
     info = {"viewpoints": int(len(vps)), "shared_cycles": 0, "relocations": 0}
     if len(vps) == 0:
         return {"paths": paths, "patrol": patrol, "robot_of": [], "info": info}
-    D = distance_fields(grid, vps)
+    D = distance_fields(grid, vps, cache=fields)
     cycles = [np.asarray(c, dtype=np.int64).reshape(-1, 2) for c in (patrol or {}).get("cycles", [])]
     on = _patrol_robots(patrol, n, idle)
     tl = {r: _travel_length(paths[r], cycles[ci], off) for r, (ci, off) in on.items()}
