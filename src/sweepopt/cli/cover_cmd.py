@@ -41,8 +41,9 @@ def _complete_lines(c: dict | None) -> list[str]:
     sc = c.get("set_cover") or {}
     out = [f"complete: {c['missed']} cells missed by the routes, {len(c['viewpoints'])} viewpoints added "
            f"({c['objective']} cover"
-           + (f", set cover {sc['status']}, objective {sc['objective']:.6g}, bound {sc['bound']:.6g}"
-              if sc.get("objective") is not None and sc.get("bound") is not None else "")
+           + (f", set cover {sc['status']}, objective {sc['objective']:.6g}, bound {sc['bound']:.6g}, "
+              f"gap {100 * (sc.get('gap') or 0):.2f} %" if sc.get("objective") is not None and sc.get("bound") is not None
+              else "")
            + f"), makespan {c['makespan_before']} -> {c['makespan_after']}"]
     bad = c.get("unseeable") or []
     if bad:

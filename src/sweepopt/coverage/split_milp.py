@@ -28,7 +28,7 @@ from scipy.sparse.csgraph import shortest_path
 from ..errors import InstanceError
 from ..grid import GridMap
 from ..instance import Instance
-from ..paths.astar import astar, bfs_distances, grid_graph
+from ..paths.astar import bfs_distances, grid_graph
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
