@@ -230,3 +230,19 @@ def test_figure_marks_the_added_viewpoints():
     import matplotlib.pyplot as plt
 
     plt.close(ax.figure)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, radius, limit", [("den312d", 2, 1.10), ("room-64-64-8", 2, 1.06),
+                                                 ("Berlin_1_256", 1, 1.02)])
+def test_real_maps_complete_within_30_s_and_close_to_the_improved_makespan(maps_dir, name, radius, limit):
+    import time
+
+    inst = sweepopt.load_instance(maps_dir / f"{name}.map", robots=20, range=radius)
+    improved = sweepopt.cover(inst, variant="improved")
+    t = time.perf_counter()
+    plan = sweepopt.cover(inst, variant="complete")
+    assert time.perf_counter() - t < 30
+    assert plan.report.valid and plan.report["complete"]
+    # measured: 77 / 71, 113 / 107, 2281 / 2238
+    assert plan.report["makespan"] <= limit * improved.report["makespan"]
