@@ -246,3 +246,15 @@ def test_real_maps_complete_within_30_s_and_close_to_the_improved_makespan(maps_
     assert plan.report.valid and plan.report["complete"]
     # measured: 77 / 71, 113 / 107, 2281 / 2238
     assert plan.report["makespan"] <= limit * improved.report["makespan"]
+
+
+def test_two_regions_each_viewpoint_goes_to_the_robot_of_its_own_region():
+    rows = [r + "#" + r[::-1] for r in NOOK]  # the nook map, a wall, its mirror image
+    inst = Instance(grid=_grid(rows), sensor=Sensor(range=1), robots=2)
+    plan = sweepopt.cover(inst, variant="complete")
+    c = plan.meta["complete"]
+    assert sorted(c["viewpoints"]) == [[8, 9], [8, 15]]
+    for v, r in zip(c["viewpoints"], c["robot_of_viewpoint"]):
+        side = plan.paths[r][:, 1]
+        assert (side < 12).all() == (v[1] < 12) and (side > 12).all() == (v[1] > 12)
+    assert plan.report.valid and plan.report["complete"]

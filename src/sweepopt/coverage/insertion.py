@@ -222,8 +222,9 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
     of ``viewpoints``; -1 for a viewpoint dropped because the detours to the others sense all it would)
     and figures (estimate before and after the local moves, moves made).
 
-    ``fields`` caches the BFS fields (flat cell -> field) between calls.  With ``sensor``, a viewpoint whose detour can go without any cell losing its last sensing (the walks
-    to the other viewpoints see what it would) is taken out again, largest saving first.
+    ``fields`` caches the BFS fields (flat cell -> field) between calls.  With ``sensor``, a viewpoint
+    whose detour can go without any cell losing its last sensing (the walks to the other viewpoints see
+    what it would) is taken out again, largest saving first.
     """
     t0 = time.perf_counter()
     w = grid.width
@@ -285,16 +286,17 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
         if not len(rem):
             break
         # the edge tail -> b is gone; tail -> e and e -> b are new
-        redo = rem[best_t[rem, r] == tail]
+        was = best_t[rem, r] == tail
+        redo, other = rem[was], rem[~was]
         if len(redo):
             best_d[redo, r], best_t[redo, r] = R.best(redo, r)
-        other = rem[best_t[rem, r] != tail]
         if len(other):
             da = D[other, R.cell[tail]].astype(np.int64)
             de = D[other, R.cell[e]].astype(np.int64)
             db = np.zeros(len(other), np.int64) if R.cell[b] == END else D[other, R.cell[b]].astype(np.int64)
+            far = (da >= FAR) | (de >= FAR) | (db >= FAR)  # another region: never through this route
             for cand, t in ((da + de - R.seg[tail], tail), (de + db - R.seg[e], e)):
-                better = cand < best_d[other, r]
+                better = (cand < best_d[other, r]) & ~far
                 best_d[other[better], r] = cand[better]
                 best_t[other[better], r] = t
     info["estimate_inserted"] = max(R.est(r) for r in range(nR))
