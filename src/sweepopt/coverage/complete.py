@@ -12,7 +12,7 @@ After a method has built its routes (with the improved decomposition), three ste
    cover, and the result says so.
 3. **Insertion.** :func:`~sweepopt.coverage.insertion.insert_viewpoints` puts each viewpoint into a
    robot's route where it raises the makespan least, then moves viewpoints off the longest route
-   while that shortens it (shortest-path detours on BFS fields).
+   while that shortens it (distances from BFS, detours by A*).
 
 The model is documented in ``models/coverage-complete.md``.
 """
@@ -168,7 +168,7 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     budget = min(COMPLETE_TIME, instance.time_limit if time_limit is None else time_limit)
     missed, unseeable = missed_cells(grid, sensor, plan.paths)
     before = max(len(p) for p in plan.paths) - 1
-    tried, best, fields, seen = [], None, {}, set()
+    tried, best, seen = [], None, set()
     for objective in OBJECTIVES if len(missed) else OBJECTIVES[:1]:
         t = time.perf_counter()
         paths, patrol, vps, robot_of, rounds = plan.paths, plan.meta.get("patrol"), [], [], []
@@ -183,7 +183,7 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
                 seen.add(key)
             out = insert_viewpoints(grid, paths, patrol, v, starts=instance.starts,
                                     idle=plan.meta.get("idle_robots", ()), time_limit=max(budget / 4, 0.1),
-                                    sensor=sensor, fields=fields)
+                                    sensor=sensor)
             keep = np.asarray(out["robot_of"], dtype=np.int64) >= 0
             vps.extend(int(x) for x in v[keep])
             robot_of.extend(int(r) for r in np.asarray(out["robot_of"], dtype=np.int64)[keep])

@@ -4,8 +4,8 @@ A route is a sequence of elements: the cells of a robot's path (or of a shared p
 viewpoints put between them.  Between two consecutive elements the robot walks a shortest path, so a
 route's length is the sum of the distances between its consecutive elements, and inserting viewpoint
 ``v`` between ``a`` and ``b`` costs ``d(a, v) + d(v, b) - d(a, b)``; after the last element of an open
-route it costs ``d(last, v)`` (the robot stops there).  Distances come from one BFS field per viewpoint
-(the fields also give the detours: walk down the field).
+route it costs ``d(last, v)`` (the robot stops there).  Distances come from one BFS per viewpoint, kept
+at the cells routes hold; the detours themselves are A* paths.
 
 * A patrol cycle that several robots share without travel (the heuristic's and ``split-milp``'s tour
   with no start cells) is one closed route: viewpoints go into the cycle where they lengthen it least and
@@ -27,7 +27,7 @@ import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
 from ..grid import GridMap
-from ..paths.astar import grid_graph
+from ..paths.astar import astar, grid_graph
 from .split import equal_cuts, parts_of
 
 __all__ = ["insert_viewpoints", "distance_fields"]
@@ -38,39 +38,37 @@ BIG = 1 << 40
 END = -1
 
 
-def distance_fields(grid: GridMap, cells: np.ndarray, chunk: int = 64, cache: dict | None = None) -> np.ndarray:
-    """BFS move counts from each flat cell index in ``cells`` to every cell: ``(n, H * W)`` int16,
-    :data:`FAR` where unreachable.  ``cache`` (flat cell -> field) keeps fields between calls."""
-    cache = {} if cache is None else cache
-    todo = [int(c) for c in dict.fromkeys(int(c) for c in cells) if int(c) not in cache]
+def distance_fields(grid: GridMap, cells: np.ndarray, keep: np.ndarray) -> "_Dist":
+    """BFS move counts from each flat cell index in ``cells`` to the flat cells ``keep`` (int16,
+    :data:`FAR` where unreachable).  Only the cells a route can hold are kept, so memory is
+    ``len(cells) x len(keep)``, not the whole map per viewpoint."""
+    keep = np.unique(np.asarray(keep, dtype=np.int64))
+    col = np.full(grid.height * grid.width, -1, dtype=np.int64)
+    col[keep] = np.arange(len(keep))
     g = grid_graph(grid)
-    for s in range(0, len(todo), chunk):
-        d = shortest_path(g, unweighted=True, directed=False, indices=np.asarray(todo[s:s + chunk]))
-        d = np.minimum(np.where(np.isfinite(d), d, FAR), FAR).astype(np.int16)
-        for c, row in zip(todo[s:s + chunk], d):
-            cache[c] = row
-    out = np.empty((len(cells), grid.height * grid.width), dtype=np.int16)
-    for i, c in enumerate(cells):
-        out[i] = cache[int(c)]
-    return out
+    chunk = int(max(1, min(64, 2e8 // (8 * grid.height * grid.width))))  # float rows of at most ~200 MB
+    out = np.empty((len(cells), len(keep)), dtype=np.int16)
+    for s in range(0, len(cells), chunk):
+        d = shortest_path(g, unweighted=True, directed=False, indices=np.asarray(cells[s:s + chunk]))[:, keep]
+        out[s:s + chunk] = np.minimum(np.where(np.isfinite(d), d, FAR), FAR).astype(np.int16)
+    return _Dist(out, col)
 
 
-def _descend(field: np.ndarray, start: int, w: int) -> list[int]:
-    """Cells from ``start`` (excluded) down ``field`` to its zero (included): a shortest path."""
-    out = []
-    cur = start
-    n = len(field)
-    while field[cur] > 0:
-        d = field[cur]
-        r, c = divmod(cur, w)
-        for nb, ok in ((cur - w, r > 0), (cur + 1, c + 1 < w), (cur + w, cur + w < n), (cur - 1, c > 0)):
-            if ok and field[nb] == d - 1:
-                cur = nb
-                break
-        else:  # pragma: no cover - a BFS field always has a lower neighbour
-            raise RuntimeError("distance field without a descent")
-        out.append(cur)
-    return out
+class _Dist:
+    """Distances from each viewpoint (row) to the kept cells, looked up by flat cell index."""
+
+    def __init__(self, rows: np.ndarray, col: np.ndarray) -> None:
+        self.rows, self.col = rows, col
+
+    def one(self, v: int, cell: int) -> int:
+        return int(self.rows[v, self.col[cell]])
+
+    def many(self, vs, cells) -> np.ndarray:
+        """``(len(vs), len(cells))`` int64 for an array of cells, ``(len(vs),)`` for one cell."""
+        vs = np.asarray(vs)
+        if np.ndim(cells):
+            return self.rows[vs[:, None], self.col[np.asarray(cells)][None, :]].astype(np.int64)
+        return self.rows[vs, self.col[cells]].astype(np.int64)
 
 
 def _travel_length(path: np.ndarray, cycle: np.ndarray, off: int) -> int:
@@ -86,8 +84,9 @@ def _travel_length(path: np.ndarray, cycle: np.ndarray, off: int) -> int:
 class _Routes:
     """Routes as element sequences, with the distances between consecutive elements."""
 
-    def __init__(self, D: np.ndarray, w: int) -> None:
-        self.D, self.w = D, w
+    def __init__(self, grid: GridMap, D: "_Dist") -> None:
+        self.grid, self.D, self.w = grid, D, grid.width
+        self._walks: dict[tuple[int, int], list[int]] = {}
         self.cell: list[int] = []
         self.vp: list[int] = []
         self.orig: list[int] = []
@@ -108,9 +107,9 @@ class _Routes:
         if self.cell[b] == END:
             return 0
         if self.vp[a] >= 0:
-            return int(self.D[self.vp[a], self.cell[b]])
+            return self.D.one(self.vp[a], self.cell[b])
         if self.vp[b] >= 0:
-            return int(self.D[self.vp[b], self.cell[a]])
+            return self.D.one(self.vp[b], self.cell[a])
         (r1, c1), (r2, c2) = divmod(self.cell[a], self.w), divmod(self.cell[b], self.w)
         return abs(r1 - r2) + abs(c1 - c2)  # consecutive cells of the original route
 
@@ -141,7 +140,7 @@ class _Routes:
         o = np.asarray(self.order[r])
         cells = np.asarray(self.cell)[o]
         end = cells == END
-        arr = self.D[vps][:, np.where(end, 0, cells)].astype(np.int64)
+        arr = self.D.many(vps, np.where(end, cells[~end][0], cells))
         arr[:, end] = 0
         seg = np.asarray(self.seg)[o]
         nxt = np.roll(arr, -1, axis=1)
@@ -194,12 +193,17 @@ class _Routes:
         """Cells after ``a`` up to ``b`` (included) on a shortest path; nothing into END."""
         if self.cell[b] == END:
             return []
-        if self.vp[b] >= 0:
-            return _descend(self.D[self.vp[b]], self.cell[a], self.w)
-        if self.vp[a] >= 0:
-            back = _descend(self.D[self.vp[a]], self.cell[b], self.w)
-            return ([self.cell[b]] + back[:-1])[::-1]
-        return [self.cell[b]]
+        if self.vp[a] < 0 and self.vp[b] < 0:
+            return [self.cell[b]]
+        return self.walk(self.cell[a], self.cell[b])
+
+    def walk(self, a: int, b: int) -> list[int]:
+        """Flat cells after ``a`` up to ``b`` on a shortest path (A*, remembered: the same walk each time)."""
+        key = (a, b)
+        if key not in self._walks:
+            path = astar(self.grid, divmod(a, self.w), divmod(b, self.w))
+            self._walks[key] = [r * self.w + c for r, c in path[1:]]
+        return self._walks[key]
 
 
 def _patrol_robots(patrol: dict | None, n: int, idle) -> dict[int, tuple[int, int]]:
@@ -214,7 +218,7 @@ def _patrol_robots(patrol: dict | None, n: int, idle) -> dict[int, tuple[int, in
 
 
 def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.ndarray, *, starts=None,
-                      idle=(), time_limit: float = 10.0, sensor=None, fields: dict | None = None) -> dict:
+                      idle=(), time_limit: float = 10.0, sensor=None) -> dict:
     """Put every viewpoint (flat cell index) into a route; see the module docstring.
 
     Returns ``{"paths", "patrol", "robot_of", "info"}``: the new paths (one per robot), the patrol with
@@ -222,8 +226,7 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
     of ``viewpoints``; -1 for a viewpoint dropped because the detours to the others sense all it would)
     and figures (estimate before and after the local moves, moves made).
 
-    ``fields`` caches the BFS fields (flat cell -> field) between calls.  With ``sensor``, a viewpoint
-    whose detour can go without any cell losing its last sensing (the walks to the other viewpoints see
+    With ``sensor``, a viewpoint whose detour can go without any cell losing its last sensing (the walks to the other viewpoints see
     what it would) is taken out again, largest saving first.
     """
     t0 = time.perf_counter()
@@ -234,11 +237,12 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
     info = {"viewpoints": int(len(vps)), "shared_cycles": 0, "relocations": 0}
     if len(vps) == 0:
         return {"paths": paths, "patrol": patrol, "robot_of": [], "info": info}
-    D = distance_fields(grid, vps, cache=fields)
     cycles = [np.asarray(c, dtype=np.int64).reshape(-1, 2) for c in (patrol or {}).get("cycles", [])]
     on = _patrol_robots(patrol, n, idle)
     tl = {r: _travel_length(paths[r], cycles[ci], off) for r, (ci, off) in on.items()}
-    R = _Routes(D, w)
+    keep = np.concatenate([vps] + [p[:, 0] * w + p[:, 1] for p in paths] + [c[:, 0] * w + c[:, 1] for c in cycles])
+    D = distance_fields(grid, vps, keep)
+    R = _Routes(grid, D)
     owner: list[list[int] | int] = []  # route -> robot (open) or robots in cycle order (closed)
     shared: dict[int, int] = {}  # cycle -> closed route
     if starts is None:
@@ -291,9 +295,9 @@ def insert_viewpoints(grid: GridMap, paths, patrol: dict | None, viewpoints: np.
         if len(redo):
             best_d[redo, r], best_t[redo, r] = R.best(redo, r)
         if len(other):
-            da = D[other, R.cell[tail]].astype(np.int64)
-            de = D[other, R.cell[e]].astype(np.int64)
-            db = np.zeros(len(other), np.int64) if R.cell[b] == END else D[other, R.cell[b]].astype(np.int64)
+            da = D.many(other, R.cell[tail])
+            de = D.many(other, R.cell[e])
+            db = np.zeros(len(other), np.int64) if R.cell[b] == END else D.many(other, R.cell[b])
             far = (da >= FAR) | (de >= FAR) | (db >= FAR)  # another region: never through this route
             for cand, t in ((da + de - R.seg[tail], tail), (de + db - R.seg[e], e)):
                 better = (cand < best_d[other, r]) & ~far
@@ -446,9 +450,7 @@ def _finish(grid, R: _Routes, owner, paths, cycles, on, tl, patrol, elem_of, rou
                 for x in range(i, j - 1):
                     seq.extend(R._expand(o[x], o[x + 1]))
                 if R.cell[o[j]] == END:  # out to the viewpoints and back to the tour
-                    last = R.vp[o[j - 1]]
-                    back = _descend(R.D[last], R.cell[o[i]], w)
-                    seq.extend(([R.cell[o[i]]] + back[:-1])[::-1])
+                    seq.extend(R.walk(R.cell[o[j - 1]], R.cell[o[i]]))
                     blocks.setdefault(ci, {}).setdefault(q, [[], []])[0].extend(seq)
                 else:
                     seq.extend(R._expand(o[j - 1], o[j])[:-1])
