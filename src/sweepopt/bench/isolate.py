@@ -29,13 +29,15 @@ from ..errors import BatchError
 from .case_run import blank_row, memory_mb
 from .cases import Case
 
-__all__ = ["run_isolated", "Worker", "stop_all_workers", "START_TIMEOUT"]
+__all__ = ["run_isolated", "Worker", "stop_all_workers", "allow_workers", "START_TIMEOUT"]
 
 START_TIMEOUT = 120.0
 """Seconds a new worker may take to import the planners (not counted in any case's limit)."""
 
 _LIVE: set["Worker"] = set()
 _LIVE_LOCK = threading.Lock()
+_STOPPING = threading.Event()
+"""Set by :func:`stop_all_workers`: no worker may start until :func:`allow_workers` (a new batch)."""
 _LOCAL = threading.local()
 
 
@@ -63,6 +65,9 @@ class Worker:
         self._sel.register(self.proc.stdout, selectors.EVENT_READ)
         with _LIVE_LOCK:
             _LIVE.add(self)
+        if _STOPPING.is_set():  # the batch was interrupted while this worker started
+            self.kill()
+            raise BatchError("the batch is stopping")
         ready = self.receive(time.monotonic() + START_TIMEOUT)
         if not ready or "ready" not in ready:
             tail = self.stderr_tail()
@@ -122,12 +127,20 @@ class Worker:
             _LIVE.discard(self)
 
 
-def stop_all_workers() -> None:
-    """Kill every worker process this process started (an interrupted batch)."""
+def stop_all_workers(interrupted: bool = False) -> None:
+    """Kill every worker process this process started; after an interruption, let none start until
+    :func:`allow_workers` (a thread may be starting one at this very moment)."""
+    if interrupted:
+        _STOPPING.set()
     with _LIVE_LOCK:
         live = list(_LIVE)
     for w in live:
         w.kill()
+
+
+def allow_workers() -> None:
+    """Let workers start again (a new batch in this process)."""
+    _STOPPING.clear()
 
 
 def _worker() -> Worker:
@@ -136,6 +149,8 @@ def _worker() -> Worker:
         try:
             w = Worker()
         except BatchError:  # once more: a start can be cut short from outside (a kill, memory pressure)
+            if _STOPPING.is_set():
+                raise
             w = Worker()
         _LOCAL.worker = w
     return w

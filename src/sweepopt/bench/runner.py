@@ -13,7 +13,7 @@ from typing import Any
 from ..errors import BatchError, InstanceError
 from ..progress import Progress
 from .cases import Case
-from .isolate import run_isolated, stop_all_workers
+from .isolate import allow_workers, run_isolated, stop_all_workers
 from .table import Table, to_frame
 
 __all__ = ["run_cases", "pending", "CONNECT_TIMEOUT"]
@@ -48,6 +48,7 @@ def _dask_client(scheduler: Any):
 
 
 def _run_local(todo: list[Case], workers: int, done: Callable[[Row], None]) -> None:
+    allow_workers()
     with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="sweepopt-bench") as pool:
         futures = [pool.submit(run_isolated, c) for c in todo]
         try:
@@ -56,7 +57,7 @@ def _run_local(todo: list[Case], workers: int, done: Callable[[Row], None]) -> N
         except BaseException:
             for f in futures:
                 f.cancel()
-            stop_all_workers()  # the threads waiting on them return at once
+            stop_all_workers(interrupted=True)  # the threads waiting on them return at once
             raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
@@ -66,6 +67,7 @@ def _run_local(todo: list[Case], workers: int, done: Callable[[Row], None]) -> N
 def _run_dask(todo: list[Case], client: Any, done: Callable[[Row], None]) -> None:
     from dask.distributed import as_completed as dask_completed
 
+    allow_workers()
     futures = [client.submit(run_isolated, c.to_dict(), pure=False) for c in todo]
     try:
         for fut in dask_completed(futures):

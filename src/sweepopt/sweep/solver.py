@@ -200,6 +200,11 @@ def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
 SHARE_FIRST = 1.0
 """Share of the time limit the least team may use when larger teams may follow it."""
 
+CHECK_SECONDS_PER_CELL_STEP = 3e-9
+"""What the checker's replay is allowed per step and map cell when the executor budgets its time: the
+plan it stops with must still be judged within the limit (orz900d, 656 x 1491, at R = 4: 71316 steps
+took the checker about 240 s, 2.5 ms a step, where a 600 s limit had stopped the executor at 510 s)."""
+
 RELAY_SHARE = 0.4
 """Share of a plan's time the relay pacing may use under ``auto``: the stage pacing, slower but surer
 on large maps, keeps the rest (Berlin_1_256 at R = 2: the relay lost the line after 22 s, the stages
@@ -277,9 +282,17 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         phases.append([frame.to_frame_cell(c) for c in instance.goals])
         guard_of.append(stops.cleared[-1])
     stop_at = None if time_limit is None else t0 + 0.85 * time_limit
+    per_step = CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width
 
-    def deadline() -> bool:
-        return stop_at is not None and time.perf_counter() > stop_at
+    def deadline_at(stop: float | None):
+        """A deadline, called once a step: time is up when the checker could not judge the plan so far
+        before ``stop``."""
+        steps = [0]
+
+        def up() -> bool:
+            steps[0] += 1
+            return stop is not None and time.perf_counter() + per_step * steps[0] > stop
+        return up
 
     def guards(p: int):
         progress("sweep stages", p, len(phases))
@@ -304,16 +317,13 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             release = timing.depart if timing.solver.has_solution else None
             share = RELAY_SHARE if pacing == "auto" else 1.0
             relay_stop = None if stop_at is None else min(stop_at, t_run + share * (stop_at - t_run))
-
-            def relay_deadline() -> bool:
-                return relay_stop is not None and time.perf_counter() > relay_stop
-
-            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, deadline=relay_deadline,
+            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release,
+                               deadline=deadline_at(relay_stop),
                                until_clear=instance.goals is None, sealed=sealed)
         else:
             from .timing import MAX_FORCED
 
-            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline, transit=transit,
+            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline_at(stop_at), transit=transit,
                          until_clear=instance.goals is None, max_forced=MAX_FORCED, sealed=sealed)
         t3 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
