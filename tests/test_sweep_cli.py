@@ -71,6 +71,7 @@ def test_a_sealed_pocket_is_reported_and_does_not_make_the_sweep_insecure(tmp_pa
     out = capsys.readouterr().out
     assert "SECURE" in out and "NOT SECURE" not in out
     assert "unreachable free cells (not in the robots' area): 2" in out and "sealed_cells: 2" in out
+    assert "sealed cells: 2 (no robot can reach or see them" in out
 
 
 def test_sweep_bad_input_exits_2_with_one_line(capsys):

@@ -95,6 +95,8 @@ def report_lines(plan, inst) -> list[str]:
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
                      + (f" (first at steps {ex['forced_steps'][:5]})" if ex.get("forced_steps") else "")
+                     + (f", detours {ex['detours']}" if ex.get("detours") else "")
+                     + (f", reliefs {ex['reliefs']}" if ex.get("reliefs") else "")
                      + ((", stalled (after the area was clear: the checker finds it secure)" if secure else ", stalled")
                         if ex.get("stalled") else "") + (", hurried (time)" if ex.get("hurried") else ""))
     if "rounds" in meta:
@@ -102,6 +104,13 @@ def report_lines(plan, inst) -> list[str]:
     lines.append(f"  stopped: {meta.get('stopped')}")
     if meta.get("unreachable_cells"):
         lines.append(f"  unreachable free cells (not in the robots' area): {meta['unreachable_cells']}")
+    look = meta.get("lookouts")
+    if look and look.get("cells"):
+        lines.append(f"  lookouts: {look['cells']} (cells that see the {look['pockets']} pockets off the swept area)")
+    sealed = plan.report.get("sealed_cells") if plan.report is not None else None
+    if sealed:
+        lines.append(f"  sealed cells: {sealed} (no robot can reach or see them, so no plan can clear them; "
+                     f"left out of 'secure')")
     cands = meta.get("candidates")
     if cands:
         lines.append(f"  candidates (chosen: {meta.get('chosen')}):")
@@ -145,7 +154,7 @@ def run(args: argparse.Namespace) -> int:
     meta = plan.meta
     keep = ("bounds", "assignment", "timing", "pacing", "paced", "executor", "zone_graph", "stages", "stopped", "rounds",
             "sync_lines",
-            "candidates", "chosen", "unreachable_cells", "direction_chosen_by")
+            "candidates", "chosen", "unreachable_cells", "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
                "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
                "direction": meta.get("direction"), "mission_time": rep.get("mission_time"),
