@@ -7,11 +7,14 @@
 3. The robot-to-zone assignment, a MILP solved by HiGHS (:mod:`.assign`): robots per guard and stage,
    transfers between zones behind the line at least travel.
 4. Stops: cells per stage that see every guard's run (:mod:`.stops`).
-5. The executor (:mod:`.executor`): robots walk from stage to stage, any robot taking any stop;
+5. Lookouts (:mod:`.lookout`): cells that see the free cells off the swept area, visited after the
+   last wave; free cells no robot can reach or see are sealed (the checker leaves them out).
+6. The executor (:mod:`.executor`): robots walk from stage to stage, any robot taking any stop;
    a move that would let contamination into what is already clear, by the checker's own rule, is held
-   back.  A plan is secure by construction unless a move had to be forced (recorded, and the checker
-   then says where the line gave way).
-6. The checker judges the whole plan.
+   back.  At a stall a solo detour of sure steps or a relief by a free robot (:mod:`.detour`) comes
+   before any forced move.  A plan is secure by construction unless a move had to be forced
+   (recorded, and the checker then says where the line gave way).
+7. The checker judges the whole plan.
 """
 
 from __future__ import annotations
