@@ -19,8 +19,8 @@ import time
 from pathlib import Path
 
 import sweepopt
+from _maps import maps_in
 from sweepopt.errors import SweepoptError, TooFewRobotsError
-from sweepopt.io.maps import load_map
 
 
 def _run(inst, method: str, variant: str, time_limit: float, **opts):
@@ -43,13 +43,7 @@ def main(argv: list[str] | None = None) -> int:
     if not folder.is_dir():
         print(f"bench_cover_complete: {folder} is not a folder of maps", file=sys.stderr)
         return 2
-    maps = []
-    for f in sorted(folder.glob("*.map")):
-        if args.only and f.stem not in args.only:
-            continue
-        g = load_map(f)
-        if max(g.shape) <= args.max_side:
-            maps.append((f, g))
+    maps = maps_in(folder, (lambda stem: stem in args.only) if args.only else None, args.max_side)
     head = (f"{'map':<24} {'method':<10} {'R':>1} | {'impr cov%':>9} {'mksp':>5} {'x lb':>5} {'s':>5} | "
             f"{'cmpl cov%':>9} {'mksp':>5} {'x lb':>5} {'s':>5} {'vps':>4} {'x impr':>6} {'check':>6}")
     print(head)

@@ -20,8 +20,8 @@ import time
 from pathlib import Path
 
 import sweepopt
+from _maps import maps_in
 from sweepopt.errors import SweepoptError, TooFewRobotsError
-from sweepopt.io.maps import load_map
 
 
 def run(path: Path, robots: int, r: int, limit: float) -> dict:
@@ -56,14 +56,9 @@ def main() -> int:
     if not folder.is_dir():
         print(f"error: {folder} is not a folder", file=sys.stderr)
         return 2
-    paths = []
-    for p in sorted(folder.glob("*.map")):
-        if args.only and not any(s in p.stem for s in args.only.split(",")):
-            continue
-        g = load_map(p)
-        if max(g.shape) <= args.max_side:
-            paths.append((g.n_free, p))
-    paths.sort()
+    parts = args.only.split(",") if args.only else None
+    found = maps_in(folder, (lambda stem: any(s in stem for s in parts)) if parts else None, args.max_side)
+    paths = sorted((g.n_free, p) for p, g in found)
     ranges = [int(x) for x in args.ranges.split(",")]
     head = (f"{'map':<24} {'R':>1} {'heur':>6} {'split':>6} {'kept':>5} {'est':>7} {'status':>11} {'milp':>6} {'kept':>5} "
             f"{'est':>7} {'status':>11} {'cov h/s/m %':>17} {'s/m s':>11} verdict")

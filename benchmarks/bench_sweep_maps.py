@@ -24,7 +24,7 @@ import time
 from pathlib import Path
 
 import sweepopt
-from sweepopt.io.maps import load_map
+from _maps import maps_in
 
 DEFAULT_MAPS = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "maps"
 
@@ -83,17 +83,12 @@ def main(argv: list[str] | None = None) -> int:
     sweepopt.registry.SWEEP_METHODS.check(args.method)
     ranges = [args.range] if args.range is not None else [int(x) for x in args.ranges.split(",") if x.strip()]
 
-    files = sorted(args.maps.glob("*.map"))
-    if args.only:
-        files = [f for f in files if f.stem in set(args.only)]
+    maps = maps_in(args.maps, (lambda stem: stem in set(args.only)) if args.only else None, args.max_side)
     rows = []
     header = _line(COLUMNS)
     print(header)
     print("-" * len(header))
-    for f in files:
-        grid = load_map(f)
-        if max(grid.shape) > args.max_side:
-            continue
+    for f, grid in maps:
         size = f"{grid.height}x{grid.width}"
         for radius in ranges:
             inst = sweepopt.Instance(grid=grid, sensor=sweepopt.Sensor(radius), max_rounds=args.max_rounds,

@@ -1,7 +1,6 @@
 """Sure steps, solo detours, sealed cells and lookouts: the pieces that keep a line where it is narrow."""
 
 import numpy as np
-import pytest
 from hypothesis import given, settings, strategies as st
 from scipy import ndimage
 
@@ -145,8 +144,7 @@ def test_lookout_phases_keep_one_target_per_robot():
     assert {c for p in phases for c in p} >= {(0, 5), (1, 5), (2, 5)}
 
 
-@pytest.mark.parametrize("bad", [0])
-def test_lookouts_with_nothing_off_the_swept_area(bad):
+def test_lookouts_with_nothing_off_the_swept_area():
     grid = GridMap(np.zeros((3, 3), bool))
     look = lookouts(grid, Sensor(1), grid.free.copy())
-    assert look.cells == [] and look.blind == bad and look.pockets == 0
+    assert look.cells == [] and look.blind == 0 and look.pockets == 0

@@ -15,7 +15,7 @@ while the others stand still, with a test that does not depend on the way taken 
 By the checker's rule (:func:`sweepopt.check.contamination.spread`) contamination crosses a step only
 through cells not seen at both of its ends, so along a way of sure steps it never leaves ``K``, which
 holds no protected cell: each step of the way keeps the line, whatever came before.  Waiting is
-always sure.  The search is a breadth-first search over sure steps near the robot; the test labels
+always sure.  The search is a best-first search over sure steps near the robot; the test labels
 only a window around it and joins the labels outside the window once (union-find over the window's
 border), so one step costs a small labelling, not one of the whole map.
 """
@@ -51,10 +51,7 @@ class SoloWalk:
         seen_o = (others > 0).reshape(h, w)
         free = keeper.free.reshape(h, w)
         cont = keeper.contaminated.reshape(h, w)
-        if keeper.guard is not None:
-            protect = keeper.guard.reshape(h, w) & ~cont & free
-        else:
-            protect = free & ~cont & ~keeper.seen.reshape(h, w)
+        protect = keeper.behind().reshape(h, w) & free
         self.protect = protect
         # K: where contamination can get while only robot i moves
         passable = free & ~seen_o & ~protect
@@ -66,8 +63,6 @@ class SoloWalk:
         pad = reach + fp.sensor.range + 1
         self.r0, self.r1 = max(0, r - pad), min(h, r + pad + 1)
         self.c0, self.c1 = max(0, c - pad), min(w, c + pad + 1)
-        self.reach = reach
-        self.origin = (r, c)
         open_ = free & ~seen_o
         inside = np.zeros((h, w), dtype=bool)
         inside[self.r0:self.r1, self.c0:self.c1] = True
@@ -173,7 +168,6 @@ def solo_detour(keeper, i: int, goal: Cell, dist_to_goal, reach: int | None = No
     free = keeper.free.reshape(keeper.shape)
     occupied = {c for j, c in enumerate(keeper.pos) if j != i}
     prev: dict[Cell, Cell | None] = {start: None}
-    steps = {start: 0}
     heap = [(dist_to_goal(start), 0, start)]
     best, best_d = start, dist_to_goal(start)
     h, w = keeper.shape
@@ -190,7 +184,6 @@ def solo_detour(keeper, i: int, goal: Cell, dist_to_goal, reach: int | None = No
             if not walk.sure(p, q):
                 continue
             prev[q] = p
-            steps[q] = k + 1
             d = dist_to_goal(q)
             if d < best_d:
                 best, best_d = q, d
@@ -263,8 +256,7 @@ def line_holds(keeper, without: set[int], add: Sequence[Cell] = ()) -> bool:
     seen = (counts > 0).reshape(h, w)
     free = keeper.free.reshape(h, w)
     cont = keeper.contaminated.reshape(h, w) & ~seen
-    protect = (keeper.guard.reshape(h, w) if keeper.guard is not None else ~keeper.seen.reshape(h, w)) \
-        & free & ~keeper.contaminated.reshape(h, w) & ~seen
+    protect = keeper.behind().reshape(h, w) & free & ~seen
     lab, _ = ndimage.label(free & ~seen, structure=_CROSS)
     hit = set(np.unique(lab[cont]).tolist()) & set(np.unique(lab[protect]).tolist())
     hit.discard(0)

@@ -120,7 +120,8 @@ class LineKeeper:
         return not c.any()
 
     def behind(self) -> np.ndarray:
-        """The cells that must stay clear now (see :meth:`breach`)."""
+        """The cells that must stay clear now: the clear cells of :attr:`guard`, else those clear and
+        unseen."""
         if self.guard is not None:
             return self.guard & ~self.contaminated
         return cleared_unseen(self.free, self.contaminated, self.seen)
@@ -130,11 +131,9 @@ class LineKeeper:
 
         Behind the line: the clear cells of :attr:`guard` when it is set (the zones cleared so far:
         cells ahead of the line may be lost and seen again as robots walk there), else every cell
-        clear and not seen now.
+        clear and not seen now (:meth:`behind`).
         """
-        if self.guard is not None:
-            return contaminated_next & self.guard & ~self.contaminated
-        return contaminated_next & cleared_unseen(self.free, self.contaminated, self.seen)
+        return contaminated_next & self.behind()
 
     def safe(self, moves: dict[int, Cell], transit: "_Transit | None" = None):
         """The trial state of ``moves`` if they keep the line, else None.
@@ -142,11 +141,9 @@ class LineKeeper:
         With ``transit``, the moves must also keep the line as well without the robots in transit
         (far from their targets) as with them: a guard may not leave its post to a passer-by.
         """
-        try:
+        try:  # the trial stops at the first cell behind the line it would contaminate
             st = self.trial(moves, stop=self.behind())
         except Breached:
-            return None
-        if self.breach(st[2]).any():
             return None
         if transit is not None and not transit.ok(self, moves):
             return None
