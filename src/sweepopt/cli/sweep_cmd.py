@@ -85,6 +85,14 @@ def report_lines(plan, inst) -> list[str]:
     if tm:
         lines.append(f"  timing LP: {tm.get('columns')} columns, {tm.get('rows')} rows; status {tm.get('status')}, "
                      f"{_fmt(tm.get('time'))} s, mission time of every stop {_fmt(tm.get('mission_time_bound'))}")
+    if meta.get("clearing_order"):
+        teams = [t for t in meta.get("teams") or [] if t.get("order")]
+        others = [t for t in teams[1:] if t.get("order") != meta["clearing_order"] or t.get("robots") != plan.n_robots]
+        lines.append(f"  clearing order: {meta['clearing_order']}, {meta.get('stages')} stages"
+                     + "".join(f" (also tried {t['order']} with {t['robots']} robots: "
+                               f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']})"
+                               for t in (teams[:1] if teams and teams[0].get("order") != meta["clearing_order"] else [])
+                               + others))
     if meta.get("pacing"):
         tried = meta.get("paced") or []
         others = [t for t in tried if t.get("pacing") != meta["pacing"]]

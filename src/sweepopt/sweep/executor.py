@@ -188,7 +188,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
             guards: Callable[[int], np.ndarray | None] | None = None, max_steps: int | None = None,
             deadline: Callable[[], bool] | None = None, transit: int | None = TRANSIT,
             until_clear: bool = False, max_forced: int | None = None,
-            sealed: np.ndarray | None = None) -> Execution:
+            sealed: np.ndarray | None = None, optional: Sequence[frozenset] | None = None) -> Execution:
     """Bring the robots through ``phases`` of target cells, holding back moves that would break the line.
 
     Parameters
@@ -220,6 +220,10 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     max_forced
         Give up (``stalled``) once more moves than this were forced: the line is lost, and the time
         is better spent on another plan (a larger team).  None: never give up for that.
+    optional
+        Per phase, target cells it need not wait for (idle robots sent on ahead,
+        :func:`.stops.look_ahead`): the phase ends once its other targets are taken, and robots
+        bound for optional cells walk on, their moves held back like any other, but never forced.
 
     Examples
     --------
@@ -244,10 +248,11 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
     for p, targets in enumerate(phases):
         keeper.guard = guards(p) if guards is not None else None
         legs.set_cleared(keeper.guard)
-        goal = match(keeper.pos, targets)
+        opt = optional[p] if optional is not None and p < len(optional) else frozenset()
+        goal = match(keeper.pos, targets, opt)
         relief.forget()
         streak = 0
-        while any(keeper.pos[i] != goal[i] for i in range(n)):
+        while any(keeper.pos[i] != goal[i] and goal[i] not in opt for i in range(n)):
             if until_clear and keeper.all_clear():
                 out.cleared_at = t
                 break
@@ -264,7 +269,9 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                     break
             wanted = _wanted(keeper, goal, legs, detours)
             moves, state = safe_moves(keeper, goal, wanted, transit, out)
-            if not moves:
+            if opt:  # a stall is one of the robots the phase waits for; the others are never forced
+                wanted = {i: c for i, c in wanted.items() if goal[i] not in opt}
+            if not any(i in wanted for i in moves):
                 streak += 1
                 if streak > 1:
                     unstuck = detours.find(keeper, goal, wanted)
@@ -283,7 +290,8 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                             out.stalled = True
                             break
             if moves:
-                streak = 0
+                if any(i in wanted for i in moves):
+                    streak = 0
                 keeper.apply(moves, state)
             for i in range(n):
                 paths[i].append(keeper.pos[i])

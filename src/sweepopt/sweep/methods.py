@@ -84,7 +84,7 @@ def milp_method(instance: Instance, *, robots: int | None = None, direction: str
                 time_limit: float | None = None, progress: Progress = no_progress, pacing: str = "auto") -> Plan:
     """The solver layer; ``direction="best"`` takes the direction with the smallest assignment bound.
 
-    ``pacing``: ``auto`` (default), ``relay`` or ``stages`` (:data:`.solver.PACINGS`).
+    ``pacing``: ``auto`` (default), ``relay``, ``stages`` or ``ahead`` (:data:`.solver.PACINGS`).
     """
     plan = sweep_milp(instance, robots=robots, direction=direction, time_limit=time_limit, progress=progress,
                       pacing=pacing)

@@ -1,15 +1,18 @@
 """The sweep's solver method (``method="milp"``): a line kept by construction.
 
 1. The zone graph of the swept area in the sweep frame (:mod:`.zonegraph`).
-2. The clearing order: line after line, each line's pockets cleared from their opening before the
-   line moves on; the guards each stage needs (:mod:`.waves`).  The largest need is the
-   *assignment bound*, reported beside the row-scan count.
+2. The clearing order (:mod:`.waves`), of two: the row scan (every zone of a line at once, the whole
+   team moving on with the line) or the pocket order (line after line, each line's pockets cleared
+   from their opening before the line moves on); the guards each stage needs.  The smaller largest
+   need is the *assignment bound*, reported beside the row-scan count.  The row scan goes first
+   where the team affords it; the other order follows when it is not secure, or while time is ample.
 3. The robot-to-zone assignment, a MILP solved by HiGHS (:mod:`.assign`): robots per guard and stage,
    transfers between zones behind the line at least travel.
 4. Stops: cells per stage that see every guard's run (:mod:`.stops`).
 5. Lookouts (:mod:`.lookout`): cells that see the free cells off the swept area, visited after the
    last wave; free cells no robot can reach or see are sealed (the checker leaves them out).
-6. The executor (:mod:`.executor`): robots walk from stage to stage, any robot taking any stop;
+6. The executor (:mod:`.executor`, :mod:`.timing`), paced by the relay, the stages or the stages
+   with idle robots sent ahead (:data:`PACINGS`): robots walk from stage to stage, any robot taking any stop;
    a move that would let contamination into what is already clear, by the checker's own rule, is held
    back.  At a stall a solo detour of sure steps or a relief by a free robot (:mod:`.detour`) comes
    before any forced move.  A plan is secure by construction unless a move had to be forced
@@ -35,8 +38,8 @@ from ..check.contamination import sealed_cells
 from .executor import execute
 from .lookout import lookout_phases, lookouts
 from .setup import swept_component
-from .stops import wave_stops
-from .waves import STEPS, Waves, clearing_waves, least_team
+from .stops import look_ahead, wave_stops
+from .waves import STEPS, Waves, clearing_waves, least_team, row_waves
 from .zonegraph import ZoneGraph, zone_graph
 from .zones import min_robots
 
@@ -54,6 +57,14 @@ class SweepBounds:
         self.frame = frame
 
     least: int | None = None
+    options: tuple = ()
+    """The clearing orders that fit the team, the one tried first first (:func:`plan_bounds`)."""
+
+    def with_waves(self, waves: Waves) -> "SweepBounds":
+        """The same bounds with another clearing order."""
+        out = SweepBounds(self.direction, self.row_scan, self.zone_graph, waves, self.frame)
+        out.least, out.options = self.least, self.options
+        return out
 
     @property
     def assignment(self) -> int:
@@ -78,8 +89,12 @@ def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = No
                 robots: int | None = None) -> SweepBounds:
     """Zone graph, waves and both bounds of ``instance`` swept in ``direction``.
 
-    The waves are those of the least team (:func:`.waves.least_team`); with ``robots``, those that
-    use the team as well as it allows (pockets cleared as soon as they fit), when it is enough.
+    Two clearing orders compete (:attr:`SweepBounds.options`): the plain row scan
+    (:func:`.waves.row_waves`, every robot moves on with the line) and the least team's order
+    (:func:`.waves.least_team`, pockets cleared from their opening), or with ``robots`` above its
+    bound the order that uses the team as well as it allows (pockets cleared as soon as they fit).
+    The row scan comes first where the team affords it; the assignment bound is the smaller of the
+    two orders' needs.
     """
     grid, sensor = instance.grid, instance.sensor
     frame = Frame(direction, grid.shape)
@@ -88,20 +103,26 @@ def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = No
     comp = swept_component(fgrid.free, seeds)
     zg = zone_graph(comp, sensor.range)
     least = least_team(zg)
-    waves = least
-    if robots is not None and robots > least.bound:
-        fits = [w for w in (clearing_waves(zg, budget=robots, step=s) for s in STEPS) if w.bound <= robots]
+    row = row_waves(zg)
+    team = robots if robots is not None else min(least.bound, row.bound)
+    other = least
+    if team > least.bound:
+        fits = [w for w in (clearing_waves(zg, budget=team, step=s) for s in STEPS) if w.bound <= team]
         if fits:
-            waves = min(fits, key=len)
-    out = SweepBounds(direction, min_robots(grid, sensor, direction), zg, waves, frame)
-    out.least = least.bound
+            other = min(fits, key=len)
+    options = [w for w in (row, other) if w.bound <= team] or [min((row, least), key=lambda w: (w.bound, len(w)))]
+    out = SweepBounds(direction, min_robots(grid, sensor, direction), zg, options[0], frame)
+    out.least = min(least.bound, row.bound)
+    out.options = tuple(options)
     return out
 
 
 def ranked_directions(instance: Instance) -> list[SweepBounds]:
     """The four directions' bounds, fewest robots first (ties: row scan, then fewer stages)."""
     cands = [plan_bounds(instance, d, instance.starts) for d in DIRECTIONS]
-    return sorted(cands, key=lambda b: (b.assignment, b.row_scan.count, len(b.waves), DIRECTIONS.index(b.direction)))
+    # ties: the row scan, then fewer stages of the pocket order (the row scan has one per line anyway)
+    return sorted(cands, key=lambda b: (b.assignment, b.row_scan.count, len((b.options or (b.waves,))[-1]),
+                                        DIRECTIONS.index(b.direction)))
 
 
 def best_direction(instance: Instance) -> SweepBounds:
@@ -116,11 +137,13 @@ def _team(robots: int | None, bounds: SweepBounds, instance: Instance) -> int:
     return int(robots)
 
 
-PACINGS = ("auto", "relay", "stages")
+PACINGS = ("auto", "relay", "stages", "ahead")
 """How the executor paces the robots: ``relay`` (each waits only for the chain around it, timed by
-the LP of :mod:`.timing`), ``stages`` (every robot waits for the whole team at every stage), or
-``auto`` (relay, then stages if the relay's plan is not secure and time is left; the checker's better
-plan is kept: secure first, then the shorter mission)."""
+the LP of :mod:`.timing`), ``stages`` (every robot waits for the whole team at every stage),
+``ahead`` (stages, with the robots a stage does not need sent on to where they are next needed,
+:func:`.stops.look_ahead`), or ``auto`` (relay; then stages if the relay's plan is not secure; then
+ahead if time is left, for a secure plan or a shorter one; the checker's better plan is kept:
+secure first, then the shorter mission)."""
 
 
 def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str | None = None,
@@ -152,27 +175,52 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     t0 = time.perf_counter()
     _check_request(instance, robots, time_limit, pacing)
     ranked = ranked_directions(instance) if direction == "best" else None
+    if ranked is not None:
+        first = ranked[0]
+    else:
+        d = instance.direction if direction is None else direction
+        first = best_direction(instance) if d == "best" else plan_bounds(instance, check_direction(d),
+                                                                        instance.starts, robots)
     grow = robots is None and instance.starts is None
-    first_limit = None if time_limit is None else (SHARE_FIRST * time_limit if grow else time_limit)
-    plan = _sweep_once(instance, robots=robots, direction=direction, time_limit=first_limit, progress=progress,
-                       pacing=pacing, bounds=None if ranked is None else ranked[0])
-    if not grow or plan.report["secure"]:
-        return plan
+    options = first.options or (first.waves,)
+    share = SHARE_FIRST if len(options) == 1 else SHARE_OPTION
+    plan = _sweep_once(instance, robots=robots, direction=first.direction, progress=progress, pacing=pacing,
+                       bounds=first, time_limit=None if time_limit is None else share * time_limit)
+    tried = [_team_row(plan)]
+    best, last = plan, time.perf_counter() - t0
+
+    def time_for(extra: float) -> bool:
+        return time_limit is None or time.perf_counter() - t0 + extra <= 0.9 * time_limit
+
+    # the other clearing order: when the first is not secure, and, while time is ample, for a shorter mission
+    for w in options[1:]:
+        if best.report["secure"] and not time_for(3 * last):
+            break  # the first order is secure, and another try might not finish
+        if not time_for(0.1 * (time_limit or 0.0)):
+            break
+        t1 = time.perf_counter()
+        p = _sweep_once(instance, robots=robots, direction=first.direction, progress=progress, pacing=pacing,
+                        bounds=first.with_waves(w), time_limit=None if time_limit is None else
+                        time_limit - (t1 - t0))
+        last = time.perf_counter() - t1
+        tried.append(_team_row(p))
+        best = _better(best, p)
+    if not grow or best.report["secure"]:
+        best.meta["teams"] = tried
+        best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
+        return best
     # the least team did not make it: a little slack (up to a quarter over the row scan) often does, and
     # with direction "best" the other directions, least bound first
-    n0, scan, chosen = plan.n_robots, plan.meta["bounds"]["row_scan"], plan.meta["direction"]
+    n0, scan, chosen = best.n_robots, best.meta["bounds"]["row_scan"], best.meta["direction"]
     cap = max(n0, int(np.floor(1.25 * scan)))
     retries = [(n, chosen, None) for n in sorted({min(cap, n0 + max(1, int(np.ceil(0.12 * n0)))), cap}) if n > n0]
     retries += [(None, b.direction, b) for b in (ranked or ()) if b.direction != chosen]
-    tried = [_team_row(plan)]
-    best, last = plan, time.perf_counter() - t0
     for n, d, b in retries:
-        elapsed = time.perf_counter() - t0
-        if time_limit is not None and elapsed + 1.2 * last > 0.9 * time_limit:
+        if not time_for(1.2 * last):
             break
         t1 = time.perf_counter()
         p = _sweep_once(instance, robots=n, direction=d, progress=progress, pacing=pacing, bounds=b,
-                        time_limit=None if time_limit is None else time_limit - elapsed)
+                        time_limit=None if time_limit is None else time_limit - (t1 - t0))
         last = time.perf_counter() - t1
         tried.append({**_team_row(p), "direction": d})
         if p.report["secure"] or p.report["contaminated_end"] < best.report["contaminated_end"]:
@@ -182,6 +230,13 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     best.meta["teams"] = tried
     best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
     return best
+
+
+def _better(a: Plan, b: Plan) -> Plan:
+    """Secure first; then the fewer cells left contaminated; then the shorter mission."""
+    def key(p: Plan):
+        return (not p.report["secure"], p.report["contaminated_end"], p.report["mission_time"])
+    return a if key(a) <= key(b) else b
 
 
 def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
@@ -203,6 +258,10 @@ def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
 SHARE_FIRST = 1.0
 """Share of the time limit the least team may use when larger teams may follow it."""
 
+SHARE_OPTION = 0.5
+"""Share of the time limit the first clearing order may use when another one fits the team (the row
+scan loses lines on the city maps that the least team's order keeps, as on Boston_0_256 at R = 4)."""
+
 CHECK_SECONDS_PER_CELL_STEP = 3e-9
 """What the checker's replay is allowed per step and map cell when the executor budgets its time: the
 plan it stops with must still be judged within the limit (orz900d, 656 x 1491, at R = 4: 71316 steps
@@ -215,7 +274,7 @@ then needed 61 s)."""
 
 
 def _team_row(plan: Plan) -> dict:
-    return {"robots": plan.n_robots, "secure": bool(plan.report["secure"]),
+    return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"), "secure": bool(plan.report["secure"]),
             "mission_time": plan.report["mission_time"], "forced": plan.meta["executor"]["forced"],
             "seconds": plan.meta["timings"].get("total")}
 
@@ -261,6 +320,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     fgrid = frame.grid(grid)
     comp = zone_cells(zg, fgrid.shape)
     stops = wave_stops(zg, waves, holds, n, comp)
+    idle_stops = wave_stops(zg, waves, holds, n, comp, spares="free")
+    idle_phases, required = list(idle_stops.cells), list(idle_stops.required)
     timings["assignment"] = time.perf_counter() - t1
     progress("sweep assignment", 1, 1)
 
@@ -271,6 +332,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     else:
         starts = list(phases[0])
         phases = phases[1:]
+        idle_phases, required = idle_phases[1:], required[1:]
+    wave_phases = len(phases)
     # phase p keeps clear what the stage before it cleared (nothing before the first stage)
     nothing = np.zeros(fgrid.height * fgrid.width, dtype=bool)
     guard_of = ([nothing] + list(stops.cleared[:-1])) if instance.starts is not None else list(stops.cleared[:-1])
@@ -304,7 +367,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
                   "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))
 
-    def run(mode: str, transit: int | None = None):
+    def run(mode: str):
         t_run = time.perf_counter()
         timing = None
         if mode == "relay":
@@ -326,15 +389,19 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         else:
             from .timing import MAX_FORCED
 
-            ex = execute(fgrid, sensor, starts, phases, guards=guards, deadline=deadline_at(stop_at), transit=transit,
-                         until_clear=instance.goals is None, max_forced=MAX_FORCED, sealed=sealed)
+            targets, optional = phases, None
+            if mode == "ahead":
+                ahead, optional = look_ahead(starts, idle_phases, required)
+                targets = ahead + phases[wave_phases:]
+            ex = execute(fgrid, sensor, starts, targets, guards=guards, deadline=deadline_at(stop_at),
+                         until_clear=instance.goals is None, max_forced=MAX_FORCED, sealed=sealed, optional=optional)
         t3 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
         plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
                     method="milp", sync=sync, meta={"direction": direction})
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
-        return {"mode": mode if transit is None else f"{mode}+transit", "ex": ex, "timing": timing, "plan": plan,
+        return {"mode": mode, "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
 
     def better(x, y):
@@ -344,14 +411,17 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         return x if key(x) <= key(y) else y
 
     tried = []
-    plan_order = [("relay", None), ("stages", None)] if pacing == "auto" else [(pacing, None)]
-    for mode, transit in plan_order:
+    for mode in (("relay", "stages", "ahead") if pacing == "auto" else (pacing,)):
         if tried:
-            if tried[-1]["report"]["secure"] or any(x["report"]["secure"] for x in tried):
-                break
-            if stop_at is not None and stop_at - time.perf_counter() < 0.25 * (stop_at - t0):
+            left = None if stop_at is None else stop_at - time.perf_counter()
+            if any(x["report"]["secure"] for x in tried):
+                # secure: the look-ahead may still shorten the stage pacing's mission, if time is ample
+                if mode != "ahead" or tried[-1]["mode"] != "stages" or (
+                        left is not None and left < 3 * tried[-1]["seconds"]):
+                    break
+            elif left is not None and left < 0.25 * (stop_at - t0):
                 break  # no time for another try: keep the best so far
-        tried.append(run(mode, transit))
+        tried.append(run(mode))
     chosen = tried[0]
     for x in tried[1:]:
         chosen = better(chosen, x)
@@ -370,6 +440,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "zone_graph": {"zones": zg.graph.number_of_nodes(), "edges": zg.graph.number_of_edges(),
                        "events": zg.events()},
         "stages": len(waves),
+        "clearing_order": waves.order,
         "assignment": assignment.summary(),
         "timing": None if timing is None else timing.summary(),
         "pacing": chosen["mode"],

@@ -10,6 +10,7 @@ the executor must keep clear while the robots take the wave's stops.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,12 +27,14 @@ __all__ = ["Stops", "wave_stops"]
 class Stops:
     """Per wave, one cell per robot (frame cells), and the cells cleared once the wave is done.
 
-    ``cleared[p]`` is a flat (H*W) mask of the zones cleared by waves ``0..p``.
+    ``cleared[p]`` is a flat (H*W) mask of the zones cleared by waves ``0..p``; ``required[p]`` the
+    number of leading cells of ``cells[p]`` that guard (the rest are where idle robots stood before).
     """
 
     cells: tuple[tuple[tuple[int, int], ...], ...]
     cleared: tuple[np.ndarray, ...]
     behind: int
+    required: tuple[int, ...] = ()
 
     def __len__(self) -> int:
         return len(self.cells)
@@ -42,11 +45,14 @@ def _zone(zg: ZoneGraph, v) -> Zone:
     return Zone(d["start"], d["end"], d["need"])
 
 
-def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component: np.ndarray) -> Stops:
+def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component: np.ndarray,
+               spares: str = "hold") -> Stops:
     """The stops of every wave for ``holds[(wave, zone)]`` robots per guard (see the module docstring).
 
     ``component`` is the swept area (frame-shaped mask): robots that find no cleared cell to wait on
     (at the very start, when the first line is narrower than the team) stand on its nearest cells.
+    With ``spares="free"`` a guard gets only its need of cells, and the robots the assignment holds
+    beyond it are idle (they stay where they are, or :func:`look_ahead` sends them on).
     """
     shape = component.shape
     h, w = shape
@@ -55,6 +61,7 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
     out_cleared: list[np.ndarray] = []
     behind = 0
     prev: list[tuple[int, int]] = []
+    required: list[int] = []
     for p, wave in enumerate(waves):
         for v in wave.cleared:
             d = zg.graph.nodes[v]
@@ -65,7 +72,7 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
         for v in wave.guards:
             z = _zone(zg, v)
             k = zg.graph.nodes[v]["line"]
-            n = holds.get((p, v), z.need)
+            n = holds.get((p, v), z.need) if spares == "hold" else z.need
             m = min(n, z.width)
             for c in spread(z, m):
                 cells.append((k, int(c)))
@@ -91,9 +98,54 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
                         extra -= 1
                         if extra == 0:
                             break
-        if len(cells) < robots:  # the last wave guards nothing: robots stay where they are
+        required.append(min(len(cells), robots))
+        if len(cells) < robots:  # robots this wave does not need stay where they are
             cells += [c for c in prev if c not in taken][: robots - len(cells)]
         out_cells.append(tuple(cells[:robots]))
         out_cleared.append(cleared.ravel().copy())
         prev = cells
-    return Stops(tuple(out_cells), tuple(out_cleared), behind)
+    return Stops(tuple(out_cells), tuple(out_cleared), behind, tuple(required))
+
+
+def look_ahead(starts: Sequence[tuple[int, int]], phases: Sequence[Sequence[tuple[int, int]]],
+               required: Sequence[int]) -> tuple[list[list[tuple[int, int]]], list[frozenset]]:
+    """Idle robots sent on ahead: per phase, its cells with each idle robot's cell replaced by the
+    stop where it is next needed, and the set of those *optional* cells.
+
+    ``phases[p][:required[p]]`` are the cells phase ``p`` needs taken; the others are where idle
+    robots wait.  Chained by least distance (:func:`.timing.roles`), a robot idle at phase ``p`` is
+    the one that takes a given stop of a later phase ``q``; it may as well walk there now, while the
+    line is held by others, instead of during phase ``q`` while the whole team waits for it.  The
+    executor does not wait for optional cells to be taken (:func:`.executor.execute`).
+    """
+    from .timing import roles
+
+    route = roles(starts, phases)
+    n = len(route)
+    need_cells = [set(ph[:k]) for ph, k in zip(phases, required)]
+    # per role, the next phase at which it is needed (scanning backwards)
+    nxt: list[tuple[int, int] | None] = [None] * n
+    ahead: list[list[tuple[int, int] | None]] = [[None] * n for _ in phases]
+    for p in range(len(phases) - 1, -1, -1):
+        for r in range(n):
+            ahead[p][r] = nxt[r]
+            if route[r][p + 1] in need_cells[p]:
+                nxt[r] = route[r][p + 1]
+    out: list[list[tuple[int, int]]] = []
+    optional: list[frozenset] = []
+    for p, ph in enumerate(phases):
+        taken = set(need_cells[p])
+        idle = [r for r in range(n) if route[r][p + 1] not in need_cells[p]]
+        chosen: dict[int, tuple[int, int]] = {}
+        for r in idle:
+            c = ahead[p][r]
+            if c is not None and c not in taken:
+                chosen[r] = c
+                taken.add(c)
+        spare = [route[r][p + 1] for r in idle if route[r][p + 1] not in taken]
+        for r in idle:
+            if r not in chosen:
+                chosen[r] = spare.pop()
+        out.append(list(ph[: required[p]]) + [chosen[r] for r in idle])
+        optional.append(frozenset(chosen.values()))
+    return out, optional

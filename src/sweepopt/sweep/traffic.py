@@ -182,13 +182,36 @@ def swap_goals(pos: list[Cell], goal: list[Cell], legs: "Legs", tags: list | Non
     return swaps
 
 
-def match(pos: Sequence[Cell], targets: Sequence[Cell]) -> list[Cell]:
-    """Target per robot: least total Manhattan distance (robots are identical)."""
+def match(pos: Sequence[Cell], targets: Sequence[Cell], optional: frozenset = frozenset()) -> list[Cell]:
+    """Target per robot: least total Manhattan distance (robots are identical).
+
+    With ``optional`` cells among the targets, the others are matched first (to the robots nearest
+    them, at least total distance), and the optional cells to the robots left.
+    """
     from scipy.optimize import linear_sum_assignment
 
+    def costs(p, q):
+        return np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
+
+    if optional:
+        need = [c for c in targets if c not in optional]
+        rest = [c for c in targets if c in optional]
+        goal = [None] * len(pos)
+        free = list(range(len(pos)))
+        for cells in (need, rest):
+            if not cells:
+                continue
+            p = np.asarray([pos[i] for i in free])
+            q = np.asarray(cells)
+            cost = costs(p, q)
+            rows, cols = linear_sum_assignment(cost)
+            for r, c in zip(rows, cols):
+                goal[free[r]] = (int(q[c][0]), int(q[c][1]))
+            free = [i for i in free if goal[i] is None]
+        return goal
     p = np.asarray(pos)
     q = np.asarray(targets)
-    cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
+    cost = costs(p, q)
     rows, cols = linear_sum_assignment(cost)
     goal = [None] * len(pos)
     for r, c in zip(rows, cols):

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 
 from .zonegraph import ZoneGraph
 
-__all__ = ["Wave", "Waves", "clearing_waves", "least_team"]
+__all__ = ["Wave", "Waves", "clearing_waves", "least_team", "row_waves"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,8 @@ class Waves:
     waves: tuple[Wave, ...]
     bound: int
     bound_wave: int
+    order: str = "pockets"
+    """``row scan`` (:func:`row_waves`) or ``pockets`` (the line, and pockets cleared from their opening)."""
 
     def __len__(self) -> int:
         return len(self.waves)
@@ -225,6 +227,35 @@ def zone_waves(zg: ZoneGraph, budget: int) -> Waves:
     needs = [w.need(zg) for w in waves]
     b = max(needs, default=0)
     return Waves(tuple(waves), b, needs.index(b) if needs else 0)
+
+
+def row_waves(zg: ZoneGraph) -> Waves:
+    """The plain row scan: wave ``k`` clears every zone of line ``k``, pockets included, so the
+    line passes each pocket with the rest (a pocket's zones are held as the line crosses them, and
+    what the line has passed is clear).  As many waves as lines, and every robot moves on with the
+    line: the shortest missions where the team affords the whole line.
+
+    >>> import numpy as np
+    >>> from sweepopt.sweep.zonegraph import zone_graph
+    >>> comp = np.array([[1, 1, 1, 1, 1, 1, 1],
+    ...                  [1, 1, 0, 1, 0, 1, 1],
+    ...                  [1, 1, 0, 1, 0, 1, 1],
+    ...                  [1, 1, 1, 1, 1, 1, 1]], bool)
+    >>> comp[0, 3] = False
+    >>> w = row_waves(zone_graph(comp, 1))
+    >>> [(x.kind, x.line, len(x.cleared)) for x in w], w.bound
+    ([('line', 0, 2), ('line', 1, 3), ('line', 2, 3), ('line', 3, 1)], 3)
+    """
+    st = _Search(zg)
+    waves: list[Wave] = []
+    for k in range(zg.first, zg.last + 1):
+        new = [v for v in zg.nodes_on(k) if v not in st.cleared]
+        if not new:
+            continue
+        waves.append(Wave("line", k, 0, tuple(sorted(new)), st.clear(new)))
+    needs = [w.need(zg) for w in waves]
+    b = max(needs, default=0)
+    return Waves(tuple(waves), b, needs.index(b) if needs else 0, "row scan")
 
 
 STEPS = ("front", "zone")

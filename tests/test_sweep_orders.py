@@ -1,0 +1,119 @@
+"""The two clearing orders (row scan and pockets), the look-ahead of idle robots, and the executor's
+optional targets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+
+import sweepopt
+from sweepopt import GridMap, Instance, Sensor, check
+from sweepopt.errors import SweepoptError, UnknownOptionError
+from sweepopt.sweep.executor import execute
+from sweepopt.sweep.solver import PACINGS, plan_bounds
+from sweepopt.sweep.stops import look_ahead
+from sweepopt.sweep.traffic import match
+from sweepopt.sweep.waves import least_team, row_waves
+from sweepopt.sweep.zonegraph import zone_graph
+
+from .sweep_maps import POCKET
+from .test_sweep_milp import assert_secure_by_both, small_maps
+
+
+def grid_of(rows: list[str]) -> GridMap:
+    return GridMap(np.array([[c == "#" for c in r] for r in rows]))
+
+
+def test_the_row_scan_clears_a_pocket_with_the_line_one_wave_a_line():
+    g = grid_of(POCKET)
+    zg = zone_graph(g.free, 2)  # R = 2: a run of up to 5 cells needs one robot
+    rows = row_waves(zg)
+    # one wave per line; line 2 holds the pocket's cell (2, 3), zone (2, 1), with its two side runs
+    assert [w.line for w in rows] == [0, 1, 2, 3] and rows.order == "row scan"
+    assert [w.cleared for w in rows][2] == ((2, 0), (2, 1), (2, 2))
+    assert rows.bound == 3  # the three runs of line 2
+    # the pocket order leaves the pocket to the end and clears it from its opening: one robot less
+    pockets = least_team(zg)
+    assert pockets.order == "pockets" and [(w.kind, w.cleared) for w in pockets][-1] == ("pocket", ((2, 1),))
+    assert pockets.bound == 2
+
+
+def test_plan_bounds_puts_the_row_scan_first_where_the_team_affords_it():
+    i = Instance(grid=grid_of(POCKET), sensor=Sensor(2))
+    least = plan_bounds(i, "top-to-bottom")
+    assert least.assignment == 2
+    assert [w.order for w in least.options] == ["pockets"]  # 2 robots cannot hold the pocket's line
+    roomy = plan_bounds(i, "top-to-bottom", robots=3)
+    assert [w.order for w in roomy.options] == ["row scan", "pockets"] and roomy.waves.order == "row scan"
+
+
+def test_a_team_that_affords_the_row_scan_sweeps_with_it_and_both_orders_are_listed():
+    i = Instance(grid=grid_of(POCKET), sensor=Sensor(2))
+    plan = sweepopt.sweep(i, method="milp", robots=3, direction="top-to-bottom")
+    assert plan.report["secure"]
+    assert plan.meta["clearing_order"] in ("row scan", "pockets")
+    orders = [t["order"] for t in plan.meta["teams"]]
+    assert orders[0] == "row scan"
+    assert_secure_by_both(plan, i.grid)
+
+
+def test_look_ahead_sends_an_idle_robot_to_the_stop_where_it_is_next_needed():
+    starts = [(0, 0), (0, 5)]
+    # phase 0 needs only (1, 0); robot 2's cell (0, 5) is idle; phase 1 needs (1, 0) and (3, 5)
+    phases = [[(1, 0), (0, 5)], [(1, 0), (3, 5)]]
+    ahead, optional = look_ahead(starts, phases, [1, 2])
+    assert ahead[0] == [(1, 0), (3, 5)] and optional[0] == {(3, 5)}
+    assert sorted(ahead[1]) == [(1, 0), (3, 5)] and optional[1] == frozenset()
+
+
+def test_look_ahead_keeps_an_idle_robot_where_it_is_when_it_is_never_needed_again():
+    ahead, optional = look_ahead([(0, 0), (0, 3)], [[(1, 0), (0, 3)]], [1])
+    assert ahead == [[(1, 0), (0, 3)]] and optional == [frozenset({(0, 3)})]
+
+
+def test_match_gives_the_needed_targets_to_the_nearest_robots_first():
+    pos = [(0, 0), (0, 9)]
+    # by total distance the far optional target would go to robot 0 and the needed one to robot 1
+    assert match(pos, [(0, 1), (0, 8)]) == [(0, 1), (0, 8)]
+    assert match(pos, [(0, 10), (0, 1)], optional=frozenset({(0, 10)})) == [(0, 1), (0, 10)]
+
+
+def test_a_phase_ends_without_waiting_for_its_optional_targets():
+    g = GridMap(np.zeros((3, 12), dtype=bool))
+    starts = [(0, 0), (2, 0)]
+    phases = [[(0, 1), (2, 11)], [(0, 2), (2, 11)]]
+    waited = execute(g, Sensor(1), starts, phases)
+    ahead = execute(g, Sensor(1), starts, phases, optional=[frozenset({(2, 11)}), frozenset()])
+    assert waited.phase_ends[0] >= 11  # everyone waits for the walk along the bottom
+    assert ahead.phase_ends[0] <= 2 < 11 <= ahead.phase_ends[-1] < waited.phase_ends[-1]
+    # while its target is optional the walker is never forced (only from phase 1, which needs it)
+    assert all(t > ahead.phase_ends[0] for t, _, _ in ahead.forced)
+    assert [p[-1] for p in ahead.paths] == [(0, 2), (2, 11)]
+
+
+def test_pacing_ahead_is_a_pacing_and_an_unknown_one_is_refused():
+    assert "ahead" in PACINGS
+    i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
+    plan = sweepopt.sweep(i, method="milp", pacing="ahead")
+    assert plan.meta["pacing"] == "ahead" and plan.report["secure"]
+    with pytest.raises(UnknownOptionError, match="valid: auto, relay, stages, ahead"):
+        sweepopt.sweep(i, method="milp", pacing="fast")
+
+
+@settings(max_examples=20, derandomize=True, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                                  HealthCheck.filter_too_much])
+@given(grid=small_maps(), radius=st.integers(1, 2), extra=st.integers(0, 2),
+       pacing=st.sampled_from(["ahead", "stages", "relay"]))
+def test_every_pacing_and_team_gives_plans_the_checker_agrees_with(grid, radius, extra, pacing):
+    i = Instance(grid=grid, sensor=Sensor(radius))
+    try:
+        least = plan_bounds(i, "top-to-bottom").assignment
+        plan = sweepopt.sweep(i, "milp", robots=least + extra, direction="top-to-bottom", pacing=pacing)
+    except SweepoptError:
+        assume(False)
+    assert plan.report["secure"] == check(plan, grid)["secure"]
+    # a plan with no forced move and that ran to the end is secure by construction
+    if plan.meta["executor"]["forced"] == 0 and plan.meta["stopped"] != "time" and not plan.meta["executor"]["stalled"]:
+        assert plan.report["secure"]
