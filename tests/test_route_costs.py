@@ -208,3 +208,31 @@ def test_real_maps_solver_methods_not_above_the_heuristic(maps_dir, name, radius
     plan = sweepopt.cover(inst, method=method)
     assert plan.report.valid and plan.report["makespan"] <= heur.report["makespan"]
     assert plan.meta["model_vs_checked"]["heuristic"] == heur.report["makespan"]
+
+
+@pytest.mark.parametrize("method", ["milp", "split-milp"])
+def test_solver_methods_make_the_heuristic_plan_once_and_hand_over_the_kept_plans_report(method, monkeypatch):
+    import importlib
+
+    stc = importlib.import_module("sweepopt.coverage.stc")
+    calls = []
+    real = stc.heuristic_cover
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(stc, "heuristic_cover", counted)
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("default"), range=2)
+    plan = sweepopt.cover(inst, method=method, time_limit=5)
+    assert len(calls) == 1  # made before the solver (its time comes off the solver's share), compared after
+    again = sweepopt.check(plan, inst.grid)
+    assert plan.report.to_dict() == again.to_dict()
+
+
+def test_the_solver_share_leaves_room_for_building_and_checking_the_plan():
+    from sweepopt.coverage.keep import Rival, reserve_after
+
+    assert reserve_after(None, None) is None
+    assert reserve_after(Rival(None, None, None, 2.0), 20.0) == 14.0
+    assert reserve_after(Rival(None, None, None, 9.0), 20.0) == 2.0  # never below a tenth of the limit

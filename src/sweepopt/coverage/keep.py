@@ -18,7 +18,36 @@ from ..instance import Instance
 from ..io.mcpp import mcpp_summary
 from ..plan import Plan
 
-__all__ = ["judged_makespan", "keep_better"]
+__all__ = ["judged_makespan", "keep_better", "Rival", "rival_plan"]
+
+
+class Rival:
+    """The heuristic's plan and its check, made before a solver runs so that the solver's time limit
+    can leave room for what follows it (``seconds``: what making and checking it took)."""
+
+    def __init__(self, plan: Plan | None, report, error: str | None, seconds: float) -> None:
+        self.plan, self.report, self.error, self.seconds = plan, report, error, seconds
+
+
+def rival_plan(instance: Instance, regions: str = "all") -> Rival:
+    """The paper's heuristic plan for ``instance``, checked (or the error that stopped it)."""
+    from .stc import heuristic_cover  # the pipeline imports the methods' modules: import when used
+
+    t = time.perf_counter()
+    try:
+        heur = heuristic_cover(instance, regions=regions)
+    except SweepoptError as e:  # e.g. fewer robots than regions: the heuristic has no plan to offer
+        return Rival(None, None, str(e), time.perf_counter() - t)
+    return Rival(heur, check(heur, instance.grid), None, time.perf_counter() - t)
+
+
+def reserve_after(rival: Rival | None, time_limit: float | None) -> float | None:
+    """A solver's share of ``time_limit`` when the rival took ``rival.seconds`` so far: the model's
+    plan must still be built and checked (about what the heuristic's took, twice for safety)."""
+    if time_limit is None:
+        return None
+    spent = 0.0 if rival is None else rival.seconds
+    return max(0.1 * time_limit, time_limit - 3.0 * spent)
 
 
 def judged_makespan(instance: Instance, plan: Plan, report) -> tuple[float, str]:
@@ -34,30 +63,27 @@ def judged_makespan(instance: Instance, plan: Plan, report) -> tuple[float, str]
 
 
 def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit: float, unit_name: str,
-                bound_for: str, regions: str = "all") -> Plan:
+                bound_for: str, regions: str = "all", rival: Rival | None = None) -> Plan:
     """``plan`` (a solver method's, unchecked) or the heuristic's paths, whichever the checker finds shorter.
 
     ``objective`` is the model's objective in its unit, ``unit`` the fine steps (or terrain cost) of one
     model unit, ``unit_name`` its name and ``bound_for`` what the solver's bound bounds.  Ties keep the
     model's plan.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
-    region policy (``"largest"``: as many of the largest regions as there are robots).
+    region policy (``"largest"``: as many of the largest regions as there are robots); ``rival`` the
+    heuristic's plan when it was made already (:func:`rival_plan`).
     """
-    from .stc import heuristic_cover  # the pipeline imports the methods' modules: import when used
-
     t = time.perf_counter()
     info: dict = {"model_objective": objective, "model_unit": unit_name,
                   "model_estimate": None if objective is None else objective * unit, "bound_for": bound_for}
     rep = check(plan, instance.grid)
     mine, figure = judged_makespan(instance, plan, rep)
     info.update(figure=figure, checked=mine, kept="model")
-    try:
-        heur = heuristic_cover(instance, regions=regions)
-    except SweepoptError as e:  # e.g. fewer robots than regions: the heuristic has no plan to offer
+    rival = rival if rival is not None else rival_plan(instance, regions)
+    heur, hrep = rival.plan, rival.report
+    if heur is None:
         info["heuristic"] = None
-        info["heuristic_error"] = str(e)
-        heur = None
-    if heur is not None:
-        hrep = check(heur, instance.grid)
+        info["heuristic_error"] = rival.error
+    else:
         theirs, _ = judged_makespan(instance, heur, hrep)
         info["heuristic"] = theirs
         if hrep.valid and (not rep.valid or theirs < mine - 1e-9):
@@ -65,9 +91,9 @@ def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit
     timings = dict(plan.meta.get("timings", {}))
     timings["compare"] = time.perf_counter() - t
     if info["kept"] == "model":
-        return replace(plan, meta={**plan.meta, "timings": timings, "model_vs_checked": info})
+        return replace(plan, meta={**plan.meta, "timings": timings, "model_vs_checked": info}, report=rep)
     keep = {k: v for k, v in plan.meta.items() if k not in ("trees", "tree_nodes", "patrol", "timings")}
     meta = {**heur.meta, **keep, "timings": {**timings, **{f"heuristic_{k}": v for k, v in heur.meta["timings"].items()}},
             "source": "heuristic", "model_vs_checked": info,
             "model_plan": {"makespan": mine, "valid": bool(rep.valid), "coverage": rep["coverage"]}}
-    return replace(heur, method=plan.method, meta=meta, solver=plan.solver)
+    return replace(heur, method=plan.method, meta=meta, solver=plan.solver, report=hrep)

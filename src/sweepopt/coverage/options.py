@@ -92,7 +92,8 @@ def cover(instance: Instance, method: str | None = None, *, progress: Progress |
     name, instance, opts = resolve(instance, method, **opts)
     plan = run_method(name, instance, progress or no_progress, **opts)
     t = time.perf_counter()
-    report = check(plan, instance.grid)
+    # a method that compared plans by the checker (keep_better) hands over the kept plan's report
+    report = plan.report if plan.report is not None else check(plan, instance.grid)
     timings = dict(plan.meta.get("timings", {}))
-    timings["check"] = time.perf_counter() - t
+    timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t
     return replace(plan, meta={**plan.meta, "timings": timings}, report=report)

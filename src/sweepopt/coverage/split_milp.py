@@ -34,7 +34,7 @@ from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
 from ..types import Cell
 from .split import build_paths, equal_cuts, part_costs, parts_of, split_makespan, step_costs
-from .keep import keep_better as _keep_better
+from .keep import keep_better as _keep_better, reserve_after, rival_plan
 from .stc import REGION_POLICIES, stc_tours, tree_options
 
 __all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "greedy_split", "improve_order", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
@@ -542,6 +542,13 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     if objective not in OBJECTIVES:
         raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     timings: dict[str, float] = {}
+    t = t_begin = time.perf_counter()
+    # the heuristic's plan first (the comparison needs it): the split then gets what its own plan leaves
+    rival = rival_plan(instance, regions) if keep_better else None
+    if rival is not None and instance.time_limit is not None:
+        timings["heuristic"] = rival.seconds
+        instance = replace(instance, time_limit=reserve_after(rival, instance.time_limit
+                                                              - (time.perf_counter() - t_begin) + rival.seconds))
     t = time.perf_counter()
     tours = stc_tours(instance)
     timings["tour"] = time.perf_counter() - t
@@ -553,7 +560,8 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
         unit = "weighted steps" if objective == "cost" else "steps"
         plan = _keep_better(instance, plan, objective=plan.solver.objective if plan.solver else None, unit=1.0,
                             unit_name=unit, bound_for=f"the split of the heuristic's tour ({unit}: travel + part, "
-                                                   "the checker's makespan of the split plan)", regions=regions)
+                                                   "the checker's makespan of the split plan)", regions=regions,
+                            rival=rival)
     return plan
 
 

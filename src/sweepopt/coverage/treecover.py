@@ -32,7 +32,7 @@ from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
 from .bounds import cover_lower_bound, trivial_bound
-from .keep import keep_better as _keep_better
+from .keep import keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
 from .stc import REGION_POLICIES, tree_options
@@ -518,6 +518,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
         raise InstanceError("costs 'route' needs objective 'makespan' (tau counts tree edges, not steps)")
     if regions not in REGION_POLICIES:
         raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    t_begin = time.perf_counter()
     decomp, roots, timings = tree_setup(instance, rooted)
     if regions == "largest" and roots[0] is None and nx.number_connected_components(decomp.graph) > len(roots):
         comps = sorted(nx.connected_components(decomp.graph), key=lambda c: (-len(c), min(c)))[:len(roots)]
@@ -537,8 +538,13 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
         else:
             graph = route
         timings["route_costs"] = time.perf_counter() - t
+    # the heuristic's plan first (the comparison needs it): the model then gets what its own plan leaves
+    rival = rival_plan(instance, regions) if keep_better else None
+    limit = instance.time_limit
+    if limit is not None:
+        limit = reserve_after(rival, limit - (time.perf_counter() - t_begin))
     t = time.perf_counter()
-    res = solve_treecover(graph, roots, objective=objective, time_limit=instance.time_limit, gap=instance.gap,
+    res = solve_treecover(graph, roots, objective=objective, time_limit=limit, gap=instance.gap,
                           seed=instance.seed, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
                           threads=threads, offsets=offsets, max_columns=max_columns, progress=progress)
     if res.cover is None:
@@ -570,7 +576,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     if plan is None:
         from .stc import heuristic_cover
 
-        heur = heuristic_cover(instance, regions=regions)
+        heur = rival.plan if rival is not None and rival.plan is not None else heuristic_cover(instance, regions=regions)
         info = {"model_objective": cover.makespan, "model_unit": "mega-cells", "bound_for": bound_for,
                 "kept": "heuristic", "reason": meta["plan_error"]}
         return replace(heur, method="milp", solver=solver,
@@ -580,5 +586,5 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     if keep_better:
         plan = _keep_better(instance, plan, objective=cover.makespan, unit=unit,
                             unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for,
-                            regions=regions)
+                            regions=regions, rival=rival)
     return plan
