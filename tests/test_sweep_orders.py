@@ -117,3 +117,39 @@ def test_every_pacing_and_team_gives_plans_the_checker_agrees_with(grid, radius,
     # a plan with no forced move and that ran to the end is secure by construction
     if plan.meta["executor"]["forced"] == 0 and plan.meta["stopped"] != "time" and not plan.meta["executor"]["stalled"]:
         assert plan.report["secure"]
+
+
+def test_cooperative_astar_stops_at_its_deadline_with_conflict_free_paths_so_far():
+    from sweepopt.paths.cooperative import TimeUp, cooperative_astar
+
+    g = GridMap(np.zeros((4, 8), dtype=bool))
+    calls = []
+
+    def deadline() -> bool:  # time runs out on the third leg
+        calls.append(1)
+        return len(calls) > 2
+
+    routes = [[((3, 0), 0), ((3, 7), None)], [((0, 7), 0), ((0, 0), None)], [((1, 3), 0), ((2, 5), None)]]
+    with pytest.raises(TimeUp) as e:
+        cooperative_astar(g, [(0, 0), (3, 7), (2, 2)], routes, deadline=deadline)
+    paths = e.value.paths
+    assert len(paths) == 3 and len({len(p) for p in paths}) == 1  # cut where every robot is planned
+    for t in range(len(paths[0])):
+        assert len({tuple(p[t]) for p in paths}) == 3
+    assert [tuple(p[0]) for p in paths] == [(0, 0), (3, 7), (2, 2)]
+
+
+def test_the_heuristic_sweep_returns_its_plan_so_far_when_time_runs_out(monkeypatch):
+    import importlib
+
+    coop = importlib.import_module("sweepopt.paths.cooperative")
+    real = coop.cooperative_astar
+
+    def slow(*a, deadline=None, **k):  # the deadline has passed before the first leg
+        return real(*a, deadline=lambda: True, **k)
+
+    monkeypatch.setattr(coop, "cooperative_astar", slow)
+    i = Instance(grid=GridMap(np.zeros((6, 6), dtype=bool)), sensor=Sensor(1))
+    plan = sweepopt.sweep(i, method="heuristic", time_limit=5)
+    assert plan.meta["stopped"] == "time" and not plan.report["secure"]
+    assert plan.report == check(plan, i.grid)

@@ -59,7 +59,16 @@ from ..registry import Registry
 from ..types import NEIGHBOURS, Cell
 from .astar import bfs_distances
 
-__all__ = ["Stop", "cooperative_astar", "plan_mapf", "ORDERS", "sum_of_costs"]
+__all__ = ["Stop", "cooperative_astar", "plan_mapf", "ORDERS", "sum_of_costs", "TimeUp"]
+
+
+class TimeUp(Exception):
+    """The deadline passed while planning: ``paths`` are the robots' paths up to the last step all of
+    them were planned to (conflict-free so far; each robot stays on its last cell)."""
+
+    def __init__(self, paths: list) -> None:
+        super().__init__("the time limit ran out while planning paths")
+        self.paths = paths
 
 Stop: TypeAlias = tuple[Cell, "int | None"]
 """A cell to pass, and a sync id (None = plain waypoint, or the goal when last)."""
@@ -326,6 +335,10 @@ def _blocked_by_holds(grid: GridMap, table: _Table, v0: int, goal: int, robot: i
 
 
 # -- the planner -----------------------------------------------------------------------------------------
+class _TimeUp(Exception):
+    pass
+
+
 class _Failure(Exception):
     def __init__(self, robot: int, message: str) -> None:
         super().__init__(message)
@@ -442,6 +455,8 @@ class _Planner:
             return False
         return True
 
+    deadline: Callable[[], bool] | None = None
+
     def leg(self, robot: int, v0: int, t0: int, goal: int, stay: bool, leg: str, depth: int) -> list[int]:
         """One leg, with the fall-backs for parked robots in the way and for congestion.
 
@@ -449,6 +464,8 @@ class _Planner:
         (:meth:`push_ahead`); failing that its hold is released, which is always safe (its next moves
         are not planned yet: it will step aside when they are).
         """
+        if self.deadline is not None and self.deadline():
+            raise _TimeUp()
         table, hold, w = self.table, self.table.hold, self.w
         if stay:
             hd = hold.get(goal)
@@ -498,9 +515,18 @@ class _Planner:
 
 
 def _plan_once(grid: GridMap, starts: list[Cell], routes: list[list[tuple[Cell, int | None]]], order: list[int],
-               horizon: int, dist: Callable[[int], _Distances], nbrs: list[list[int]], progress: Progress
-               ) -> list[list[int]]:
+               horizon: int, dist: Callable[[int], _Distances], nbrs: list[list[int]], progress: Progress,
+               deadline: Callable[[], bool] | None = None) -> list[list[int]]:
     pl = _Planner(grid, starts, routes, horizon, dist, nbrs)
+    pl.deadline = deadline
+    try:
+        return _phases(pl, order, progress)
+    except _TimeUp:
+        last = min(len(p) for p in pl.paths)
+        raise TimeUp([p[:last] for p in pl.paths]) from None
+
+
+def _phases(pl: "_Planner", order: list[int], progress: Progress) -> list[list[int]]:
     chunks, paths, table = pl.chunks, pl.paths, pl.table
     phases: list[int | None] = sorted({k for cs in chunks for _, k in cs if k is not None}) + [None]
     total = sum(len(cs) for cs in chunks)
@@ -557,7 +583,8 @@ def _default_horizon(grid: GridMap, starts: list[Cell], routes: list[list[tuple[
 
 def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Sequence[Stop]], *,
                       horizon: int | None = None, order: Sequence[int] | None = None,
-                      progress: Progress | None = None, restarts: int = 1) -> list[np.ndarray]:
+                      progress: Progress | None = None, restarts: int = 1,
+                      deadline: Callable[[], bool] | None = None) -> list[np.ndarray]:
     """Plan conflict-free timed paths through each robot's stops (see the module docstring).
 
     Parameters
@@ -578,6 +605,9 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
         ``progress(stage, done, total)``, called after each robot's phase.
     restarts : int
         How many times to restart with the failing robot first before raising.
+    deadline : callable, optional
+        Called before every leg; once it returns True planning stops with :class:`TimeUp`, which
+        carries the paths so far (as arrays, up to the last step every robot was planned to).
 
     Returns
     -------
@@ -624,8 +654,10 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
     first: _Failure | None = None
     for attempt in range(restarts + 1):
         try:
-            paths = _plan_once(grid, s, rs, attempt_order, int(horizon), dist, nbrs, progress)
+            paths = _plan_once(grid, s, rs, attempt_order, int(horizon), dist, nbrs, progress, deadline)
             break
+        except TimeUp as e:
+            raise TimeUp([np.array([divmod(v, w) for v in p], dtype=np.int64).reshape(-1, 2) for p in e.paths]) from None
         except _Failure as f:
             first = first or f  # the failure in the order asked for is the one worth reading
             if attempt == restarts:

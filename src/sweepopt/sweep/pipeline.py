@@ -45,6 +45,7 @@ from ..grid import GridMap
 from ..instance import Instance
 from ..plan import Plan
 from ..paths.astar import astar
+from ..paths.cooperative import TimeUp
 from ..progress import Progress, no_progress
 from ..sensor import footprints
 from .frame import Frame, check_direction
@@ -232,17 +233,20 @@ def _routes(lines: Sequence[SyncLine], goals: Sequence[tuple[int, int]] | None, 
     return routes
 
 
-def _plan_paths(fgrid: GridMap, starts: Sequence[tuple[int, int]], routes, progress: Progress) -> list[np.ndarray]:
-    """Cooperative A* in robot order; on failure once more in reverse order, then the error stands."""
+def _plan_paths(fgrid: GridMap, starts: Sequence[tuple[int, int]], routes, progress: Progress,
+                deadline=None) -> list[np.ndarray]:
+    """Cooperative A* in robot order; on failure once more in reverse order, then the error stands.
+    Past ``deadline`` it raises :class:`~sweepopt.paths.cooperative.TimeUp` with the paths so far."""
     from ..paths.cooperative import cooperative_astar
 
     n = len(starts)
     try:
-        return cooperative_astar(fgrid, list(starts), routes, progress=progress)
+        return cooperative_astar(fgrid, list(starts), routes, progress=progress, deadline=deadline)
     except NoPathError:
         if n < 2:
             raise
-    return cooperative_astar(fgrid, list(starts), routes, order=list(range(n - 1, -1, -1)), progress=progress)
+    return cooperative_astar(fgrid, list(starts), routes, order=list(range(n - 1, -1, -1)), progress=progress,
+                             deadline=deadline)
 
 
 def _sync_records(lines: Sequence[SyncLine], routes, frame: Frame) -> list[dict]:
@@ -639,10 +643,20 @@ def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction:
     final_goals = goals  # given goals are visited after the last line; else the robots end on it
     timings = {"setup": time.perf_counter() - t0, "plan": 0.0, "check": 0.0}
 
-    def build(lines_now: list[SyncLine]) -> tuple[Plan, dict, np.ndarray]:
+    # path planning stops in time for the checker to judge the plan it has (about a tenth of the limit)
+    stop_at = None if time_limit is None else t0 + 0.9 * time_limit
+
+    def deadline() -> bool:
+        return stop_at is not None and time.perf_counter() > stop_at
+
+    def build(lines_now: list[SyncLine], partial=None) -> tuple[Plan, dict, np.ndarray]:
         t1 = time.perf_counter()
         routes = _routes(lines_now, final_goals, n, setup.component)
-        fpaths = _plan_paths(fgrid, setup.starts, routes, progress)
+        try:
+            fpaths = partial if partial is not None else _plan_paths(fgrid, setup.starts, routes, progress, deadline)
+        except TimeUp:
+            timings["plan"] += time.perf_counter() - t1  # the time the paths so far took
+            raise
         t2 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in fpaths)
         plan = Plan(kind="sweep", paths=paths, sensor=sensor, map_shape=grid.shape, map_source=grid.source,
@@ -654,6 +668,7 @@ def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction:
         return plan, report, _frame_positions(fpaths)
 
     dropped: list[int] = []
+    stopped = None
     fallbacks = [lines_at] + [x for x in LINES_AT if x != lines_at]
     for which, policy in enumerate(fallbacks):
         if which:  # the first policy's lines could not be routed: start again with the other one
@@ -664,6 +679,10 @@ def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction:
             for _attempt in range(MAX_DROPPED + 1):
                 try:
                     plan, report, fpos = build(lines)
+                    break
+                except TimeUp as e:  # out of time before a whole plan: the paths so far, checked
+                    plan, report, fpos = build(lines, partial=e.paths)
+                    stopped = "time"
                     break
                 except NoPathError as e:
                     # a sync line that parks robots across another's only way: drop it and plan again
@@ -680,8 +699,7 @@ def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction:
     history: list[dict] = []
     tried: set[tuple] = set()
     rnd = 0
-    stopped = None
-    while not report["secure"] and rnd < rounds_max:
+    while stopped is None and not report["secure"] and rnd < rounds_max:
         if time_limit is not None and time.perf_counter() - t0 > time_limit:
             stopped = "time"
             break
@@ -699,6 +717,9 @@ def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction:
                 tried.add(key)
                 try:
                     b_plan, b_report, b_fpos = build(lines + many)
+                except TimeUp:  # out of time: the plan so far stands
+                    stopped = "time"
+                    break
                 except (NoPathError, InstanceError):
                     b_report = None
                 b_first = None
@@ -731,9 +752,14 @@ def heuristic_sweep(instance: Instance, *, robots: int | None = None, direction:
             tried.add(tuple((x.order, x.cells) for x in cand))
             try:
                 attempt = build(lines + cand)
+            except TimeUp:  # out of time: the plan so far stands
+                stopped = "time"
+                break
             except (NoPathError, InstanceError):  # cannot be routed (or clashes): try the next repair
                 continue
             accepted = (cand, attempt)
+            break
+        if stopped is not None:
             break
         if accepted is None:
             history.append({"round": rnd, "kind": None, "line": None, "sync_points": 0, "waypoints": 0,

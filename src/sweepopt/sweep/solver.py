@@ -216,8 +216,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     retries = [(n, chosen, None) for n in sorted({min(cap, n0 + max(1, int(np.ceil(0.12 * n0)))), cap}) if n > n0]
     retries += [(None, b.direction, b) for b in (ranked or ()) if b.direction != chosen]
     for n, d, b in retries:
-        if not time_for(1.2 * last):
-            break
+        if not time_for(0.15 * (time_limit or 0.0)):
+            break  # too little time left for another team (a try stops at its deadline, checked)
         t1 = time.perf_counter()
         p = _sweep_once(instance, robots=n, direction=d, progress=progress, pacing=pacing, bounds=b,
                         time_limit=None if time_limit is None else time_limit - (t1 - t0))
@@ -367,8 +367,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
                   "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))
 
-    def run(mode: str):
+    def run(mode: str, cap: float | None = None):
+        """One pacing's plan, checked; ``cap``: seconds it may take at most (besides the deadline)."""
         t_run = time.perf_counter()
+        until = stop_at if cap is None else (t_run + cap if stop_at is None else min(stop_at, t_run + cap))
         timing = None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
@@ -393,7 +395,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             if mode == "ahead":
                 ahead, optional = look_ahead(starts, idle_phases, required)
                 targets = ahead + phases[wave_phases:]
-            ex = execute(fgrid, sensor, starts, targets, guards=guards, deadline=deadline_at(stop_at),
+            ex = execute(fgrid, sensor, starts, targets, guards=guards, deadline=deadline_at(until),
                          until_clear=instance.goals is None, max_forced=MAX_FORCED, sealed=sealed, optional=optional)
         t3 = time.perf_counter()
         paths = tuple(frame.to_map_cells(np.asarray(p, dtype=np.int64)) for p in ex.paths)
@@ -419,9 +421,11 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 if mode != "ahead" or tried[-1]["mode"] != "stages" or (
                         left is not None and left < 3 * tried[-1]["seconds"]):
                     break
-            elif left is not None and left < 0.25 * (stop_at - t0):
-                break  # no time for another try: keep the best so far
-        tried.append(run(mode))
+            elif left is not None and (left < 0.25 * (stop_at - t0) or (
+                    mode == "ahead" and left < 1.5 * tried[-1]["seconds"])):
+                break  # no time for another try (leave it to a larger team): keep the best so far
+        # the look-ahead may take what the stages took: the rest is left to a larger team
+        tried.append(run(mode, tried[-1]["seconds"] if mode == "ahead" and tried else None))
     chosen = tried[0]
     for x in tried[1:]:
         chosen = better(chosen, x)
@@ -445,7 +449,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "timing": None if timing is None else timing.summary(),
         "pacing": chosen["mode"],
         "paced": [{"pacing": x["mode"], "secure": bool(x["report"]["secure"]),
-                   "mission_time": x["report"]["mission_time"], "forced": len(x["ex"].forced)} for x in tried],
+                   "mission_time": x["report"]["mission_time"], "forced": len(x["ex"].forced),
+                   "seconds": round(x["seconds"], 2)} for x in tried],
         "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released, "detours": ex.detours, "reliefs": ex.reliefs,
                      "forced_steps": [int(t) for t, _, _ in ex.forced[:20]],
                      "forced_cells": [list(map(list, frame.to_map_cells(np.asarray(b)).tolist())) if b else []
