@@ -236,3 +236,26 @@ def test_the_solver_share_leaves_room_for_building_and_checking_the_plan():
     assert reserve_after(None, None) is None
     assert reserve_after(Rival(None, None, None, 2.0), 20.0) == 14.0
     assert reserve_after(Rival(None, None, None, 9.0), 20.0) == 2.0  # never below a tenth of the limit
+
+
+def test_best_makes_the_heuristic_plan_once_for_both_solver_candidates(monkeypatch):
+    import importlib
+
+    stc = importlib.import_module("sweepopt.coverage.stc")
+    keep = importlib.import_module("sweepopt.coverage.keep")
+    keep._RIVALS.clear()
+    calls = []
+    real = stc.heuristic_cover
+
+    def counted(*a, **k):
+        calls.append(1)
+        return real(*a, **k)
+
+    monkeypatch.setattr(stc, "heuristic_cover", counted)
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("default"), range=2)
+    plan = sweepopt.cover(inst, method="best", time_limit=5)
+    # one rival, shared by split-milp and milp (the heuristic candidate runs from the method registry)
+    assert len(calls) == 1 and len(plan.meta["candidates"]) == 3
+    other = sweepopt.load_instance(sweepopt.bundled_instance("default"), range=1)
+    sweepopt.cover(other, method="milp", time_limit=5)
+    assert len(calls) == 2  # another instance: another rival

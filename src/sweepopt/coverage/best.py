@@ -61,7 +61,7 @@ def best_cover(instance: Instance, *, progress: Progress = no_progress,
             last_error = e
             results.append((None, {"method": name, "error": str(e), "seconds": time.perf_counter() - t}))
             continue
-        rep = check(plan, instance.grid)
+        rep = plan.report if plan.report is not None else check(plan, instance.grid)
         solver = plan.solver
         added = plan.meta.get("complete")
         row = {"method": name, "valid": rep.valid, "coverage": rep["coverage"] if rep.valid else None,

@@ -9,7 +9,10 @@ its objective and bound are the model's, and the report says so.
 
 from __future__ import annotations
 
+import hashlib
+import pickle
 import time
+from collections import OrderedDict
 from dataclasses import replace
 
 from ..check import check
@@ -29,16 +32,38 @@ class Rival:
         self.plan, self.report, self.error, self.seconds = plan, report, error, seconds
 
 
+_RIVALS: "OrderedDict[bytes, Rival]" = OrderedDict()
+"""The last few rivals by the content of their instance: ``best`` runs two solver methods on one
+instance, and the heuristic's plan is the same for both."""
+
+
+def _rival_key(instance: Instance, regions: str) -> bytes | None:
+    try:  # the heuristic does not depend on the time limit or the gap
+        return hashlib.sha1(pickle.dumps((replace(instance, time_limit=1.0, gap=0.0), regions))).digest()
+    except Exception:  # an instance that does not pickle is simply not remembered
+        return None
+
+
 def rival_plan(instance: Instance, regions: str = "all") -> Rival:
-    """The paper's heuristic plan for ``instance``, checked (or the error that stopped it)."""
+    """The paper's heuristic plan for ``instance``, checked (or the error that stopped it); made once
+    per instance content (``seconds`` is what it took when it was made)."""
     from .stc import heuristic_cover  # the pipeline imports the methods' modules: import when used
 
+    key = _rival_key(instance, regions)
+    if key is not None and key in _RIVALS:
+        _RIVALS.move_to_end(key)
+        return _RIVALS[key]
     t = time.perf_counter()
     try:
         heur = heuristic_cover(instance, regions=regions)
+        out = Rival(heur, check(heur, instance.grid), None, time.perf_counter() - t)
     except SweepoptError as e:  # e.g. fewer robots than regions: the heuristic has no plan to offer
-        return Rival(None, None, str(e), time.perf_counter() - t)
-    return Rival(heur, check(heur, instance.grid), None, time.perf_counter() - t)
+        out = Rival(None, None, str(e), time.perf_counter() - t)
+    if key is not None:
+        _RIVALS[key] = out
+        while len(_RIVALS) > 2:
+            _RIVALS.popitem(last=False)
+    return out
 
 
 def reserve_after(rival: Rival | None, time_limit: float | None) -> float | None:
