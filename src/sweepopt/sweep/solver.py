@@ -424,8 +424,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             elif left is not None and (left < 0.25 * (stop_at - t0) or (
                     mode == "ahead" and left < 1.5 * tried[-1]["seconds"])):
                 break  # no time for another try (leave it to a larger team): keep the best so far
-        # the look-ahead may take what the stages took: the rest is left to a larger team
-        tried.append(run(mode, tried[-1]["seconds"] if mode == "ahead" and tried else None))
+        # after stages that were not secure the look-ahead may take what they took: the rest is left
+        # to a larger team
+        cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
+        tried.append(run(mode, cap))
     chosen = tried[0]
     for x in tried[1:]:
         chosen = better(chosen, x)
