@@ -45,6 +45,40 @@ def _zone(zg: ZoneGraph, v) -> Zone:
     return Zone(d["start"], d["end"], d["need"])
 
 
+def steady(zone: Zone, k: int, radius: int, before: Sequence[int]) -> list[int]:
+    """``k`` columns on ``zone`` whose footprints (``radius`` each way) cover it, as near as the cover
+    allows to ``before`` (the columns robots stood on, on the line next to it, one stage before): a
+    robot whose lane goes on keeps it instead of shifting to an even spread.  Without exactly ``k``
+    such columns, the even spread (:func:`.repair.spread`).
+
+    A run of 8 cells at R = 2 held by two robots: the even spread is columns 1 and 5; robots that
+    came along columns 1 and 6 keep them, robots at 4 and 5 get as near as the cover allows.
+
+    >>> z = Zone(0, 7, 2)
+    >>> steady(z, 2, 2, []), steady(z, 2, 2, [1, 6]), steady(z, 2, 2, [4, 5])
+    ([1, 5], [1, 6], [2, 5])
+    """
+    base = spread(zone, k)
+    if len(before) != k or k == 0:
+        return base
+    reach, step = radius, 2 * radius + 1
+    pos = list(base)
+    want = sorted(before)
+    for _ in range(3 * k):  # coordinate moves towards the wanted columns, the cover kept
+        moved = False
+        for j in range(k):
+            lo = max(zone.start, pos[j - 1] + 1 if j else zone.start, (pos[j + 1] - step) if j + 1 < k else zone.end - reach)
+            hi = min(zone.end, pos[j + 1] - 1 if j + 1 < k else zone.end, (pos[j - 1] + step) if j else zone.start + reach)
+            if lo > hi:
+                continue
+            c = min(max(want[j], lo), hi)
+            if c != pos[j]:
+                pos[j], moved = c, True
+        if not moved:
+            break
+    return pos
+
+
 def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component: np.ndarray,
                spares: str = "hold") -> Stops:
     """The stops of every wave for ``holds[(wave, zone)]`` robots per guard (see the module docstring).
@@ -74,7 +108,7 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
             k = zg.graph.nodes[v]["line"]
             n = holds.get((p, v), z.need) if spares == "hold" else z.need
             m = min(n, z.width)
-            for c in spread(z, m):
+            for c in steady(z, m, zg.radius, [c for r, c in prev if abs(r - k) == 1 and z.start <= c <= z.end]):
                 cells.append((k, int(c)))
                 taken.add((k, int(c)))
             if n > m:
