@@ -320,18 +320,21 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     fgrid = frame.grid(grid)
     comp = zone_cells(zg, fgrid.shape)
     stops = wave_stops(zg, waves, holds, n, comp)
+    # the relay walks steady lanes (robots keep their columns where the cover allows); the stage
+    # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
+    lanes = wave_stops(zg, waves, holds, n, comp, lanes="steady")
     idle_stops = wave_stops(zg, waves, holds, n, comp, spares="free")
     idle_phases, required = list(idle_stops.cells), list(idle_stops.required)
     timings["assignment"] = time.perf_counter() - t1
     progress("sweep assignment", 1, 1)
 
     t2 = time.perf_counter()
-    phases = list(stops.cells)
+    phases, lane_phases = list(stops.cells), list(lanes.cells)
     if instance.starts is not None:
         starts = [frame.to_frame_cell(c) for c in instance.starts]
     else:
-        starts = list(phases[0])
-        phases = phases[1:]
+        starts = list(phases[0])  # the first stage has no lanes to keep: the two agree on it
+        phases, lane_phases = phases[1:], lane_phases[1:]
         idle_phases, required = idle_phases[1:], required[1:]
     wave_phases = len(phases)
     # phase p keeps clear what the stage before it cleared (nothing before the first stage)
@@ -342,10 +345,12 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     look = lookouts(fgrid, sensor, comp)
     extra = lookout_phases(look.cells, phases[-1] if phases else starts)
     phases += extra
+    lane_phases += lookout_phases(look.cells, lane_phases[-1] if lane_phases else starts)
     guard_of += [stops.cleared[-1]] * len(extra)
     sealed = sealed_cells(fgrid, sensor, starts).ravel()
     if instance.goals is not None:
         phases.append([frame.to_frame_cell(c) for c in instance.goals])
+        lane_phases.append(phases[-1])
         guard_of.append(stops.cleared[-1])
     stop_at = None if time_limit is None else t0 + 0.85 * time_limit
     per_step = CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width
@@ -375,7 +380,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
 
-            route = roles(starts, phases)
+            route = roles(starts, lane_phases)
             ids, nodes = zone_index(zg, fgrid.shape)
             stage_guards = [w.guards for w in waves]
             if instance.starts is not None:

@@ -80,13 +80,15 @@ def steady(zone: Zone, k: int, radius: int, before: Sequence[int]) -> list[int]:
 
 
 def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component: np.ndarray,
-               spares: str = "hold") -> Stops:
+               spares: str = "hold", lanes: str = "even") -> Stops:
     """The stops of every wave for ``holds[(wave, zone)]`` robots per guard (see the module docstring).
 
     ``component`` is the swept area (frame-shaped mask): robots that find no cleared cell to wait on
     (at the very start, when the first line is narrower than the team) stand on its nearest cells.
     With ``spares="free"`` a guard gets only its need of cells, and the robots the assignment holds
-    beyond it are idle (they stay where they are, or :func:`look_ahead` sends them on).
+    beyond it are idle (they stay where they are, or :func:`look_ahead` sends them on).  With
+    ``lanes="steady"`` a guard's robots keep the columns they came along where the cover allows
+    (:func:`steady`), else they are spread evenly.
     """
     shape = component.shape
     h, w = shape
@@ -108,7 +110,9 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
             k = zg.graph.nodes[v]["line"]
             n = holds.get((p, v), z.need) if spares == "hold" else z.need
             m = min(n, z.width)
-            for c in steady(z, m, zg.radius, [c for r, c in prev if abs(r - k) == 1 and z.start <= c <= z.end]):
+            cols = (steady(z, m, zg.radius, [c for r, c in prev if abs(r - k) == 1 and z.start <= c <= z.end])
+                    if lanes == "steady" else spread(z, m))
+            for c in cols:
                 cells.append((k, int(c)))
                 taken.add((k, int(c)))
             if n > m:
