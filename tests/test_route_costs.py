@@ -210,12 +210,14 @@ def test_real_maps_solver_methods_not_above_the_heuristic(maps_dir, name, radius
     assert plan.meta["model_vs_checked"]["heuristic"] == heur.report["makespan"]
 
 
-@pytest.mark.parametrize("method", ["milp", "split-milp"])
-def test_solver_methods_make_the_heuristic_plan_once_and_hand_over_the_kept_plans_report(method, monkeypatch):
+@pytest.fixture
+def heuristic_calls(monkeypatch):
+    """A list that grows by one each time the heuristic's plan is made (the remembered rivals forgotten)."""
     import importlib
 
     stc = importlib.import_module("sweepopt.coverage.stc")
-    calls = []
+    importlib.import_module("sweepopt.coverage.keep")._RIVALS.clear()
+    calls: list = []
     real = stc.heuristic_cover
 
     def counted(*a, **k):
@@ -223,6 +225,12 @@ def test_solver_methods_make_the_heuristic_plan_once_and_hand_over_the_kept_plan
         return real(*a, **k)
 
     monkeypatch.setattr(stc, "heuristic_cover", counted)
+    return calls
+
+
+@pytest.mark.parametrize("method", ["milp", "split-milp"])
+def test_solver_methods_make_the_heuristic_plan_once_and_hand_over_the_kept_plans_report(method, heuristic_calls):
+    calls = heuristic_calls
     inst = sweepopt.load_instance(sweepopt.bundled_instance("default"), range=2)
     plan = sweepopt.cover(inst, method=method, time_limit=5)
     assert len(calls) == 1  # made before the solver (its time comes off the solver's share), compared after
@@ -238,20 +246,8 @@ def test_the_solver_share_leaves_room_for_building_and_checking_the_plan():
     assert reserve_after(Rival(None, None, None, 9.0), 20.0) == 2.0  # never below a tenth of the limit
 
 
-def test_best_makes_the_heuristic_plan_once_for_both_solver_candidates(monkeypatch):
-    import importlib
-
-    stc = importlib.import_module("sweepopt.coverage.stc")
-    keep = importlib.import_module("sweepopt.coverage.keep")
-    keep._RIVALS.clear()
-    calls = []
-    real = stc.heuristic_cover
-
-    def counted(*a, **k):
-        calls.append(1)
-        return real(*a, **k)
-
-    monkeypatch.setattr(stc, "heuristic_cover", counted)
+def test_best_makes_the_heuristic_plan_once_for_both_solver_candidates(heuristic_calls):
+    calls = heuristic_calls
     inst = sweepopt.load_instance(sweepopt.bundled_instance("default"), range=2)
     plan = sweepopt.cover(inst, method="best", time_limit=5)
     # one rival, shared by split-milp and milp (the heuristic candidate runs from the method registry)

@@ -38,8 +38,9 @@ instance, and the heuristic's plan is the same for both."""
 
 
 def _rival_key(instance: Instance, regions: str) -> bytes | None:
-    try:  # the heuristic does not depend on the time limit or the gap
-        return hashlib.sha1(pickle.dumps((replace(instance, time_limit=1.0, gap=0.0), regions))).digest()
+    try:  # the heuristic does not depend on the method asked for, the time limit or the gap
+        same = replace(instance, method="heuristic", time_limit=1.0, gap=0.0)
+        return hashlib.sha1(pickle.dumps((same, regions))).digest()
     except Exception:  # an instance that does not pickle is simply not remembered
         return None
 
@@ -68,7 +69,8 @@ def rival_plan(instance: Instance, regions: str = "all") -> Rival:
 
 def reserve_after(rival: Rival | None, time_limit: float | None) -> float | None:
     """A solver's share of ``time_limit`` when the rival took ``rival.seconds`` so far: the model's
-    plan must still be built and checked (about what the heuristic's took, twice for safety)."""
+    plan must still be built and checked, which takes about what the heuristic's took; three times
+    that is kept back (never more than nine tenths of the limit)."""
     if time_limit is None:
         return None
     spent = 0.0 if rival is None else rival.seconds

@@ -232,11 +232,14 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     return best
 
 
+def _rank(report) -> tuple:
+    """How plans compare: secure first; then the fewer cells left contaminated; then the shorter mission."""
+    return (not report["secure"], report["contaminated_end"], report["mission_time"])
+
+
 def _better(a: Plan, b: Plan) -> Plan:
-    """Secure first; then the fewer cells left contaminated; then the shorter mission."""
-    def key(p: Plan):
-        return (not p.report["secure"], p.report["contaminated_end"], p.report["mission_time"])
-    return a if key(a) <= key(b) else b
+    """The better of two checked plans by :func:`_rank` (the first on a tie)."""
+    return a if _rank(a.report) <= _rank(b.report) else b
 
 
 def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
@@ -320,38 +323,33 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     fgrid = frame.grid(grid)
     comp = zone_cells(zg, fgrid.shape)
     stops = wave_stops(zg, waves, holds, n, comp)
-    # the relay walks steady lanes (robots keep their columns where the cover allows); the stage
-    # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
-    lanes = wave_stops(zg, waves, holds, n, comp, lanes="steady")
-    idle_stops = wave_stops(zg, waves, holds, n, comp, spares="free")
-    idle_phases, required = list(idle_stops.cells), list(idle_stops.required)
     timings["assignment"] = time.perf_counter() - t1
     progress("sweep assignment", 1, 1)
 
     t2 = time.perf_counter()
-    phases, lane_phases = list(stops.cells), list(lanes.cells)
-    if instance.starts is not None:
-        starts = [frame.to_frame_cell(c) for c in instance.starts]
-    else:
-        starts = list(phases[0])  # the first stage has no lanes to keep: the two agree on it
-        phases, lane_phases = phases[1:], lane_phases[1:]
-        idle_phases, required = idle_phases[1:], required[1:]
-    wave_phases = len(phases)
-    # phase p keeps clear what the stage before it cleared (nothing before the first stage)
-    nothing = np.zeros(fgrid.height * fgrid.width, dtype=bool)
-    guard_of = ([nothing] + list(stops.cleared[:-1])) if instance.starts is not None else list(stops.cleared[:-1])
+    # without given starts the robots start on the first stage's stops
+    first = 0 if instance.starts is not None else 1
+    starts = ([frame.to_frame_cell(c) for c in instance.starts] if instance.starts is not None
+              else list(stops.cells[0]))
+    goal_cells = None if instance.goals is None else [frame.to_frame_cell(c) for c in instance.goals]
     # free cells off the swept area: those seen from it are looked at once the waves are done (each is
     # cleared for good when seen whole); the sealed ones no plan can clear
     look = lookouts(fgrid, sensor, comp)
-    extra = lookout_phases(look.cells, phases[-1] if phases else starts)
-    phases += extra
-    lane_phases += lookout_phases(look.cells, lane_phases[-1] if lane_phases else starts)
-    guard_of += [stops.cleared[-1]] * len(extra)
+
+    def walk(st) -> list:
+        """The executor's phases for the stops ``st``: the stages (not the starts), the lookouts, the goals."""
+        cells = list(st.cells[first:])
+        cells += lookout_phases(look.cells, cells[-1] if cells else starts)
+        return cells + ([goal_cells] if goal_cells is not None else [])
+
+    phases = walk(stops)
+    wave_phases = len(stops) - first
+    # phase p keeps clear what the stage before it cleared (nothing before the first stage); the
+    # lookouts and the goals what the last stage cleared
+    nothing = np.zeros(fgrid.height * fgrid.width, dtype=bool)
+    guard_of = ([nothing] if first == 0 else []) + list(stops.cleared[:-1])
+    guard_of += [stops.cleared[-1]] * (len(phases) - wave_phases)
     sealed = sealed_cells(fgrid, sensor, starts).ravel()
-    if instance.goals is not None:
-        phases.append([frame.to_frame_cell(c) for c in instance.goals])
-        lane_phases.append(phases[-1])
-        guard_of.append(stops.cleared[-1])
     stop_at = None if time_limit is None else t0 + 0.85 * time_limit
     per_step = CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width
 
@@ -380,7 +378,9 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
 
-            route = roles(starts, lane_phases)
+            # the relay walks steady lanes (robots keep their columns where the cover allows); the
+            # stage pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
+            route = roles(starts, walk(wave_stops(zg, waves, holds, n, comp, lanes="steady")))
             ids, nodes = zone_index(zg, fgrid.shape)
             stage_guards = [w.guards for w in waves]
             if instance.starts is not None:
@@ -398,7 +398,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
 
             targets, optional = phases, None
             if mode == "ahead":
-                ahead, optional = look_ahead(starts, idle_phases, required)
+                idle = wave_stops(zg, waves, holds, n, comp, spares="free")
+                ahead, optional = look_ahead(starts, list(idle.cells[first:]), list(idle.required[first:]))
                 targets = ahead + phases[wave_phases:]
             ex = execute(fgrid, sensor, starts, targets, guards=guards, deadline=deadline_at(until),
                          until_clear=instance.goals is None, max_forced=MAX_FORCED, sealed=sealed, optional=optional)
@@ -410,12 +411,6 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
         return {"mode": mode, "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
-
-    def better(x, y):
-        """Secure first; then the fewer cells left contaminated; then the shorter mission."""
-        def key(z):
-            return (not z["report"]["secure"], z["report"]["contaminated_end"], z["report"]["mission_time"])
-        return x if key(x) <= key(y) else y
 
     tried = []
     for mode in (("relay", "stages", "ahead") if pacing == "auto" else (pacing,)):
@@ -433,9 +428,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # to a larger team
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
         tried.append(run(mode, cap))
-    chosen = tried[0]
-    for x in tried[1:]:
-        chosen = better(chosen, x)
+    chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
     progress("sweep stages", len(phases), len(phases))
     timings["execute"] = time.perf_counter() - t2 - timings.get("check", 0.0)

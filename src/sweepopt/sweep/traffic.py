@@ -190,30 +190,15 @@ def match(pos: Sequence[Cell], targets: Sequence[Cell], optional: frozenset = fr
     """
     from scipy.optimize import linear_sum_assignment
 
-    def costs(p, q):
-        return np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
-
-    if optional:
-        need = [c for c in targets if c not in optional]
-        rest = [c for c in targets if c in optional]
-        goal = [None] * len(pos)
-        free = list(range(len(pos)))
-        for cells in (need, rest):
-            if not cells:
-                continue
-            p = np.asarray([pos[i] for i in free])
-            q = np.asarray(cells)
-            cost = costs(p, q)
-            rows, cols = linear_sum_assignment(cost)
-            for r, c in zip(rows, cols):
-                goal[free[r]] = (int(q[c][0]), int(q[c][1]))
-            free = [i for i in free if goal[i] is None]
-        return goal
-    p = np.asarray(pos)
-    q = np.asarray(targets)
-    cost = costs(p, q)
-    rows, cols = linear_sum_assignment(cost)
-    goal = [None] * len(pos)
-    for r, c in zip(rows, cols):
-        goal[r] = (int(q[c][0]), int(q[c][1]))
+    goal: list = [None] * len(pos)
+    free = list(range(len(pos)))
+    for cells in ([c for c in targets if c not in optional], [c for c in targets if c in optional]):
+        if not cells:
+            continue
+        p = np.asarray([pos[i] for i in free])
+        q = np.asarray(cells)
+        rows, cols = linear_sum_assignment(np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2))
+        for r, c in zip(rows, cols):
+            goal[free[r]] = (int(q[c][0]), int(q[c][1]))
+        free = [i for i in free if goal[i] is None]
     return goal

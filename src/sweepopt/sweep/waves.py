@@ -132,6 +132,13 @@ class _Search:
         return groups
 
 
+def _bounded(zg: ZoneGraph, waves: list[Wave], order: str = "pockets") -> Waves:
+    """``waves`` with their bound: the largest need of a wave's guards, and the first wave to need it."""
+    needs = [w.need(zg) for w in waves]
+    b = max(needs, default=0)
+    return Waves(tuple(waves), b, needs.index(b) if needs else 0, order)
+
+
 def clearing_waves(zg: ZoneGraph, budget: int | None = None, step: str = "front") -> Waves:
     """The waves of the line sweep of ``zg`` with its pockets (see the module docstring).
 
@@ -188,9 +195,7 @@ def clearing_waves(zg: ZoneGraph, budget: int | None = None, step: str = "front"
         waves.append(Wave("line", k, 0, tuple(new), guards))
         pockets(k, budget)
     pockets(zg.last, None)
-    needs = [w.need(zg) for w in waves]
-    b = max(needs, default=0)
-    return Waves(tuple(waves), b, needs.index(b) if needs else 0)
+    return _bounded(zg, waves)
 
 
 def zone_waves(zg: ZoneGraph, budget: int) -> Waves:
@@ -224,9 +229,7 @@ def zone_waves(zg: ZoneGraph, budget: int) -> Waves:
         frontier.update(u for u in st.nbrs[pick] if u not in st.cleared)
         kind = "line" if g.nodes[pick]["active"] else "pocket"
         waves.append(Wave(kind, pick[0], 0, (pick,), guards))
-    needs = [w.need(zg) for w in waves]
-    b = max(needs, default=0)
-    return Waves(tuple(waves), b, needs.index(b) if needs else 0)
+    return _bounded(zg, waves)
 
 
 def row_waves(zg: ZoneGraph) -> Waves:
@@ -253,9 +256,7 @@ def row_waves(zg: ZoneGraph) -> Waves:
         if not new:
             continue
         waves.append(Wave("line", k, 0, tuple(sorted(new)), st.clear(new)))
-    needs = [w.need(zg) for w in waves]
-    b = max(needs, default=0)
-    return Waves(tuple(waves), b, needs.index(b) if needs else 0, "row scan")
+    return _bounded(zg, waves, "row scan")
 
 
 STEPS = ("front", "zone")
