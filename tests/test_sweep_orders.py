@@ -153,3 +153,25 @@ def test_the_heuristic_sweep_returns_its_plan_so_far_when_time_runs_out(monkeypa
     plan = sweepopt.sweep(i, method="heuristic", time_limit=5)
     assert plan.meta["stopped"] == "time" and not plan.report["secure"]
     assert plan.report == check(plan, i.grid)
+
+
+def test_direction_best_tries_every_direction_the_least_team_affords_and_keeps_the_best_plan():
+    # a square with one block off the centre: every direction needs two robots at R = 1
+    i = Instance(grid=grid_of([".....", ".....", ".#...", ".....", "....."]), sensor=Sensor(1))
+    assert len({plan_bounds(i, d).assignment for d in ("top-to-bottom", "left-to-right")}) == 1
+    plan = sweepopt.sweep(i, method="milp", direction="best")
+    teams = plan.meta["teams"]
+    assert {t["direction"] for t in teams} == {"top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"}
+    same = [t for t in teams if t["secure"] and t["robots"] == plan.n_robots]
+    assert plan.report["secure"] and plan.report["mission_time"] == min(t["mission_time"] for t in same)
+    assert plan.meta["direction"] in {t["direction"] for t in same if t["mission_time"] == plan.report["mission_time"]}
+
+
+def test_the_relay_stops_once_it_is_far_behind_its_timed_schedule(monkeypatch):
+    from sweepopt.sweep import solver
+
+    i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
+    assert sweepopt.sweep(i, method="milp", pacing="relay", direction="top-to-bottom").report["secure"]
+    monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # no step at all is within the schedule
+    plan = sweepopt.sweep(i, method="milp", pacing="relay", direction="top-to-bottom")
+    assert plan.meta["executor"]["stalled"] and plan.meta["stopped"] == "stalled" and not plan.report["secure"]

@@ -182,29 +182,39 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         first = best_direction(instance) if d == "best" else plan_bounds(instance, check_direction(d),
                                                                         instance.starts, robots)
     grow = robots is None and instance.starts is None
-    options = first.options or (first.waves,)
-    share = SHARE_FIRST if len(options) == 1 else SHARE_OPTION
-    plan = _sweep_once(instance, robots=robots, direction=first.direction, progress=progress, pacing=pacing,
-                       bounds=first, time_limit=None if time_limit is None else share * time_limit)
-    tried = [_team_row(plan)]
-    best, last = plan, time.perf_counter() - t0
+    tried: list[dict] = []
+    last = [0.0]
 
     def time_for(extra: float) -> bool:
         return time_limit is None or time.perf_counter() - t0 + extra <= 0.9 * time_limit
 
-    # the other clearing order: when the first is not secure, and, while time is ample, for a shorter mission
-    for w in options[1:]:
-        if best.report["secure"] and not time_for(3 * last):
-            break  # the first order is secure, and another try might not finish
-        if not time_for(0.1 * (time_limit or 0.0)):
+    def orders(b: SweepBounds, share: float) -> Plan:
+        """The best plan of ``b``'s clearing orders: the first within ``share`` of the time left, the
+        other when the first is not secure, and, while time is ample, for a shorter mission."""
+        options = b.options or (b.waves,)
+        out = None
+        for j, w in enumerate(options):
+            if out is not None and (out.report["secure"] and not time_for(3 * last[0])
+                                    or not time_for(0.1 * (time_limit or 0.0))):
+                break  # the first order is secure and another try might not finish, or no time is left
+            t1 = time.perf_counter()
+            left = None if time_limit is None else time_limit - (t1 - t0)
+            cap = None if left is None else (share * left if j == 0 and len(options) > 1 else left)
+            p = _sweep_once(instance, robots=robots, direction=b.direction, progress=progress, pacing=pacing,
+                            bounds=b.with_waves(w), time_limit=cap)
+            last[0] = time.perf_counter() - t1
+            tried.append({**_team_row(p), "direction": b.direction})
+            out = p if out is None else _better(out, p)
+        return out
+
+    best = orders(first, SHARE_OPTION)
+    # with direction "best", the other directions the same team affords, while time is ample: the
+    # mission time and the waiting differ much between directions (room-64-64-16 at R = 4: 357 steps
+    # top to bottom, 322 left to right)
+    for b in (ranked or ())[1:]:
+        if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last[0]):
             break
-        t1 = time.perf_counter()
-        p = _sweep_once(instance, robots=robots, direction=first.direction, progress=progress, pacing=pacing,
-                        bounds=first.with_waves(w), time_limit=None if time_limit is None else
-                        time_limit - (t1 - t0))
-        last = time.perf_counter() - t1
-        tried.append(_team_row(p))
-        best = _better(best, p)
+        best = _better(best, orders(b, SHARE_OPTION))
     if not grow or best.report["secure"]:
         best.meta["teams"] = tried
         best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
@@ -221,7 +231,6 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         t1 = time.perf_counter()
         p = _sweep_once(instance, robots=n, direction=d, progress=progress, pacing=pacing, bounds=b,
                         time_limit=None if time_limit is None else time_limit - (t1 - t0))
-        last = time.perf_counter() - t1
         tried.append({**_team_row(p), "direction": d})
         if p.report["secure"] or p.report["contaminated_end"] < best.report["contaminated_end"]:
             best = p
@@ -233,8 +242,10 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
 
 
 def _rank(report) -> tuple:
-    """How plans compare: secure first; then the fewer cells left contaminated; then the shorter mission."""
-    return (not report["secure"], report["contaminated_end"], report["mission_time"])
+    """How plans compare: secure first; then the fewer cells left contaminated; the smaller team; the
+    shorter mission; the less waiting."""
+    return (not report["secure"], report["contaminated_end"], report["robots"], report["mission_time"],
+            report["total_waiting"])
 
 
 def _better(a: Plan, b: Plan) -> Plan:
@@ -274,6 +285,13 @@ RELAY_SHARE = 0.4
 """Share of a plan's time the relay pacing may use under ``auto``: the stage pacing, slower but surer
 on large maps, keeps the rest (Berlin_1_256 at R = 2: the relay lost the line after 22 s, the stages
 then needed 61 s)."""
+
+
+RELAY_STRETCH = 4.0
+"""The relay stops (stalled) after this many times the timing LP's mission time, plus twice the map's
+height and width, in steps: the secure relays of the shared maps took at most 3.1 times it
+(maze-32-32-2 at R = 2, left to right, 749 steps against 239); the lost ones walked on for 10 000
+steps and more (random-64-64-10 at R = 2: 12 852 against 597) before the stage pacing could start."""
 
 
 def _team_row(plan: Plan) -> dict:
@@ -390,7 +408,11 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             release = timing.depart if timing.solver.has_solution else None
             share = RELAY_SHARE if pacing == "auto" else 1.0
             relay_stop = None if stop_at is None else min(stop_at, t_run + share * (stop_at - t_run))
-            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release,
+            # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
+            # the stage pacing is left the time
+            steps = (int(np.ceil(RELAY_STRETCH * timing.mission_time)) + 2 * (fgrid.height + fgrid.width)
+                     if release is not None else None)
+            ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, max_steps=steps,
                                deadline=deadline_at(relay_stop),
                                until_clear=instance.goals is None, sealed=sealed)
         else:
