@@ -26,7 +26,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", "-m", default=DEFAULT_METHOD,
                    help=f"{', '.join(METHODS.keys())} (default: {DEFAULT_METHOD})")
     p.add_argument("--direction", "-d", choices=DIRECTIONS + ("best",),
-                   help="sweep direction, or best: the one that needs the fewest robots (default: the instance's)")
+                   help="sweep direction, or best: the one that needs the fewest robots, then the shortest mission (default: the instance's)")
     p.add_argument("--max-rounds", type=int, help="heuristic: repair rounds at most (default: the instance's)")
     p.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT,
                    help=f"seconds for the whole plan, any method; the best plan found by then comes back, "
@@ -86,13 +86,15 @@ def report_lines(plan, inst) -> list[str]:
         lines.append(f"  timing LP: {tm.get('columns')} columns, {tm.get('rows')} rows; status {tm.get('status')}, "
                      f"{_fmt(tm.get('time'))} s, mission time of every stop {_fmt(tm.get('mission_time_bound'))}")
     if meta.get("clearing_order"):
-        teams = [t for t in meta.get("teams") or [] if t.get("order")]
-        others = [t for t in teams[1:] if t.get("order") != meta["clearing_order"] or t.get("robots") != plan.n_robots]
-        lines.append(f"  clearing order: {meta['clearing_order']}, {meta.get('stages')} stages"
-                     + "".join(f" (also tried {t['order']} with {t['robots']} robots: "
-                               f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']})"
-                               for t in (teams[:1] if teams and teams[0].get("order") != meta["clearing_order"] else [])
-                               + others))
+        lines.append(f"  clearing order: {meta['clearing_order']}, {meta.get('stages')} stages")
+        here = meta.get("direction")
+        chosen = (here, meta["clearing_order"], plan.n_robots, plan.report["mission_time"])
+        others = [t for t in meta.get("teams") or [] if t.get("order")
+                  and (t.get("direction", here), t["order"], t["robots"], t["mission_time"]) != chosen]
+        if others:
+            lines.append("  also tried: " + "; ".join(
+                f"{t.get('direction', here)}, {t['order']}, {t['robots']} robots: "
+                f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}" for t in others))
     if meta.get("pacing"):
         tried = meta.get("paced") or []
         others = [t for t in tried if t.get("pacing") != meta["pacing"]]

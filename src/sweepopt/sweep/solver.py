@@ -5,7 +5,8 @@
    team moving on with the line) or the pocket order (line after line, each line's pockets cleared
    from their opening before the line moves on); the guards each stage needs.  The smaller largest
    need is the *assignment bound*, reported beside the row-scan count.  The row scan goes first
-   where the team affords it; the other order follows when it is not secure, or while time is ample.
+   where the team affords it; the other order follows when it is not secure, or while time is ample
+   (and, with ``direction="best"``, the other directions the same team affords).
 3. The robot-to-zone assignment, a MILP solved by HiGHS (:mod:`.assign`): robots per guard and stage,
    transfers between zones behind the line at least travel.
 4. Stops: cells per stage that see every guard's run (:mod:`.stops`).
@@ -158,7 +159,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     robots : int, optional
         Team size; default: one per given start, else the assignment bound.
     direction : str, optional
-        One of the four directions, or ``best``: the one that needs the fewest robots.
+        One of the four directions, or ``best``: the one that needs the fewest robots; while time is
+        ample the others that need no more are tried too and the best plan kept (:func:`_rank`).
     time_limit : float, optional
         Seconds for the whole plan; when it runs out, the plan so far comes back checked
         (``meta["stopped"] = "time"``).  Without ``robots``, a team that is not secure is followed,
