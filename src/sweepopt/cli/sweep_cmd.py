@@ -26,7 +26,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--method", "-m", default=DEFAULT_METHOD,
                    help=f"{', '.join(METHODS.keys())} (default: {DEFAULT_METHOD})")
     p.add_argument("--direction", "-d", choices=DIRECTIONS + ("best",),
-                   help="sweep direction, or best: the one that needs the fewest robots, then the shortest mission (default: the instance's)")
+                   help="sweep direction, or best: the one that needs the fewest robots, then the shortest "
+                        "mission (default: the instance's)")
     p.add_argument("--max-rounds", type=int, help="heuristic: repair rounds at most (default: the instance's)")
     p.add_argument("--time-limit", type=float, default=DEFAULT_TIME_LIMIT,
                    help=f"seconds for the whole plan, any method; the best plan found by then comes back, "
