@@ -35,6 +35,25 @@ def test_plan_report_is_the_checkers_report_and_survives_the_file(method, tmp_pa
     assert back.solver == plan.solver
 
 
+def test_a_split_bound_a_hair_below_a_whole_makespan_proves_it_optimal(monkeypatch):
+    """HiGHS proves a bound to within its tolerance (26.999999 for an optimum of 27 once in CI); on
+    whole step costs the split rounds it up and calls the plan optimal with no gap."""
+    from dataclasses import replace
+
+    import sweepopt.coverage.split_milp as sm
+
+    real = sm.solve
+
+    def shy(*a, **k):
+        r = real(*a, **k)
+        return replace(r, bound=r.bound - 1e-7) if r.bound is not None else r
+
+    monkeypatch.setattr(sm, "solve", shy)
+    plan = sweepopt.cover(open_instance(robots=2, starts=((0, 0), (5, 7))), "split-milp", time_limit=10)
+    s = plan.solver
+    assert s.status == "optimal" and s.gap == 0.0 and s.bound == s.objective == round(s.objective)
+
+
 @pytest.mark.parametrize("method", COVER_SOLVERS)
 def test_every_solver_method_gives_one_solve_result_with_named_bounds(method):
     inst = open_instance(robots=2, starts=((0, 0), (5, 7)))
