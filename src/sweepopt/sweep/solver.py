@@ -190,9 +190,9 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     def time_for(extra: float) -> bool:
         return time_limit is None or time.perf_counter() - t0 + extra <= 0.9 * time_limit
 
-    def orders(b: SweepBounds, share: float) -> Plan:
-        """The best plan of ``b``'s clearing orders: the first within ``share`` of the time left, the
-        other when the first is not secure, and, while time is ample, for a shorter mission."""
+    def orders(b: SweepBounds) -> Plan:
+        """The best plan of ``b``'s clearing orders: the first within :data:`SHARE_OPTION` of the time
+        left when another follows, the other when the first is not secure or while time is ample."""
         options = b.options or (b.waves,)
         out = None
         for j, w in enumerate(options):
@@ -201,7 +201,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
                 break  # the first order is secure and another try might not finish, or no time is left
             t1 = time.perf_counter()
             left = None if time_limit is None else time_limit - (t1 - t0)
-            cap = None if left is None else (share * left if j == 0 and len(options) > 1 else left)
+            cap = None if left is None else (SHARE_OPTION * left if j == 0 and len(options) > 1 else left)
             p = _sweep_once(instance, robots=robots, direction=b.direction, progress=progress, pacing=pacing,
                             bounds=b.with_waves(w), time_limit=cap)
             last[0] = time.perf_counter() - t1
@@ -209,14 +209,14 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             out = p if out is None else _better(out, p)
         return out
 
-    best = orders(first, SHARE_OPTION)
+    best = orders(first)
     # with direction "best", the other directions the same team affords, while time is ample: the
     # mission time and the waiting differ much between directions (room-64-64-16 at R = 4: 357 steps
     # top to bottom, 322 left to right)
     for b in (ranked or ())[1:]:
         if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last[0]):
             break
-        best = _better(best, orders(b, SHARE_OPTION))
+        best = _better(best, orders(b))
     if not grow or best.report["secure"]:
         best.meta["teams"] = tried
         best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
@@ -270,9 +270,6 @@ def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
     if robots is not None and (isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1):
         raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
 
-
-SHARE_FIRST = 1.0
-"""Share of the time limit the least team may use when larger teams may follow it."""
 
 SHARE_OPTION = 0.5
 """Share of the time limit the first clearing order may use when another one fits the team (the row
