@@ -5,8 +5,23 @@ from __future__ import annotations
 import math
 
 import networkx as nx
+import numpy as np
 
-__all__ = ["trivial_bound", "cover_lower_bound"]
+__all__ = ["trivial_bound", "cover_lower_bound", "all_whole", "whole_bound", "WHOLE_TOL"]
+
+WHOLE_TOL = 1e-6
+"""How far below a whole number a solver's bound on a whole-valued objective may fall and still prove it
+(HiGHS proved an optimum of 27 with the bound 26.999999 once)."""
+
+
+def all_whole(*arrays) -> bool:
+    """Every value of every array a whole number (to 1e-9): the objective then takes whole values only."""
+    return all(bool(np.all(np.abs(np.asarray(a, dtype=float) - np.round(a)) < 1e-9)) for a in arrays)
+
+
+def whole_bound(bound: float) -> float:
+    """A solver's lower bound on a whole-valued objective, rounded up to the whole number it proves."""
+    return float(math.ceil(bound - WHOLE_TOL))
 
 
 def trivial_bound(graph: nx.Graph, k: int, objective: str = "makespan", *, integral: bool = False) -> float:

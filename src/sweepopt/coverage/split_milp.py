@@ -34,6 +34,7 @@ from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
 from ..types import Cell
 from .split import build_paths, equal_cuts, part_costs, parts_of, split_makespan, step_costs
+from .bounds import all_whole, whole_bound
 from .keep import keep_better as _keep_better, reserve_after, rival_plan
 from .stc import REGION_POLICIES, stc_tours, tree_options
 
@@ -379,12 +380,8 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
     full = stride == 1
     lb = lb0
     if full and result is not None and result.bound is not None and result.status in ("optimal", "feasible"):
-        b = float(result.bound)
-        if np.all(np.mod(move, 1) == 0) and (d_all is None or np.all(np.mod(d_all, 1) == 0)):
-            # whole step costs: every makespan is a whole number, so a bound HiGHS proves to within its
-            # tolerance (26.999999 for an optimum of 27) holds rounded up
-            b = float(math.ceil(b - INTEGRAL_TOL))
-        lb = max(lb, b)
+        whole = all_whole(move) if d_all is None else all_whole(move, d_all)  # whole steps: whole makespans
+        lb = max(lb, whole_bound(result.bound) if whole else float(result.bound))
     summary = _summary(result, rounds, final, lb, full, improved=final < eq_makespan - 1e-9)
     summary = replace(summary, bounds={"trivial": lb0, **({"solver": result.bound} if result is not None
                                                            and result.bound is not None else {})},
@@ -395,10 +392,6 @@ def split_cycle(grid: GridMap, cycle: np.ndarray, n: int, starts: list[Cell] | N
         "local_search_makespan": greedy_makespan, "result": summary, "last_run": result, "rounds": rounds,
         "global_bound": lb, "trivial_bound": lb0, "full_candidates": full, "stride": stride,
     }
-
-
-INTEGRAL_TOL = 1e-6
-"""How far below a whole number a solver's bound on a whole-step makespan may fall and still prove it."""
 
 
 def _summary(last: SolveResult | None, rounds: list[dict], makespan: float, lb: float, full: bool,

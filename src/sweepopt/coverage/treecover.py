@@ -31,7 +31,7 @@ from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..solve import LinearModel, SolveResult, solve
-from .bounds import cover_lower_bound, trivial_bound
+from .bounds import all_whole, cover_lower_bound, trivial_bound
 from .keep import keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
@@ -45,10 +45,6 @@ __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover",
 OBJECTIVES = ("makespan", "tau")
 COSTS = ("route", "mega-cells")
 _TOL = 1e-6
-
-
-def _is_integral(values: np.ndarray) -> bool:
-    return bool(np.all(np.abs(values - np.round(values)) < 1e-9))
 
 
 @dataclass(eq=False)
@@ -212,8 +208,7 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     unrooted = roots[0] is None
     name = "treecover_unrooted" if unrooted else "treecover"
     M = LinearModel(name)
-    weights_int = (_is_integral(w) and _is_integral(extra) and _is_integral(off)) if objective == "makespan" \
-        else _is_integral(cost)
+    weights_int = all_whole(w, extra, off) if objective == "makespan" else all_whole(cost)
     T = M.add_var("T", lb=0.0, ub=math.inf if upper is None else upper + _TOL, integer=weights_int, cost=1.0)
     if weights_int and upper is not None:
         M.set_bounds([T], ub=math.floor(upper + _TOL))

@@ -185,7 +185,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
                                                                         instance.starts, robots)
     grow = robots is None and instance.starts is None
     tried: list[dict] = []
-    last = [0.0]
+    last = 0.0  # seconds of the last try
 
     def time_for(extra: float) -> bool:
         return time_limit is None or time.perf_counter() - t0 + extra <= 0.9 * time_limit
@@ -193,10 +193,11 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     def orders(b: SweepBounds) -> Plan:
         """The best plan of ``b``'s clearing orders: the first within :data:`SHARE_OPTION` of the time
         left when another follows, the other when the first is not secure or while time is ample."""
+        nonlocal last
         options = b.options or (b.waves,)
         out = None
         for j, w in enumerate(options):
-            if out is not None and (out.report["secure"] and not time_for(3 * last[0])
+            if out is not None and (out.report["secure"] and not time_for(3 * last)
                                     or not time_for(0.1 * (time_limit or 0.0))):
                 break  # the first order is secure and another try might not finish, or no time is left
             t1 = time.perf_counter()
@@ -204,7 +205,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             cap = None if left is None else (SHARE_OPTION * left if j == 0 and len(options) > 1 else left)
             p = _sweep_once(instance, robots=robots, direction=b.direction, progress=progress, pacing=pacing,
                             bounds=b.with_waves(w), time_limit=cap)
-            last[0] = time.perf_counter() - t1
+            last = time.perf_counter() - t1
             tried.append({**_team_row(p), "direction": b.direction})
             out = p if out is None else _better(out, p)
         return out
@@ -214,7 +215,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     # mission time and the waiting differ much between directions (room-64-64-16 at R = 4: 357 steps
     # top to bottom, 322 left to right)
     for b in (ranked or ())[1:]:
-        if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last[0]):
+        if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last):
             break
         best = _better(best, orders(b))
     if not grow or best.report["secure"]:
