@@ -127,7 +127,9 @@ def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys):
     assert d["pacing"] == "relay" and d["timing"]["status"] == "optimal"
     # the LP times every stop; the executor stops as soon as nothing is contaminated, which may be sooner
     assert d["executor"]["cleared_at"] == d["mission_time"] or d["timing"]["mission_time_bound"] <= d["mission_time"]
-    assert [p["pacing"] for p in d["paced"]] == ["relay"]
+    # a secure relay stops the pacings; both of its lanes are tried (time is ample), the better kept
+    assert [(p["pacing"], p["lanes"]) for p in d["paced"]] == [("relay", "aligned"), ("relay", "steady")]
+    assert d["lanes"] in ("aligned", "steady") and f"  pacing: relay, {d['lanes']} lanes" in text
 
 
 def test_the_readme_shows_the_report_the_cli_prints(capsys):

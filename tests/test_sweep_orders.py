@@ -1,5 +1,5 @@
-"""The two clearing orders (row scan and pockets), the look-ahead of idle robots, and the executor's
-optional targets."""
+"""The two clearing orders (row scan and pockets), the look-ahead of idle robots, the executor's
+optional targets, and the relay's lanes."""
 
 from __future__ import annotations
 
@@ -12,11 +12,12 @@ import sweepopt
 from sweepopt import GridMap, Instance, Sensor, check
 from sweepopt.errors import SweepoptError, UnknownOptionError
 from sweepopt.sweep.executor import execute
-from sweepopt.sweep.solver import PACINGS, plan_bounds
-from sweepopt.sweep.stops import look_ahead
+from sweepopt.sweep.solver import PACINGS, plan_bounds, sweep_milp
+from sweepopt.sweep.stops import _lanes_back, look_ahead
 from sweepopt.sweep.traffic import match
 from sweepopt.sweep.waves import least_team, row_waves
 from sweepopt.sweep.zonegraph import zone_graph
+from sweepopt.sweep.zones import Zone
 
 from .sweep_maps import POCKET
 from .test_sweep_milp import assert_secure_by_both, small_maps
@@ -175,3 +176,36 @@ def test_the_relay_stops_once_it_is_far_behind_its_timed_schedule(monkeypatch):
     monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # no step at all is within the schedule
     plan = sweepopt.sweep(i, method="milp", pacing="relay", direction="top-to-bottom")
     assert plan.meta["executor"]["stalled"] and plan.meta["stopped"] == "stalled" and not plan.report["secure"]
+
+
+AISLES = ["..............",
+          "....######....",
+          "..............",
+          "....######....",
+          "..............",
+          "....######....",
+          "..............",
+          "....######....",
+          ".............."]
+
+
+def test_aligned_lanes_start_the_robots_in_the_aisles_they_keep():
+    """Steady lanes spread the open first column evenly and robots step sideways into the aisles
+    later; aligned lanes (the same from the last stage back) start them in the aisles."""
+    i = Instance(grid=grid_of(AISLES), sensor=Sensor(1))
+    p = sweep_milp(i, direction="left-to-right", pacing="relay")
+    tried = {x["lanes"]: x for x in p.meta["paced"]}
+    assert p.report["secure"] and p.meta["lanes"] == "aligned"
+    assert sorted(int(path[0][0]) for path in p.paths) == [0, 2, 4, 6, 8]
+    assert p.report["total_waiting"] == 0
+    assert tried["aligned"]["mission_time"] < tried["steady"]["mission_time"]
+
+
+def test_lanes_back_pulls_a_stage_towards_the_next_unless_two_robots_would_share_a_cell():
+    z = Zone(0, 7, 2)
+    stages = [((0, 1), (0, 5)), ((1, 2), (1, 6))]
+    lanes = [[(0, z, 0, 2)], [(1, z, 0, 2)]]
+    assert _lanes_back(stages, lanes, 2) == [((0, 2), (0, 6)), ((1, 2), (1, 6))]
+    # a waiting robot already stands on (0, 6): the guard keeps its cells
+    stages = [((0, 1), (0, 5), (0, 6)), ((1, 2), (1, 6), (0, 6))]
+    assert _lanes_back(stages, lanes, 2)[0] == ((0, 1), (0, 5), (0, 6))

@@ -98,9 +98,13 @@ def report_lines(plan, inst) -> list[str]:
                 f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}" for t in others))
     if meta.get("pacing"):
         tried = meta.get("paced") or []
-        others = [t for t in tried if t.get("pacing") != meta["pacing"]]
-        lines.append(f"  pacing: {meta['pacing']}"
-                     + ("".join(f" (also tried {t['pacing']}: {'secure' if t['secure'] else 'not secure'}, mission "
+
+        def paced(t) -> str:
+            return t["pacing"] + (f", {t['lanes']} lanes" if t.get("lanes") else "")
+        chosen = paced(meta)
+        others = [t for t in tried if paced(t) != chosen]
+        lines.append(f"  pacing: {chosen}"
+                     + ("".join(f" (also tried {paced(t)}: {'secure' if t['secure'] else 'not secure'}, mission "
                                 f"time {t['mission_time']})" for t in others)))
     ex = meta.get("executor")
     if ex:
@@ -163,7 +167,7 @@ def run(args: argparse.Namespace) -> int:
         written.append(str(args.animate))
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
-    keep = ("bounds", "assignment", "timing", "pacing", "paced", "executor", "zone_graph", "stages", "stopped", "rounds",
+    keep = ("bounds", "assignment", "timing", "pacing", "lanes", "paced", "executor", "zone_graph", "stages", "stopped", "rounds",
             "sync_lines",
             "candidates", "chosen", "unreachable_cells", "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),

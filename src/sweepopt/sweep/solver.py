@@ -388,8 +388,13 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
                   "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))
 
-    def run(mode: str, cap: float | None = None):
-        """One pacing's plan, checked; ``cap``: seconds it may take at most (besides the deadline)."""
+    t_paced = time.perf_counter()
+    # the relay's share of the time, for both its lanes (the stage pacing is left the rest)
+    relay_stop = None if stop_at is None else t_paced + (RELAY_SHARE if pacing == "auto" else 1.0) * (stop_at - t_paced)
+
+    def run(mode: str, cap: float | None = None, lanes: str = "aligned"):
+        """One pacing's plan, checked; ``cap``: seconds it may take at most (besides the deadline);
+        ``lanes``: the relay's stops (:func:`.stops.wave_stops`)."""
         t_run = time.perf_counter()
         until = stop_at if cap is None else (t_run + cap if stop_at is None else min(stop_at, t_run + cap))
         timing = None
@@ -398,7 +403,9 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
 
             # the relay walks steady lanes (robots keep their columns where the cover allows); the
             # stage pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
-            route = roles(starts, walk(wave_stops(zg, waves, holds, n, comp, lanes="steady")))
+            lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
+            # without given starts the robots start in the lanes they will keep
+            route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops))
             ids, nodes = zone_index(zg, fgrid.shape)
             stage_guards = [w.guards for w in waves]
             if instance.starts is not None:
@@ -406,8 +413,6 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             link, zone_at = links(zg, route, stage_guards, ids, nodes)
             timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining)
             release = timing.depart if timing.solver.has_solution else None
-            share = RELAY_SHARE if pacing == "auto" else 1.0
-            relay_stop = None if stop_at is None else min(stop_at, t_run + share * (stop_at - t_run))
             # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
             # the stage pacing is left the time
             steps = (int(np.ceil(RELAY_STRETCH * timing.mission_time)) + 2 * (fgrid.height + fgrid.width)
@@ -431,7 +436,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                     method="milp", sync=sync, meta={"direction": direction})
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
-        return {"mode": mode, "ex": ex, "timing": timing, "plan": plan,
+        return {"mode": mode, "lanes": lanes if mode == "relay" else None, "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
 
     tried = []
@@ -450,6 +455,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # to a larger team
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
         tried.append(run(mode, cap))
+        if mode == "relay" and (relay_stop is None or time.perf_counter() + 3 * tried[-1]["seconds"] < relay_stop):
+            # the lanes of the first try aligned from the last stage back; the other lanes only forward,
+            # while the relay's share has room (each does better on some maps: rooms gain from forward)
+            tried.append(run(mode, cap, lanes="steady"))
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
     progress("sweep stages", len(phases), len(phases))
@@ -470,7 +479,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "assignment": assignment.summary(),
         "timing": None if timing is None else timing.summary(),
         "pacing": chosen["mode"],
-        "paced": [{"pacing": x["mode"], "secure": bool(x["report"]["secure"]),
+        "lanes": chosen["lanes"],
+        "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "secure": bool(x["report"]["secure"]),
                    "mission_time": x["report"]["mission_time"], "forced": len(x["ex"].forced),
                    "seconds": round(x["seconds"], 2)} for x in tried],
         "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released, "detours": ex.detours, "reliefs": ex.reliefs,

@@ -45,11 +45,13 @@ def _zone(zg: ZoneGraph, v) -> Zone:
     return Zone(d["start"], d["end"], d["need"])
 
 
-def steady(zone: Zone, k: int, radius: int, before: Sequence[int]) -> list[int]:
+def steady(zone: Zone, k: int, radius: int, before: Sequence[int],
+           start: Sequence[int] | None = None) -> list[int]:
     """``k`` columns on ``zone`` whose footprints (``radius`` each way) cover it, as near as the cover
     allows to ``before`` (the columns robots stood on, on the line next to it, one stage before): a
-    robot whose lane goes on keeps it instead of shifting to an even spread.  Without exactly ``k``
-    such columns, the even spread (:func:`.repair.spread`).
+    robot whose lane goes on keeps it instead of shifting to an even spread.  The moves start from
+    ``start`` (a cover of the zone) or else the even spread (:func:`.repair.spread`); without exactly
+    ``k`` such columns, that is what comes back.
 
     A run of 8 cells at R = 2 held by two robots: the even spread is columns 1 and 5; robots that
     came along columns 1 and 6 keep them, robots at 4 and 5 get as near as the cover allows.
@@ -58,7 +60,7 @@ def steady(zone: Zone, k: int, radius: int, before: Sequence[int]) -> list[int]:
     >>> steady(z, 2, 2, []), steady(z, 2, 2, [1, 6]), steady(z, 2, 2, [4, 5])
     ([1, 5], [1, 6], [2, 5])
     """
-    base = spread(zone, k)
+    base = list(start) if start is not None else spread(zone, k)
     if len(before) != k or k == 0:
         return base
     reach, step = radius, 2 * radius + 1
@@ -88,7 +90,8 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
     With ``spares="free"`` a guard gets only its need of cells, and the robots the assignment holds
     beyond it are idle (they stay where they are, or :func:`look_ahead` sends them on).  With
     ``lanes="steady"`` a guard's robots keep the columns they came along where the cover allows
-    (:func:`steady`), else they are spread evenly.
+    (:func:`steady`), else they are spread evenly; ``lanes="aligned"`` is steady lanes, then the same
+    from the last stage back (:func:`_lanes_back`), so that robots start in the lanes they keep.
     """
     shape = component.shape
     h, w = shape
@@ -98,6 +101,7 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
     behind = 0
     prev: list[tuple[int, int]] = []
     required: list[int] = []
+    lanes_of: list[list[tuple[int, Zone, int, int]]] = []  # per wave: (line, zone, first index, robots)
     for p, wave in enumerate(waves):
         for v in wave.cleared:
             d = zg.graph.nodes[v]
@@ -105,13 +109,15 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
         cells: list[tuple[int, int]] = []
         taken: set[tuple[int, int]] = set()
         over: list[tuple] = []
+        lanes_of.append([])
         for v in wave.guards:
             z = _zone(zg, v)
             k = zg.graph.nodes[v]["line"]
             n = holds.get((p, v), z.need) if spares == "hold" else z.need
             m = min(n, z.width)
             cols = (steady(z, m, zg.radius, [c for r, c in prev if abs(r - k) == 1 and z.start <= c <= z.end])
-                    if lanes == "steady" else spread(z, m))
+                    if lanes in ("steady", "aligned") else spread(z, m))
+            lanes_of[-1].append((k, z, len(cells), m))
             for c in cols:
                 cells.append((k, int(c)))
                 taken.add((k, int(c)))
@@ -142,7 +148,30 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
         out_cells.append(tuple(cells[:robots]))
         out_cleared.append(cleared.ravel().copy())
         prev = cells
+    if lanes == "aligned":
+        out_cells = _lanes_back(out_cells, lanes_of, zg.radius)
     return Stops(tuple(out_cells), tuple(out_cleared), behind, tuple(required))
+
+
+def _lanes_back(stages: list[tuple], lanes_of: list[list[tuple[int, Zone, int, int]]],
+                radius: int) -> list[tuple]:
+    """Steady lanes the other way: from the last stage back to the first, a guard's robots move as
+    near as the cover allows to the columns the next stage has on the line next to theirs, so that a
+    robot starts in the lane it will keep (on warehouse-10-20-10-2-1 at R = 2 the even spread of the
+    first line put half the team one row off the aisles it walks).  A guard keeps its cells where the
+    move would put two robots on one cell."""
+    out = list(stages)
+    for p in range(len(out) - 2, -1, -1):
+        cells = list(out[p])
+        nxt = out[p + 1]
+        for k, z, i, m in lanes_of[p]:
+            old = [c for _, c in cells[i: i + m]]
+            cols = steady(z, m, radius, [c for r, c in nxt if abs(r - k) == 1 and z.start <= c <= z.end], old)
+            new = [(k, int(c)) for c in cols]
+            if new != cells[i: i + m] and not set(new) & (set(cells[:i]) | set(cells[i + m:])):
+                cells[i: i + m] = new
+        out[p] = tuple(cells)
+    return out
 
 
 def look_ahead(starts: Sequence[tuple[int, int]], phases: Sequence[Sequence[tuple[int, int]]],
