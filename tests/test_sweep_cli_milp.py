@@ -25,7 +25,7 @@ def test_sweep_default_is_milp_and_reports_bounds_model_solver_executor(tmp_path
     assert "SECURE sweep top-to-bottom, R = 1, method milp" in text
     assert "robots: 5 (row-scan bound 5, assignment bound 5 at row 1 (the line, stage 0))" in text
     assert re.search(r"mission time: \d+, distance: \d+, waiting: \d+", text)
-    assert "assignment MILP: " in text and " columns (" in text and " rows, " in text and "status optimal" in text
+    assert re.search(r"assignment MILP \((ordered|flow)\): ", text) and " columns (" in text and " rows, " in text and "status optimal" in text
     assert "executor: " in text and "holds " in text and "forced 0" in text
     assert "stopped: secure" in text and "timings: " in text and "checker: PASSED" in text
     assert png.stat().st_size > 0 and zones.stat().st_size > 0

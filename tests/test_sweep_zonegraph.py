@@ -11,7 +11,7 @@ from sweepopt.errors import TooFewRobotsError
 from sweepopt.plotting import plot_zone_graph
 from sweepopt.plotting.zonegraph import EVENT_COLOURS
 from sweepopt.sweep import plan_bounds
-from sweepopt.sweep.assign import assign_robots, assignment_bound
+from sweepopt.sweep.assign import assign_robots, assignment_bound, shares
 from sweepopt.sweep.waves import clearing_waves
 from sweepopt.sweep.zonegraph import zone_graph
 
@@ -122,6 +122,38 @@ def test_tee_stem_takes_the_whole_team_two_behind_the_line():
     a = assign_robots(zg, 5)
     stem = [(s, v) for (s, v) in a.holds if zg.graph.nodes[v]["width"] == 3]
     assert stem and all(a.holds[key] == 5 and a.behind[key] == 2 for key in stem)
+
+
+AISLES = ["." * 20,
+          "..#..#..#..#..#..#..",
+          "..#..#..#..#..#..#..",
+          "." * 20]
+
+
+def test_the_ordered_assignment_shares_spare_robots_out_along_the_aisles():
+    """Nine robots on a line of 20 cells that splits into seven aisles of one robot's need each: the
+    flow model puts both spare robots in the middle aisles (its only cost is a centre shift); the
+    ordered one where the robots along the line are (cumulative shares 1.1, 2.5, 3.8, 5.2, 6.5, 7.9,
+    rounded), so no robot walks past its neighbours' aisles."""
+    zg = zone_graph(~grid_of(AISLES).obstacles, 1)
+    aisles = sorted(v for v in zg.graph.nodes if v[0] == 1)
+
+    def per_aisle(a):
+        return [a.holds[(1, v)] for v in aisles]
+    flow, ordered = assign_robots(zg, 9, balance_cost=0.0), assign_robots(zg, 9)
+    assert flow.size["kind"] == "flow" and per_aisle(flow) == [1, 1, 2, 2, 1, 1, 1]
+    assert ordered.size["kind"] == "ordered" and per_aisle(ordered) == [1, 1, 2, 1, 2, 1, 1]
+    assert ordered.solver.status == "optimal"
+    # the robots come back together in the same shares
+    below = sorted(v for v in zg.graph.nodes if v[0] == 2)
+    assert [ordered.flows[(2, v, (3, 0))] for v in below] == per_aisle(ordered)
+
+
+def test_shares_follow_the_parts_left_to_right_and_stay_in_the_run():
+    whole = {"start": 0, "end": 9}
+    assert shares(whole, [{"start": 0, "end": 0}, {"start": 9, "end": 9}]) == [0.5]
+    # a part beyond the run (a merge from a wider zone) is clipped to its ends
+    assert shares(whole, [{"start": -10, "end": -5}, {"start": 2, "end": 3}]) == [0.0]
 
 
 def test_too_few_robots_names_the_line():

@@ -79,7 +79,8 @@ def report_lines(plan, inst) -> list[str]:
     ]
     a = meta.get("assignment")
     if a:
-        lines.append(f"  assignment MILP: {a.get('columns')} columns ({a.get('integer_columns')} integer), "
+        lines.append(f"  assignment MILP{' (' + a['kind'] + ')' if a.get('kind') else ''}: "
+                     f"{a.get('columns')} columns ({a.get('integer_columns')} integer), "
                      f"{a.get('rows')} rows, {a.get('stages')} stages; status {a.get('status')}, "
                      f"{_fmt(a.get('time'))} s, gap {_gap(a.get('gap'))}, transfers {a.get('transfers')}")
     tm = meta.get("timing")
@@ -89,12 +90,15 @@ def report_lines(plan, inst) -> list[str]:
     if meta.get("clearing_order"):
         lines.append(f"  clearing order: {meta['clearing_order']}, {meta.get('stages')} stages")
         here = meta.get("direction")
-        chosen = (here, meta["clearing_order"], plan.n_robots, plan.report["mission_time"])
+        kind = (meta.get("assignment") or {}).get("kind")
+        chosen = (here, meta["clearing_order"], kind, plan.n_robots, plan.report["mission_time"])
         others = [t for t in meta.get("teams") or [] if t.get("order")
-                  and (t.get("direction", here), t["order"], t["robots"], t["mission_time"]) != chosen]
+                  and (t.get("direction", here), t["order"], t.get("assignment"), t["robots"],
+                       t["mission_time"]) != chosen]
         if others:
             lines.append("  also tried: " + "; ".join(
-                f"{t.get('direction', here)}, {t['order']}, {t['robots']} robots: "
+                f"{t.get('direction', here)}, {t['order']}"
+                + (f", {t['assignment']} assignment" if t.get("assignment") else "") + f", {t['robots']} robots: "
                 f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}" for t in others))
     if meta.get("pacing"):
         tried = meta.get("paced") or []

@@ -20,6 +20,11 @@ a narrow zone ``overflow_cost`` per line.  The constraint matrix is a network ma
 capacities, so the LP optimum is integral; the model is solved as a MILP all the same, and the
 result carries HiGHS's status, bound and gap.
 
+With ``balance_cost > 0`` (the default) the model is solved twice: the flow model, then the same
+with a price on robots past their fair share where a zone splits or zones merge (robots keep their
+order along the line: :func:`balance_targets`), a separable convex cost that keeps it a flow problem;
+``size["kind"]`` says which solution came back (``"ordered"`` or ``"flow"``).
+
 The least team for which the model is feasible is the largest sum of needs over the lines' active
 zones: :func:`assignment_bound`.  It is at least the row-scan count restricted to what the line
 reaches, and it is what a line sweep of the zone graph needs; pockets (inactive zones) are cleared by
@@ -28,6 +33,7 @@ robots the line can spare (:mod:`.solver`).
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -40,7 +46,7 @@ from ..solve.model import LinearModel
 from ..solve.result import SolveResult
 from .zonegraph import ZoneGraph
 
-__all__ = ["Assignment", "assign_robots", "assignment_bound", "greedy_holds", "zone_distances", "MAX_PAIRS"]
+__all__ = ["Assignment", "assign_robots", "assignment_bound", "balance_targets", "greedy_holds", "shares", "zone_distances", "MAX_PAIRS"]
 
 MAX_PAIRS = 400
 """Lines with more zone pairs than this get transfers to the nearest ``NEAREST`` zones only."""
@@ -126,6 +132,23 @@ def _centre(d: dict) -> float:
     return (d["start"] + d["end"]) / 2.0
 
 
+def shares(whole: dict, parts: list[dict]) -> list[float]:
+    """Where the robots of ``whole`` (spread evenly over its run) would go if each went to the part
+    nearest it: per part but the last, the share of ``whole``'s run left of the boundary between it
+    and the next (the midpoint of their centres), as a fraction of the run.  ``parts`` are the zones
+    of the next (or the last) line that ``whole`` touches, left to right.
+
+    >>> shares({"start": 0, "end": 11}, [{"start": 0, "end": 1}, {"start": 6, "end": 7}, {"start": 10, "end": 11}])
+    [0.3333333333333333, 0.75]
+    """
+    lo, hi = whole["start"], whole["end"] + 1
+    out = []
+    for a, b in zip(parts, parts[1:]):
+        cut = (_centre(a) + _centre(b)) / 2.0 + 0.5
+        out.append(min(max(cut, lo), hi) - lo)
+    return [c / (hi - lo) for c in out]
+
+
 def zone_distances(zg: ZoneGraph, sources: list) -> tuple[np.ndarray, dict]:
     """Zone-graph distances from ``sources`` to every node: ``(matrix, index of node)``.
 
@@ -144,8 +167,51 @@ def zone_distances(zg: ZoneGraph, sources: list) -> tuple[np.ndarray, dict]:
     return np.atleast_2d(d), index
 
 
+def _groups(g, edges: list[tuple], touches: set) -> dict:
+    """Where a zone splits into zones of the next line that it touches, or zones merge into one:
+    ``{(stage, "split" | "merge", zone): [arc (stage, u, v), ...]}``, the arcs left to right."""
+    arcs = set(edges)
+    out: dict = {}
+    for s, u, v in touches:
+        if u[0] != v[0] and (s, u, v) in arcs:  # zones of neighbouring lines (not a zone held on)
+            out.setdefault((s, "split", u), []).append((s, u, v))
+            out.setdefault((s, "merge", v), []).append((s, u, v))
+    return {k: sorted(arcs_, key=lambda e: g.nodes[e[2] if k[1] == "split" else e[1]]["start"])
+            for k, arcs_ in out.items() if len(arcs_) >= 2}
+
+
+def balance_targets(g, groups: dict, flow: dict) -> dict:
+    """Robots keep their order inside a zone, so where a zone splits the robots going to its ``j``
+    leftmost parts are its leftmost ones: each part's fair number is the difference of the rounded
+    cumulative shares (:func:`shares`) of the robots the flow ``flow`` (arc -> robots) sends on; the
+    same for zones that merge.  ``{arc: [fair numbers]}`` (an arc in a split and a merge has two)."""
+    out: dict = {}
+    for (s, kind, w), arcs in groups.items():
+        total = sum(flow.get(e, 0) for e in arcs)
+        parts = [g.nodes[e[2] if kind == "split" else e[1]] for e in arcs]
+        cum = [0] + [int(np.floor(f * total + 0.5)) for f in shares(g.nodes[w], parts)] + [total]
+        for j, e in enumerate(arcs):
+            out.setdefault(e, []).append(max(0, cum[j + 1] - cum[j]))
+    return out
+
+
+def _balance(m: LinearModel, col_of: dict, targets: dict, cost: float) -> int:
+    """``x_e - p + q = t`` for every fair number ``t`` of an arc ``e``, ``p, q >= 0`` at ``cost`` per
+    robot: a robot past its fair share walks about one footprint further sideways, and the stage waits
+    for it (the warehouses: spare robots all in the middle aisles made every shelf row two steps
+    longer).  A separable convex cost with whole breakpoints, so the model keeps integral LP optima and
+    solves as fast as the flow model.  Returns the rows added."""
+    n = 0
+    for e, ts in targets.items():
+        for t in ts:
+            p, q = m.add_vars("dev", [(e, t, 0), (e, t, 1)], lb=0, cost=cost)
+            m.add_row({col_of[e]: 1.0, int(p): -1.0, int(q): 1.0}, lb=float(t), ub=float(t))
+            n += 1
+    return n
+
+
 def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, time_limit: float | None = None,
-                  overflow_cost: float = 2.0) -> Assignment:
+                  overflow_cost: float = 2.0, balance_cost: float = 1.0) -> Assignment:
     """Solve the robot-to-zone assignment for a team of ``robots`` (see the module docstring).
 
     ``layers`` lists, stage after stage, the zones that must be held (default: the active zones of
@@ -186,11 +252,13 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
     row_of = {v: i for i, v in enumerate(nodes)}
     edges: list[tuple] = []
     costs: list[float] = []
+    touches: set = set()
     for s in range(len(layers) - 1):
         here, nxt = layers[s], layers[s + 1]
         nxt_set = set(nxt)
         touch = {(u, v) for u in here for v in ([u] if u in nxt_set else []) + list(g.successors(u))
                  + list(g.predecessors(u)) if v in nxt_set}
+        touches.update((s, u, v) for u, v in touch)
         pairs = set(touch)
         # transfers: robots of any zone to a zone the stage starts to hold, and robots of a zone it
         # releases to any zone (a zone held on both stages keeps its robots through ``touch``)
@@ -234,9 +302,22 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
                       name=f"in_{tag}")
     if layers:
         m.add_row({int(col_h[(0, v)]): 1.0 for v in layers[0]}, lb=robots, ub=robots, name="team")
+    t_flow = time.perf_counter()
     res = solve(m, time_limit=time_limit)
+    kind = "flow"
+    groups = _groups(g, edges, touches) if balance_cost > 0 else {}
+    if res.has_solution and groups:
+        # the same model with the order balance, its fair numbers from the flow's solution
+        col_of = {e: int(c) for e, c in zip(edges, x)}
+        vals = np.round(np.asarray(res.values)).astype(int)
+        flow = {e: int(vals[c]) for e, c in col_of.items()}
+        _balance(m, col_of, balance_targets(g, groups, flow), balance_cost * (2 * zg.radius + 1))
+        left = None if time_limit is None else time_limit - (time.perf_counter() - t_flow)
+        balanced = solve(m, time_limit=left) if left is None or left > 0 else None
+        if balanced is not None and balanced.has_solution:
+            res, kind = balanced, "ordered"
     size = {"columns": m.num_cols, "rows": m.num_rows, "integer_columns": int(len(h) + len(x)),
-            "stages": len(layers)}
+            "stages": len(layers), "kind": kind}
     if not res.has_solution:
         if res.status == "infeasible":
             raise TooFewRobotsError(f"the robot-to-zone assignment for {robots} robots is infeasible: "

@@ -8,7 +8,9 @@
    where the team affords it; the other order follows when it is not secure, or while time is ample
    (and, with ``direction="best"``, the other directions the same team affords).
 3. The robot-to-zone assignment, a MILP solved by HiGHS (:mod:`.assign`): robots per guard and stage,
-   transfers between zones behind the line at least travel.
+   transfers between zones behind the line at least travel; the *ordered* assignment also shares
+   robots out where zones split and merge as their order along the line has them (each clearing
+   order is tried with it first, then with the flow model alone while time is ample).
 4. Stops: cells per stage that see every guard's run (:mod:`.stops`).
 5. Lookouts (:mod:`.lookout`): cells that see the free cells off the swept area, visited after the
    last wave; free cells no robot can reach or see are sealed (the checker leaves them out).
@@ -191,20 +193,23 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         return time_limit is None or time.perf_counter() - t0 + extra <= 0.9 * time_limit
 
     def orders(b: SweepBounds) -> Plan:
-        """The best plan of ``b``'s clearing orders: the first within :data:`SHARE_OPTION` of the time
-        left when another follows, the other when the first is not secure or while time is ample."""
+        """The best plan of ``b``'s clearing orders, each with the ordered assignment, then each with
+        the flow model alone: the first within :data:`SHARE_OPTION` of the time left when another
+        order follows, the others when no plan is secure yet or while time is ample."""
         nonlocal last
-        options = b.options or (b.waves,)
+        waves = b.options or (b.waves,)
+        # each order with the ordered assignment, then (while time is ample) with the flow model alone
+        options = [(w, ordered) for ordered in (True, False) for w in waves]
         out = None
-        for j, w in enumerate(options):
+        for j, (w, ordered) in enumerate(options):
             if out is not None and (out.report["secure"] and not time_for(3 * last)
                                     or not time_for(0.1 * (time_limit or 0.0))):
                 break  # the first order is secure and another try might not finish, or no time is left
             t1 = time.perf_counter()
             left = None if time_limit is None else time_limit - (t1 - t0)
-            cap = None if left is None else (SHARE_OPTION * left if j == 0 and len(options) > 1 else left)
+            cap = None if left is None else (SHARE_OPTION * left if j == 0 and len(waves) > 1 else left)
             p = _sweep_once(instance, robots=robots, direction=b.direction, progress=progress, pacing=pacing,
-                            bounds=b.with_waves(w), time_limit=cap)
+                            bounds=b.with_waves(w), time_limit=cap, ordered=ordered)
             last = time.perf_counter() - t1
             tried.append({**_team_row(p), "direction": b.direction})
             out = p if out is None else _better(out, p)
@@ -287,6 +292,10 @@ on large maps, keeps the rest (Berlin_1_256 at R = 2: the relay lost the line af
 then needed 61 s)."""
 
 
+ORDER_COST = 1.0
+"""The assignment's cost of a robot past its share where zones split or merge, in footprints of
+sideways walk (:func:`.assign.balance_targets`)."""
+
 RELAY_STRETCH = 4.0
 """The relay stops (stalled) after this many times the timing LP's mission time, plus twice the map's
 height and width, in steps: the secure relays of the shared maps took at most 3.1 times it
@@ -295,15 +304,19 @@ steps and more (random-64-64-10 at R = 2: 12 852 against 597) before the stage p
 
 
 def _team_row(plan: Plan) -> dict:
-    return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"), "secure": bool(plan.report["secure"]),
+    return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"),
+            "assignment": plan.meta.get("assignment", {}).get("kind"), "secure": bool(plan.report["secure"]),
             "mission_time": plan.report["mission_time"], "forced": plan.meta["executor"]["forced"],
             "seconds": plan.meta["timings"].get("total")}
 
 
 def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None, time_limit: float | None,
-                progress: Progress | None, pacing: str, bounds: SweepBounds | None = None) -> Plan:
+                progress: Progress | None, pacing: str, bounds: SweepBounds | None = None,
+                ordered: bool = True) -> Plan:
     """One plan for one team and direction (arguments checked by :func:`sweep_milp`); ``bounds``, when
-    the caller has them, are those of the direction (with the least team's waves)."""
+    the caller has them, are those of the direction (with the least team's waves); ``ordered``: the
+    assignment shares robots out where zones split and merge as their order along the line has them
+    (:func:`.assign.balance_targets`), else it is the flow model alone."""
     t0 = time.perf_counter()
     progress = progress or no_progress
     if bounds is None:
@@ -336,7 +349,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     keep = [p for p, lay in enumerate(layers) if lay]
     remaining = None if time_limit is None else max(1.0, time_limit - (t1 - t0))
     assignment = assign_robots(zg, n, [layers[p] for p in keep],
-                               time_limit=None if remaining is None else 0.3 * remaining)
+                               time_limit=None if remaining is None else 0.3 * remaining,
+                               balance_cost=ORDER_COST if ordered else 0.0)
     holds = {(keep[s], v): k for (s, v), k in assignment.holds.items()}
     fgrid = frame.grid(grid)
     comp = zone_cells(zg, fgrid.shape)
