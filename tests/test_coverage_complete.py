@@ -13,6 +13,7 @@ from sweepopt.check.moves import step_violations
 from sweepopt.cli import main
 from sweepopt.coverage.complete import choose_viewpoints, greedy_cover, missed_cells
 from sweepopt.coverage.insertion import _travel_length
+from sweepopt.coverage.retour import retour
 from sweepopt.errors import InstanceError
 from sweepopt.sensor import footprints
 
@@ -73,6 +74,49 @@ def test_nook_with_a_shared_tour_the_detour_is_shared_out_by_cutting_the_longer_
     assert len(cyc) == len(improved.meta["patrol"]["cycles"][0]) + 6 and [8, 9] in cyc
     assert plan.report["worst_revisit"] is not None
     _assert_paths_follow_their_patrol(plan)
+
+
+def test_retour_of_an_open_strip_finds_the_shortest_covering_walk():
+    # 3 x 7, no obstacle, R = 1: a walk must stand in column <= 1 (to see column 0) and in column >= 5
+    # (to see column 6), so a closed walk has at least 2 x 4 = 8 moves; row 1 out and back has 8
+    grid = GridMap(np.zeros((3, 7), bool))
+    ring = [(0, c) for c in range(7)] + [(1, 6), (2, 6)] + [(2, c) for c in range(5, -1, -1)] + [(1, 0)]
+    sensor = Sensor(range=1)
+    walk, info = retour(grid, sensor, np.array(ring), np.flatnonzero(grid.free.ravel()), time_limit=2.0)
+    assert info["moves_before"] == 16 and len(walk) == 8 == info["moves_after"]
+    assert not step_violations(grid, (np.vstack([walk, walk[:1]]),))
+    assert footprints(grid, sensor).mask(walk)[grid.free].all()
+    # nothing shorter than the given cycle: None, and the figures say what was tried
+    again, info = retour(grid, sensor, walk, np.flatnonzero(grid.free.ravel()), time_limit=1.0)
+    assert again is None and info["moves_before"] == 8
+
+
+# two rows of shelves: the improved tour's lanes run over the shelves' ends and miss the aisles
+SHELVES = [
+    "............",
+    ".####.####..",
+    "............",
+    ".####.####..",
+    "............",
+    ".####.####..",
+    "............",
+    "............",
+]
+
+
+def test_shelves_the_retour_walks_the_aisles_and_beats_the_out_and_back_detours():
+    inst = Instance(grid=_grid(SHELVES), sensor=Sensor(range=1), robots=2)
+    improved = sweepopt.cover(inst, variant="improved")
+    plan = sweepopt.cover(inst, variant="complete")
+    c = plan.meta["complete"]
+    inserted = min(r["makespan"] for r in c["covers"] if "makespan" in r)
+    # measured: the insertion gives 36 steps (improved: 27); the re-tour's walk of 50 moves cut in two, 24
+    assert (improved.report["makespan"], inserted, plan.report["makespan"]) == (27, 36, 24)
+    assert c["retour"][0]["moves_after"] == len(plan.meta["patrol"]["cycles"][0]) == 50
+    assert plan.report.valid and plan.report["complete"] and c["makespan_after"] == 24
+    _assert_paths_follow_their_patrol(plan)
+    for v, r in zip(c["viewpoints"], c["robot_of_viewpoint"]):
+        assert v in plan.paths[r].tolist()
 
 
 def test_a_region_no_robot_reaches_is_named_not_an_exception():

@@ -13,6 +13,10 @@ After a method has built its routes (with the improved decomposition), three ste
 3. **Insertion.** :func:`~sweepopt.coverage.insertion.insert_viewpoints` puts each viewpoint into a
    robot's route where it raises the makespan least, then moves viewpoints off the longest route
    while that shortens it (distances from BFS, detours by A*).
+4. **Re-tour.** Each patrol cycle that robots share without travel is replaced by a shorter closed walk
+   that senses every cell only it sensed, if one is found (:func:`~sweepopt.coverage.retour.retour`:
+   its keypoints re-ordered, the shadows repaired, the extra keypoints dropped), and cut again.  The
+   out-and-back detours of step 3 become part of a tour built with the shadows in view.
 
 The model is documented in ``models/coverage-complete.md``.
 """
@@ -34,7 +38,9 @@ from ..paths.astar import grid_graph
 from ..plan import Plan
 from ..sensor import Sensor, footprints
 from ..solve import LinearModel, SolveResult, solve
-from .insertion import insert_viewpoints
+from .insertion import _patrol_robots, _travel_length, insert_viewpoints
+from .retour import RETOUR_MAX_POINTS, retour
+from .split import equal_cuts, parts_of
 
 __all__ = ["complete_plan", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
            "COMPLETE_TIME", "OBJECTIVES"]
@@ -161,7 +167,9 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
 
     ``meta["complete"]`` gains the figures: cells missed before, viewpoints (``[row, col]``, in the
     order chosen), which robot visits each, the set cover's result, the makespan before and after,
-    and the cells nothing can see.  ``meta["variant"]`` becomes ``"complete"``.
+    the cells nothing can see, and the re-tour's figures per shared cycle (``retour``; after a new walk
+    the viewpoints listed are those of step 2 that it still passes).  ``meta["variant"]`` becomes
+    ``"complete"``.
     """
     t0 = time.perf_counter()
     grid, sensor = instance.grid, instance.sensor
@@ -203,6 +211,13 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
             best = (after, np.asarray(vps, dtype=np.int64),
                     {"paths": paths, "patrol": patrol, "robot_of": robot_of}, row)
     after, vps, out, row = best
+    left = budget - (time.perf_counter() - t0)
+    if len(missed) and out["patrol"] is not None and instance.starts is None:
+        out, retoured = _retour_cycles(grid, sensor, out, plan.meta.get("idle_robots", ()),
+                                       time_limit=max(min(left, budget / 2), 0.5), seed=instance.seed or 0)
+        after = max(len(p) for p in out["paths"]) - 1
+    else:
+        retoured = []
     w = grid.width
     # who visits each viewpoint, on the final paths (a later round may cut a shared tour again)
     on_path: dict[int, int] = {}
@@ -210,6 +225,9 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
         p = np.asarray(out["paths"][r])
         on_path.update((int(c), r) for c in p[:, 0] * w + p[:, 1])
     out["robot_of"] = [on_path.get(int(v), -1) for v in vps]
+    if any("moves_after" in f and "kept" not in f for f in retoured):  # a new walk: the viewpoints it passes
+        vps = np.asarray([v for v, r in zip(vps, out["robot_of"]) if r >= 0], dtype=np.int64)
+        out["robot_of"] = [r for r in out["robot_of"] if r >= 0]
     figures = {
         "missed": int(len(missed)),
         "viewpoints": [list(divmod(int(v), w)) for v in vps],
@@ -220,6 +238,7 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
         "covers": tried,
         "makespan_before": before,
         "makespan_after": after,
+        "retour": retoured,
         "unseeable": [list(divmod(int(v), w)) for v in unseeable],
     }
     meta = dict(plan.meta)
@@ -231,3 +250,49 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     timings["complete"] = time.perf_counter() - t0
     meta.update(timings=timings, variant="complete", complete=figures)
     return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)
+
+
+def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit: float, seed: int
+                   ) -> tuple[dict, list[dict]]:
+    """``out`` with each patrol cycle that robots share without travel replaced by a shorter walk that
+    senses every free cell no other robot senses (:func:`~sweepopt.coverage.retour.retour`), cut again
+    into near-equal parts; and per cycle the figures.  A cycle is kept when no shorter walk is found."""
+    paths = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in out["paths"]]
+    patrol = out["patrol"]
+    cycles = [np.asarray(c, dtype=np.int64).reshape(-1, 2) for c in patrol.get("cycles", [])]
+    on = _patrol_robots(patrol, len(paths), idle)
+    fp = footprints(grid, sensor)
+    figures, t_end = [], time.perf_counter() + time_limit
+    total = fp.counts(np.concatenate(paths)).ravel()  # every robot's sensing, with repetition
+    for ci, cyc in enumerate(cycles):
+        mine = sorted((r for r, (c, _) in on.items() if c == ci), key=lambda r: on[r][1])
+        if not mine or any(_travel_length(paths[r], cyc, on[r][1]) != 0 for r in mine) \
+                or sum(len(paths[r]) for r in mine) != len(cyc) or len(cyc) < 4:
+            continue
+        if len(cyc) > RETOUR_MAX_POINTS * (2 * sensor.range + 1):  # too many keypoints, for sure
+            figures.append({"cycle": ci, "moves_before": int(len(cyc)), "skipped": "too long"})
+            continue
+        own = fp.counts(cyc).ravel()
+        need = (own > 0) & (total == own)  # the cells only this cycle senses
+        left = t_end - time.perf_counter()
+        if left <= 0.05:
+            break
+        new, info = retour(grid, sensor, cyc, np.flatnonzero(need), time_limit=left / (len(cycles) - ci), seed=seed)
+        info["cycle"] = ci
+        figures.append(info)
+        if new is None:
+            continue
+        cuts = equal_cuts(grid, new, len(mine))
+        if max(len(p) for p in parts_of(new, cuts)) >= max(len(paths[r]) for r in mine):
+            info["kept"] = "old (no shorter part)"
+            continue
+        for r, part, c in zip(mine, parts_of(new, cuts), cuts):
+            paths[r] = part
+            on[r] = (ci, int(c))
+        cycles[ci] = new
+        total += fp.counts(new).ravel() - own  # a later cycle must see what this one no longer does
+    if not any("moves_after" in f and "kept" not in f for f in figures):
+        return out, figures
+    robots = [[int(on[r][0]), int(on[r][1])] for r in on]
+    patrol = {**patrol, "cycles": [c.tolist() for c in cycles], "robots": robots}
+    return {**out, "paths": paths, "patrol": patrol}, figures
