@@ -288,7 +288,7 @@ def test_real_maps_complete_within_30_s_and_close_to_the_improved_makespan(maps_
     plan = sweepopt.cover(inst, variant="complete")
     assert time.perf_counter() - t < 30
     assert plan.report.valid and plan.report["complete"]
-    # measured: 77 / 71, 113 / 107, 2281 / 2238
+    # measured: 42 / 71, 57 / 107 (re-toured: below the improved tour), 2281 / 2238 (too long to re-tour)
     assert plan.report["makespan"] <= limit * improved.report["makespan"]
 
 

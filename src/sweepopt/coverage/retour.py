@@ -1,13 +1,15 @@
 """A shorter closed tour that senses the same cells: keypoints re-ordered, shadows repaired, extras dropped.
 
 Used by the ``complete`` variant on a patrol cycle that several robots share (see
-``models/coverage-complete.md``).  The cycle is reduced to **keypoints** (its turns, every ``s``-th
-cell, ``s = 2R + 1``); between consecutive keypoints the robot walks a shortest path (A*, remembered).
+``models/coverage-complete.md``).  The cycle is reduced to **keypoints** (its reversals, where a
+detour turns back, and every ``s``-th cell, ``s = 2R + 1``); between consecutive keypoints the robot
+walks a shortest path (A*, remembered).
 A second start is a tour through a greedy set cover of every cell the cycle must sense.  From each
-start, and then from kicked copies of the best (a double bridge: iterated local search, until the time
-limit or :data:`PATIENCE` kicks in a row without a shorter walk), three steps:
+start a local step, then from the best, while time and :data:`PATIENCE` last, alternately a ruin (a
+stretch of keypoints removed, the local step builds it again) and iterated local search on the order
+(:func:`~sweepopt.coverage.tsp.improve`) followed by steps 2 and 3.  The local step:
 
-1. **Re-order:** 2-opt and or-opt (segments of 1-3 keypoints, either direction) on the BFS distances.
+1. **Re-order:** 2-opt and or-opt on neighbour lists (:func:`~sweepopt.coverage.tsp.local_search`).
 2. **Repair:** the cells the walk no longer senses get viewpoints (greedy cover, cheaper nearer the
    tour), each put where it lengthens the tour least, until nothing is missed.
 3. **Drop:** a keypoint goes when its two walks can be replaced by one with no needed cell losing its
@@ -28,6 +30,7 @@ from scipy.spatial import cKDTree
 from ..grid import GridMap
 from ..paths.astar import astar, grid_graph
 from ..sensor import Sensor, footprints
+from .tsp import improve, local_search
 
 __all__ = ["retour", "RETOUR_MAX_POINTS"]
 
@@ -36,7 +39,7 @@ RETOUR_MAX_POINTS = 1500
 
 FAR = 1 << 20
 PATIENCE = 40
-"""The search stops after this many kicks in a row that found nothing shorter (or at the time limit)."""
+"""The search stops after this many tries in a row that found nothing shorter (or at the time limit)."""
 
 
 class _Pool:
@@ -86,60 +89,6 @@ class _Pool:
     def length(self, order: list[int]) -> int:
         o = np.asarray(order)
         return int(self.D[o, np.roll(o, -1)].sum())
-
-
-def _two_opt(order: list[int], D: np.ndarray, deadline: float) -> list[int]:
-    """First-improvement 2-opt on the closed tour (each ``i``: the best ``j``)."""
-    order = list(order)
-    n = len(order)
-    improved = True
-    while improved and time.perf_counter() < deadline:
-        improved = False
-        for i in range(n - 2):
-            o = np.asarray(order)
-            c, d = o[i + 2:], np.roll(o, -1)[i + 2:]
-            if i == 0:
-                c, d = c[:-1], d[:-1]
-            if not len(c):
-                continue
-            gain = D[o[i], o[i + 1]] + D[c, d] - D[o[i], c] - D[o[i + 1], d]
-            j = int(np.argmax(gain))
-            if gain[j] > 0:
-                j += i + 2
-                order[i + 1:j + 1] = order[i + 1:j + 1][::-1]
-                improved = True
-    return order
-
-
-def _or_opt(order: list[int], D: np.ndarray, deadline: float) -> list[int]:
-    """Move segments of 1-3 keypoints (either direction) to where they cost least, while that helps."""
-    o = np.asarray(order)
-    improved = True
-    while improved and time.perf_counter() < deadline:
-        improved = False
-        for seg in (1, 2, 3):
-            i = 0
-            while i < len(o) and len(o) >= seg + 3:
-                n = len(o)
-                s = np.roll(o, -i)  # s[:seg] is the segment, s[-1] before it
-                p, a, b, q = s[-1], s[0], s[seg - 1], s[seg]
-                rest = s[seg:]
-                nxt = np.roll(rest, -1)
-                base = D[rest, nxt]
-                fwd = D[rest, a] + D[b, nxt] - base
-                bwd = D[rest, b] + D[a, nxt] - base
-                fwd[-1] = bwd[-1] = FAR  # between the segment's old neighbours: no move
-                k1, k2 = int(np.argmin(fwd)), int(np.argmin(bwd))
-                saved = D[p, a] + D[b, q] - D[p, q]
-                if min(fwd[k1], bwd[k2]) < saved:
-                    part = s[:seg] if fwd[k1] <= bwd[k2] else s[:seg][::-1]
-                    k = k1 if fwd[k1] <= bwd[k2] else k2
-                    o = np.concatenate([rest[:k + 1], part, rest[k + 1:]])
-                    improved = True
-                i += 1
-                if i % 64 == 0 and time.perf_counter() >= deadline:
-                    return [int(x) for x in o]
-    return [int(x) for x in o]
 
 
 class _Cover:
@@ -276,9 +225,16 @@ def retour(grid: GridMap, sensor: Sensor, cycle: np.ndarray, need: np.ndarray, *
     rng = np.random.default_rng(seed)
     stale = 0
     while best is not None and time.perf_counter() < deadline and len(best[1]) >= 8 and stale < PATIENCE:
-        o = best[1]
-        a, b, c = sorted(int(x) for x in rng.choice(np.arange(1, len(o)), 3, replace=False))
-        order = _local(pool, cover, o[:a] + o[b:c] + o[a:b] + o[c:], deadline)
+        if info["iterations"] % 2:  # ruin a stretch of the tour and let the repair build it again
+            o = best[1]
+            n = len(o)
+            m = int(rng.integers(3, max(4, min(16, n // 4))))
+            s = int(rng.integers(n))
+            order = _local(pool, cover, [o[(s + m + x) % n] for x in range(n - m)], deadline)
+        else:
+            burst = min(deadline, time.perf_counter() + max(0.1, time_limit / 20))
+            order = improve(np.asarray(best[1]), pool.D, deadline=burst, rng=rng)
+            order = _cover_again(pool, cover, [int(x) for x in order])
         info["iterations"] += 1
         stale += 1
         if order is not None and pool.length(order) < best[0]:
@@ -293,8 +249,11 @@ def retour(grid: GridMap, sensor: Sensor, cycle: np.ndarray, need: np.ndarray, *
 
 def _local(pool: _Pool, cover: _Cover, order: list[int], deadline: float) -> list[int] | None:
     """Re-order, repair, drop (see the module); ``None`` if the repair did not sense everything."""
-    order = _two_opt(order, pool.D, deadline)
-    order = _or_opt(order, pool.D, deadline)
-    order = _two_opt(order, pool.D, deadline)
+    order = local_search(np.asarray(list(dict.fromkeys(order))), pool.D, deadline=deadline)
+    return _cover_again(pool, cover, [int(x) for x in order])
+
+
+def _cover_again(pool: _Pool, cover: _Cover, order: list[int]) -> list[int] | None:
+    """Repair, then drop; ``None`` if the repair did not sense everything."""
     order = _repair(pool, cover, order)
     return None if order is None else _drop(pool, cover, order)
