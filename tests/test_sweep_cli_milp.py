@@ -128,7 +128,7 @@ def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys):
     # the LP times every stop; the executor stops as soon as nothing is contaminated, which may be sooner
     assert d["executor"]["cleared_at"] == d["mission_time"] or d["timing"]["mission_time_bound"] <= d["mission_time"]
     # a secure relay stops the pacings; both of its lanes are tried (time is ample), the better kept
-    assert [(p["pacing"], p["lanes"]) for p in d["paced"]] == [("relay", "aligned"), ("relay", "steady")]
+    assert [(p["pacing"], p["lanes"]) for p in d["paced"]] == [("relay", "steady"), ("relay", "aligned")]
     assert d["lanes"] in ("aligned", "steady") and f"  pacing: relay, {d['lanes']} lanes" in text
 
 

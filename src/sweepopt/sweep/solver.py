@@ -10,7 +10,7 @@
 3. The robot-to-zone assignment, a MILP solved by HiGHS (:mod:`.assign`): robots per guard and stage,
    transfers between zones behind the line at least travel; the *ordered* assignment also shares
    robots out where zones split and merge as their order along the line has them (each clearing
-   order is tried with it first, then with the flow model alone while time is ample).
+   order is tried with the flow model first, then with it while time is ample).
 4. Stops: cells per stage that see every guard's run (:mod:`.stops`).
 5. Lookouts (:mod:`.lookout`): cells that see the free cells off the swept area, visited after the
    last wave; free cells no robot can reach or see are sealed (the checker leaves them out).
@@ -193,13 +193,15 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         return time_limit is None or time.perf_counter() - t0 + extra <= 0.9 * time_limit
 
     def orders(b: SweepBounds) -> Plan:
-        """The best plan of ``b``'s clearing orders, each with the ordered assignment, then each with
-        the flow model alone: the first within :data:`SHARE_OPTION` of the time left when another
+        """The best plan of ``b``'s clearing orders, each with the flow model, then each with the
+        ordered assignment: the first within :data:`SHARE_OPTION` of the time left when another
         order follows, the others when no plan is secure yet or while time is ample."""
         nonlocal last
         waves = b.options or (b.waves,)
-        # each order with the ordered assignment, then (while time is ample) with the flow model alone
-        options = [(w, ordered) for ordered in (True, False) for w in waves]
+        # each order with the flow model, then (while time is ample, or no plan is secure) with the
+        # ordered assignment: on the large maps the first tries need all the time they get (Paris_1_256
+        # at R = 2 is secure with the flow model's relay in 42 s, not within half of 120 s)
+        options = [(w, ordered) for ordered in (False, True) for w in waves]
         out = None
         for j, (w, ordered) in enumerate(options):
             if out is not None and (out.report["secure"] and not time_for(3 * last)
@@ -406,7 +408,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     # the relay's share of the time, for both its lanes (the stage pacing is left the rest)
     relay_stop = None if stop_at is None else t_paced + (RELAY_SHARE if pacing == "auto" else 1.0) * (stop_at - t_paced)
 
-    def run(mode: str, cap: float | None = None, lanes: str = "aligned"):
+    def run(mode: str, cap: float | None = None, lanes: str = "steady"):
         """One pacing's plan, checked; ``cap``: seconds it may take at most (besides the deadline);
         ``lanes``: the relay's stops (:func:`.stops.wave_stops`)."""
         t_run = time.perf_counter()
@@ -470,9 +472,9 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
         tried.append(run(mode, cap))
         if mode == "relay" and (relay_stop is None or time.perf_counter() + 3 * tried[-1]["seconds"] < relay_stop):
-            # the lanes of the first try aligned from the last stage back; the other lanes only forward,
-            # while the relay's share has room (each does better on some maps: rooms gain from forward)
-            tried.append(run(mode, cap, lanes="steady"))
+            # the first try's lanes only forward, the other's aligned from the last stage back too,
+            # while the relay's share has room (each does better on some maps)
+            tried.append(run(mode, cap, lanes="aligned"))
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
     progress("sweep stages", len(phases), len(phases))
