@@ -167,13 +167,13 @@ def zone_distances(zg: ZoneGraph, sources: list) -> tuple[np.ndarray, dict]:
     return np.atleast_2d(d), index
 
 
-def _groups(g, edges: list[tuple], touches: set) -> dict:
+def _groups(g, touches: set) -> dict:
     """Where a zone splits into zones of the next line that it touches, or zones merge into one:
-    ``{(stage, "split" | "merge", zone): [arc (stage, u, v), ...]}``, the arcs left to right."""
-    arcs = set(edges)
+    ``{(stage, "split" | "merge", zone): [arc (stage, u, v), ...]}``, the arcs left to right (every
+    touching pair is an arc of the model)."""
     out: dict = {}
     for s, u, v in touches:
-        if u[0] != v[0] and (s, u, v) in arcs:  # zones of neighbouring lines (not a zone held on)
+        if u[0] != v[0]:  # zones of neighbouring lines (not a zone held on)
             out.setdefault((s, "split", u), []).append((s, u, v))
             out.setdefault((s, "merge", v), []).append((s, u, v))
     return {k: sorted(arcs_, key=lambda e: g.nodes[e[2] if k[1] == "split" else e[1]]["start"])
@@ -195,19 +195,16 @@ def balance_targets(g, groups: dict, flow: dict) -> dict:
     return out
 
 
-def _balance(m: LinearModel, col_of: dict, targets: dict, cost: float) -> int:
+def _balance(m: LinearModel, col_of: dict, targets: dict, cost: float) -> None:
     """``x_e - p + q = t`` for every fair number ``t`` of an arc ``e``, ``p, q >= 0`` at ``cost`` per
     robot: a robot past its fair share walks about one footprint further sideways, and the stage waits
     for it (the warehouses: spare robots all in the middle aisles made every shelf row two steps
     longer).  A separable convex cost with whole breakpoints, so the model keeps integral LP optima and
-    solves as fast as the flow model.  Returns the rows added."""
-    n = 0
+    solves as fast as the flow model."""
     for e, ts in targets.items():
         for t in ts:
             p, q = m.add_vars("dev", [(e, t, 0), (e, t, 1)], lb=0, cost=cost)
             m.add_row({col_of[e]: 1.0, int(p): -1.0, int(q): 1.0}, lb=float(t), ub=float(t))
-            n += 1
-    return n
 
 
 def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, time_limit: float | None = None,
@@ -305,7 +302,7 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
     t_flow = time.perf_counter()
     res = solve(m, time_limit=time_limit)
     kind = "flow"
-    groups = _groups(g, edges, touches) if balance_cost > 0 else {}
+    groups = _groups(g, touches) if balance_cost > 0 else {}
     if res.has_solution and groups:
         # the same model with the order balance, its fair numbers from the flow's solution
         col_of = {e: int(c) for e, c in zip(edges, x)}

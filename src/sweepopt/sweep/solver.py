@@ -417,8 +417,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
 
-            # the relay walks steady lanes (robots keep their columns where the cover allows); the
-            # stage pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
+            # the relay walks lanes (robots keep their columns where the cover allows); the stage
+            # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
             lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
             # without given starts the robots start in the lanes they will keep
             route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops))

@@ -115,8 +115,7 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
             k = zg.graph.nodes[v]["line"]
             n = holds.get((p, v), z.need) if spares == "hold" else z.need
             m = min(n, z.width)
-            cols = (steady(z, m, zg.radius, [c for r, c in prev if abs(r - k) == 1 and z.start <= c <= z.end])
-                    if lanes in ("steady", "aligned") else spread(z, m))
+            cols = steady(z, m, zg.radius, _beside(prev, k, z)) if lanes in ("steady", "aligned") else spread(z, m)
             lanes_of[-1].append((k, z, len(cells), m))
             for c in cols:
                 cells.append((k, int(c)))
@@ -153,6 +152,12 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
     return Stops(tuple(out_cells), tuple(out_cleared), behind, tuple(required))
 
 
+def _beside(cells: Sequence[tuple[int, int]], line: int, zone: Zone) -> list[int]:
+    """The columns of ``cells`` on a line next to ``line`` and within ``zone``'s run: the lanes robots
+    come along (or go on in)."""
+    return [c for r, c in cells if abs(r - line) == 1 and zone.start <= c <= zone.end]
+
+
 def _lanes_back(stages: list[tuple], lanes_of: list[list[tuple[int, Zone, int, int]]],
                 radius: int) -> list[tuple]:
     """Steady lanes the other way: from the last stage back to the first, a guard's robots move as
@@ -166,7 +171,7 @@ def _lanes_back(stages: list[tuple], lanes_of: list[list[tuple[int, Zone, int, i
         nxt = out[p + 1]
         for k, z, i, m in lanes_of[p]:
             old = [c for _, c in cells[i: i + m]]
-            cols = steady(z, m, radius, [c for r, c in nxt if abs(r - k) == 1 and z.start <= c <= z.end], old)
+            cols = steady(z, m, radius, _beside(nxt, k, z), old)
             new = [(k, int(c)) for c in cols]
             if new != cells[i: i + m] and not set(new) & (set(cells[:i]) | set(cells[i + m:])):
                 cells[i: i + m] = new
