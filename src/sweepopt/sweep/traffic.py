@@ -63,7 +63,8 @@ class Legs:
 
     def set_cleared(self, mask: np.ndarray | None) -> None:
         self.cleared = None if mask is None else mask.reshape(self.grid.shape)
-        self._next.clear()
+        if AHEAD_COST != 1.0:
+            self._next.clear()  # the costs changed (at AHEAD_COST 1 every step costs 1 wherever it is)
 
     def next_cell(self, here: Cell, target: Cell) -> Cell:
         if here == target:
