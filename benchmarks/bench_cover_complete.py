@@ -40,9 +40,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--only", nargs="*", help="map names (without .map) to run, default all")
     args = ap.parse_args(argv)
     folder = Path(args.maps)
-    if not folder.is_dir():
-        print(f"bench_cover_complete: {folder} is not a folder of maps", file=sys.stderr)
-        return 2
     maps = maps_in(folder, (lambda stem: stem in args.only) if args.only else None, args.max_side)
     head = (f"{'map':<24} {'method':<10} {'R':>1} | {'impr cov%':>9} {'mksp':>5} {'x lb':>5} {'s':>5} | "
             f"{'cmpl cov%':>9} {'mksp':>5} {'x lb':>5} {'s':>5} {'vps':>4} {'x impr':>6} {'check':>6}")

@@ -53,9 +53,6 @@ def main() -> int:
     ap.add_argument("--max-side", type=int, default=256)
     args = ap.parse_args()
     folder = Path(args.maps)
-    if not folder.is_dir():
-        print(f"error: {folder} is not a folder", file=sys.stderr)
-        return 2
     parts = args.only.split(",") if args.only else None
     found = maps_in(folder, (lambda stem: any(s in stem for s in parts)) if parts else None, args.max_side)
     paths = sorted((g.n_free, p) for p, g in found)
