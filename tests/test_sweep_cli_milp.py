@@ -130,6 +130,12 @@ def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys):
     # a secure relay stops the pacings; both of its lanes are tried (time is ample), the better kept
     assert [(p["pacing"], p["lanes"]) for p in d["paced"]] == [("relay", "steady"), ("relay", "aligned")]
     assert d["lanes"] in ("aligned", "steady") and f"  pacing: relay, {d['lanes']} lanes" in text
+    # every try gives its waiting; the kept one's is the checker's
+    kept = next(p for p in d["paced"] if p["lanes"] == d["lanes"])
+    assert kept["waiting"] == d["total_waiting"] and all(p["waiting"] >= 0 for p in d["paced"])
+    assert all(t["waiting"] >= 0 for t in d["teams"])
+    other = next(p for p in d["paced"] if p["lanes"] != d["lanes"])
+    assert f"also tried relay, {other['lanes']} lanes: secure, mission time {other['mission_time']}, waiting {other['waiting']})" in text
 
 
 def test_the_readme_shows_the_report_the_cli_prints(capsys):

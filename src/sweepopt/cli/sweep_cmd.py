@@ -99,7 +99,8 @@ def report_lines(plan, inst) -> list[str]:
             lines.append("  also tried: " + "; ".join(
                 f"{t.get('direction', here)}, {t['order']}"
                 + (f", {t['assignment']} assignment" if t.get("assignment") else "") + f", {t['robots']} robots: "
-                f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}" for t in others))
+                f"{'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}{_waiting(t)}"
+                for t in others))
     if meta.get("pacing"):
         tried = meta.get("paced") or []
 
@@ -109,7 +110,7 @@ def report_lines(plan, inst) -> list[str]:
         others = [t for t in tried if paced(t) != chosen]
         lines.append(f"  pacing: {chosen}"
                      + ("".join(f" (also tried {paced(t)}: {'secure' if t['secure'] else 'not secure'}, mission "
-                                f"time {t['mission_time']})" for t in others)))
+                                f"time {t['mission_time']}{_waiting(t)})" for t in others)))
     ex = meta.get("executor")
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
@@ -171,9 +172,10 @@ def run(args: argparse.Namespace) -> int:
         written.append(str(args.animate))
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
-    keep = ("bounds", "assignment", "timing", "pacing", "lanes", "paced", "executor", "zone_graph", "stages", "stopped", "rounds",
-            "sync_lines",
-            "candidates", "chosen", "unreachable_cells", "lookouts", "direction_chosen_by")
+    # everything the text report shows (the tries of "also tried" are "teams"), as data
+    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "paced", "executor",
+            "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
+            "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
                "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
                "direction": meta.get("direction"), "mission_time": rep.get("mission_time"),
@@ -184,3 +186,8 @@ def run(args: argparse.Namespace) -> int:
     text += footer(meta.get("timings", {}), written)
     emit(args, payload, text)
     return 0 if rep.get("valid") else 1
+
+
+def _waiting(t: dict) -> str:
+    """", waiting N" of a try that gives its waiting (plans written before it was recorded do not)."""
+    return f", waiting {t['waiting']}" if t.get("waiting") is not None else ""

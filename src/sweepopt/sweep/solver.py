@@ -308,7 +308,7 @@ steps and more (random-64-64-10 at R = 2: 12 852 against 597) before the stage p
 def _team_row(plan: Plan) -> dict:
     return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"),
             "assignment": plan.meta.get("assignment", {}).get("kind"), "secure": bool(plan.report["secure"]),
-            "mission_time": plan.report["mission_time"], "forced": plan.meta["executor"]["forced"],
+            "mission_time": plan.report["mission_time"], "waiting": plan.report["total_waiting"], "forced": plan.meta["executor"]["forced"],
             "seconds": plan.meta["timings"].get("total")}
 
 
@@ -497,7 +497,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "pacing": chosen["mode"],
         "lanes": chosen["lanes"],
         "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "secure": bool(x["report"]["secure"]),
-                   "mission_time": x["report"]["mission_time"], "forced": len(x["ex"].forced),
+                   "mission_time": x["report"]["mission_time"], "waiting": x["report"]["total_waiting"], "forced": len(x["ex"].forced),
                    "seconds": round(x["seconds"], 2)} for x in tried],
         "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released, "detours": ex.detours, "reliefs": ex.reliefs,
                      "forced_steps": [int(t) for t, _, _ in ex.forced[:20]],
