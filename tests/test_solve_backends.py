@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 from sweepopt.errors import InstanceError, SolverError, UnknownOptionError
 from sweepopt.solve import BACKENDS, STATUS_MAP, LinearModel, SolveResult, solve, write_model
@@ -324,3 +326,17 @@ def test_no_highs_banner_when_sys_stdout_is_a_copy_of_fd_1(tmp_path):
                          env={**os.environ, "PYTHONPATH": src})
     assert out.returncode == 0, out.stderr
     assert "done" in out.stdout and "HiGHS" not in out.stdout
+
+
+_KEYS = st.one_of(st.integers(-3, 30), st.booleans(), st.text("ab-_ .1", max_size=4),
+                  st.tuples(st.integers(-2, 12), st.integers(0, 12)), st.tuples(st.integers(0, 5)), st.just(()))
+
+
+@given(prefix=st.sampled_from(["t", "x_1", "a.b", "_p", "p_", "3d", "flow[2]", "", "ab-c"]),
+       keys=st.lists(_KEYS, max_size=8), counted=st.booleans())
+def test_fast_names_are_the_names_clean_name_gives(prefix, keys, counted):
+    """The regex-free naming path gives exactly what :func:`clean_name` does, for any prefix and key."""
+    from sweepopt.solve.model import _index_name, _index_names
+
+    keys = range(len(keys)) if counted else keys
+    assert list(_index_names(prefix, keys)) == [_index_name(prefix, k) for k in keys]

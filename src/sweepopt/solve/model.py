@@ -52,6 +52,24 @@ def _index_name(prefix: str, key: Any) -> str:
     return clean_name(f"{prefix}_{key}")
 
 
+def _index_names(prefix: str, keys: Iterable[Any]) -> Iterable[str]:
+    """``_index_name(prefix, key)`` of every key, without the regular expressions where they would
+    change nothing: a clean prefix and keys that are whole numbers >= 0 or tuples of them (the timing
+    LP of orz900d names 3.4 million rows: 42 s through :func:`clean_name`, under 2 s this way)."""
+    if not prefix or clean_name(prefix) != prefix:
+        return (_index_name(prefix, k) for k in keys)
+    if isinstance(keys, range) and keys.start >= 0:
+        return (f"{prefix}_{k}" for k in keys)
+
+    def fast(key: Any) -> str:
+        if type(key) is int and key >= 0:
+            return f"{prefix}_{key}"
+        if type(key) is tuple and key and all(type(k) is int and k >= 0 for k in key):
+            return prefix + "_" + "_".join(map(str, key))
+        return _index_name(prefix, key)
+    return (fast(k) for k in keys)
+
+
 def _broadcast(value: Any, n: int, what: str) -> np.ndarray:
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
@@ -169,7 +187,7 @@ class LinearModel:
         if _single:
             self.col_names.append(clean_name(prefix))
         else:
-            self.col_names.extend(_index_name(prefix, k) for k in keys)
+            self.col_names.extend(_index_names(prefix, keys))
         cols = np.arange(self._n, self._n + n, dtype=np.int64)
         self._n += n
         self._cache = None
@@ -226,12 +244,12 @@ class LinearModel:
         k = A.shape[0]
         if A.shape[1] > self._n:
             raise ModelError(f"add_rows({prefix!r}): matrix has {A.shape[1]} columns, model has {self._n}")
-        keys = list(range(k)) if index is None else list(index)
+        keys = range(k) if index is None else list(index)
         if len(keys) != k:
             raise ModelError(f"add_rows({prefix!r}): {len(keys)} names for {k} rows")
         self._append_rows(A.row.astype(np.int64) + self._m, A.col.astype(np.int64), A.data.astype(float),
                           _broadcast(lb, k, "lb"), _broadcast(ub, k, "ub"))
-        self.row_names.extend(_index_name(prefix, key) for key in keys)
+        self.row_names.extend(_index_names(prefix, keys))
         return np.arange(self._m - k, self._m, dtype=np.int64)
 
     def add_rows_coo(self, rows: Any, cols: Any, vals: Any, lb: Any, ub: Any, prefix: str = "r",

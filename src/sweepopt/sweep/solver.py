@@ -381,8 +381,11 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     # phase p keeps clear what the stage before it cleared (nothing before the first stage); the
     # lookouts and the goals what the last stage cleared
     nothing = np.zeros(fgrid.height * fgrid.width, dtype=bool)
-    guard_of = ([nothing] if first == 0 else []) + list(stops.cleared[:-1])
-    guard_of += [stops.cleared[-1]] * (len(phases) - wave_phases)
+
+    def guard_of(p: int) -> np.ndarray:
+        """What phase ``p`` keeps clear (each mask made when asked for: see :class:`.stops.ClearedMasks`)."""
+        q = p - 1 + first  # the stage before phase p
+        return nothing if q < 0 else stops.cleared[min(q, len(stops) - 1)]
     sealed = sealed_cells(fgrid, sensor, starts).ravel()
     stop_at = None if time_limit is None else t0 + 0.85 * time_limit
     per_step = CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width
@@ -399,7 +402,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
 
     def guards(p: int):
         progress("sweep stages", p, len(phases))
-        return guard_of[p] if p < len(guard_of) else None
+        return guard_of(p) if p < len(phases) else None
 
     sync = tuple({"kind": "sync", "line": int(waves[p].line), "stage": p, "wave": waves[p].kind,
                   "cells": [list(frame.to_map_cell(c)) for c in stops.cells[p]]} for p in range(len(stops)))

@@ -20,7 +20,31 @@ from .waves import Waves
 from .zonegraph import ZoneGraph
 from .zones import Zone
 
-__all__ = ["Stops", "wave_stops"]
+__all__ = ["ClearedMasks", "Stops", "wave_stops"]
+
+
+class ClearedMasks(Sequence):
+    """``masks[p]``: the flat mask of the cells cleared by waves ``0..p``, made when asked for.
+
+    One array of the wave that clears each cell stands for all the masks (orz900d: 3033 waves of a
+    978 000-cell map were 3 GB of masks per set of stops, and 9 s of copies).
+    """
+
+    def __init__(self, first: np.ndarray, waves: int) -> None:
+        self.first = first  # per flat cell: the wave that clears it (waves: never)
+        self.waves = waves
+
+    def __len__(self) -> int:
+        return self.waves
+
+    def __getitem__(self, p):
+        if isinstance(p, slice):
+            return [self[q] for q in range(*p.indices(self.waves))]
+        if p < 0:
+            p += self.waves
+        if not 0 <= p < self.waves:
+            raise IndexError(f"wave {p} of {self.waves}")
+        return self.first <= p
 
 
 @dataclass(frozen=True, eq=False)
@@ -32,7 +56,7 @@ class Stops:
     """
 
     cells: tuple[tuple[tuple[int, int], ...], ...]
-    cleared: tuple[np.ndarray, ...]
+    cleared: Sequence[np.ndarray]
     behind: int
     required: tuple[int, ...] = ()
 
@@ -96,8 +120,8 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
     shape = component.shape
     h, w = shape
     cleared = np.zeros((h, w), dtype=bool)
+    first = np.full(h * w, len(waves), dtype=np.int32)  # the wave that clears each cell
     out_cells: list[tuple] = []
-    out_cleared: list[np.ndarray] = []
     behind = 0
     prev: list[tuple[int, int]] = []
     required: list[int] = []
@@ -106,6 +130,8 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
         for v in wave.cleared:
             d = zg.graph.nodes[v]
             cleared[d["line"], d["start"]: d["end"] + 1] = True
+            at = d["line"] * w
+            np.minimum(first[at + d["start"]: at + d["end"] + 1], p, out=first[at + d["start"]: at + d["end"] + 1])
         cells: list[tuple[int, int]] = []
         taken: set[tuple[int, int]] = set()
         over: list[tuple] = []
@@ -122,34 +148,61 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
                 taken.add((k, int(c)))
             if n > m:
                 over.append((v, n - m))
-        if over:
-            rr, cc = np.nonzero(cleared)
-            r2, c2 = np.nonzero(component & ~cleared)
-            for v, extra in over:
-                d = zg.graph.nodes[v]
-                dist = np.abs(rr - d["line"]) * 2 + np.abs(cc - (d["start"] + d["end"]) / 2)
-                dist2 = np.abs(r2 - d["line"]) * 2 + np.abs(c2 - (d["start"] + d["end"]) / 2) + 1e6
-                order = np.argsort(np.concatenate([dist, dist2]), kind="stable")
-                allr, allc = np.concatenate([rr, r2]), np.concatenate([cc, c2])
-                for i in order:
-                    rr_i, cc_i = allr[i], allc[i]
-                    cell = (int(rr_i), int(cc_i))
-                    if cell not in taken:
-                        cells.append(cell)
-                        taken.add(cell)
-                        behind += 1
-                        extra -= 1
-                        if extra == 0:
-                            break
+        for v, extra in over:
+            d = zg.graph.nodes[v]
+            for cell in _behind(cleared, component, d["line"], (d["start"] + d["end"]) / 2, extra, taken):
+                cells.append(cell)
+                taken.add(cell)
+                behind += 1
         required.append(min(len(cells), robots))
         if len(cells) < robots:  # robots this wave does not need stay where they are
             cells += [c for c in prev if c not in taken][: robots - len(cells)]
         out_cells.append(tuple(cells[:robots]))
-        out_cleared.append(cleared.ravel().copy())
         prev = cells
     if lanes == "aligned":
         out_cells = _lanes_back(out_cells, lanes_of, zg.radius)
-    return Stops(tuple(out_cells), tuple(out_cleared), behind, tuple(required))
+    return Stops(tuple(out_cells), ClearedMasks(first, len(waves)), behind, tuple(required))
+
+
+def _behind(cleared: np.ndarray, component: np.ndarray, line: int, mid: float, extra: int, taken: set) -> list:
+    """The ``extra`` cells nearest the zone (row ``line``, centre ``mid``) for robots beyond its run:
+    cleared cells by ``2 |row - line| + |col - mid|`` (the first in row-major order on a tie), not in
+    ``taken``; then, if too few, the swept area's other cells the same way.
+
+    The cells within ``2 s`` lie in the window of rows ``line +- s`` and columns ``mid +- 2 s``; a
+    window whose cells within ``2 s`` are enough gives the same cells as the whole map (orz900d:
+    the whole-map search per wave was 19 s of a try).
+    """
+    h, w = cleared.shape
+    s = 8
+    while s < max(h, w):
+        r0, c0 = max(0, line - s), max(0, int(np.floor(mid - 2 * s)))
+        rr, cc = np.nonzero(cleared[r0: line + s + 1, c0: int(np.ceil(mid + 2 * s)) + 1])
+        rr, cc = rr + r0, cc + c0
+        dist = np.abs(rr - line) * 2 + np.abs(cc - mid)
+        near = np.flatnonzero(dist <= 2 * s)
+        out = []
+        for i in near[np.argsort(dist[near], kind="stable")]:
+            cell = (int(rr[i]), int(cc[i]))
+            if cell not in taken:
+                out.append(cell)
+                if len(out) == extra:
+                    return out
+        s *= 2
+    rr, cc = np.nonzero(cleared)
+    r2, c2 = np.nonzero(component & ~cleared)
+    dist = np.abs(rr - line) * 2 + np.abs(cc - mid)
+    dist2 = np.abs(r2 - line) * 2 + np.abs(c2 - mid) + 1e6
+    order = np.argsort(np.concatenate([dist, dist2]), kind="stable")
+    allr, allc = np.concatenate([rr, r2]), np.concatenate([cc, c2])
+    out = []
+    for i in order:
+        cell = (int(allr[i]), int(allc[i]))
+        if cell not in taken:
+            out.append(cell)
+            if len(out) == extra:
+                break
+    return out
 
 
 def _beside(cells: Sequence[tuple[int, int]], line: int, zone: Zone) -> list[int]:
