@@ -7,6 +7,7 @@ from pathlib import Path
 
 from ..instance import DIRECTIONS
 from ..sweep import DEFAULT_METHOD, METHODS, plan_bounds, sweep
+from ..sweep.executor import STALLS
 from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 __all__ = ["add_parser", "run", "report_lines"]
@@ -110,14 +111,16 @@ def report_lines(plan, inst) -> list[str]:
         others = [t for t in tried if paced(t) != chosen]
         lines.append(f"  pacing: {chosen}"
                      + ("".join(f" (also tried {paced(t)}: {'secure' if t['secure'] else 'not secure'}, mission "
-                                f"time {t['mission_time']}{_waiting(t)})" for t in others)))
+                                f"time {t['mission_time']}{_waiting(t)}"
+                                + (f", stalled: {t['stall']}" if t.get("stall") else "") + ")" for t in others)))
     ex = meta.get("executor")
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
                      + (f" (first at steps {ex['forced_steps'][:5]})" if ex.get("forced_steps") else "")
                      + (f", detours {ex['detours']}" if ex.get("detours") else "")
                      + (f", reliefs {ex['reliefs']}" if ex.get("reliefs") else "")
-                     + ((", stalled (after the area was clear: the checker finds it secure)" if secure else ", stalled")
+                     + ((", stalled (after the area was clear: the checker finds it secure)" if secure else
+                         ", stalled" + (f": {STALLS[ex['stall']]}" if ex.get("stall") in STALLS else ""))
                         if ex.get("stalled") else "") + (", hurried (time)" if ex.get("hurried") else ""))
     if "rounds" in meta:
         lines.append(f"  repair rounds: {len(meta['rounds'])}, sync lines: {meta.get('sync_lines')}")

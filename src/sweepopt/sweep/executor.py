@@ -69,8 +69,24 @@ class Execution:
     detours: int = 0
     reliefs: int = 0
     stalled: bool = False
+    stall: str | None = None
+    """Why the executor stalled (see :data:`STALLS`), or None."""
     hurried: bool = False
     steps: int = 0
+
+    def stall_for(self, why: str) -> None:
+        """Stop as stalled, for the reason ``why`` (a key of :data:`STALLS`)."""
+        self.stalled, self.stall = True, why
+
+
+STALLS = {
+    "steps": "the step limit was reached before the last stop",
+    "blocked": "no robot could move: each wanted move ran into a robot that could not make way",
+    "forced": "too many moves let contamination behind the line (the line is lost)",
+    "idle": "nobody moved for long and no departure time was ahead",
+    "waiting": "every role waited on another's arrival",
+}
+"""Why an executor stalls: ``Execution.stall``, and ``meta["executor"]["stall"]`` of a plan."""
 
 
 class LineKeeper:
@@ -257,7 +273,7 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                 out.cleared_at = t
                 break
             if t >= limit:
-                out.stalled = True
+                out.stall_for("steps")
                 break
             if deadline is not None and deadline():
                 out.hurried = True  # out of time: the plan so far comes back, and the checker judges it
@@ -283,11 +299,11 @@ def execute(grid: GridMap, sensor: Sensor, starts: Sequence[Cell], phases: Seque
                             out.swaps += unstuck is not None
                         moves, state = unstuck if unstuck is not None else _least_harm(keeper, wanted)
                         if not moves:
-                            out.stalled = True
+                            out.stall_for("blocked")
                             break
                         record_forced(keeper, moves, state, t, out)
                         if max_forced is not None and len(out.forced) > max_forced:
-                            out.stalled = True
+                            out.stall_for("forced")
                             break
             if moves:
                 if any(i in wanted for i in moves):

@@ -249,7 +249,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             out.cleared_at = t  # nothing left to clear: the sweep is secure whatever follows
             break
         if t >= limit:
-            out.stalled = True
+            out.stall_for("steps")
             break
         if deadline is not None and deadline():
             out.hurried = True  # out of time: the plan so far comes back
@@ -277,14 +277,14 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             if streak > 2:
                 moves, state = detours.find(keeper, goal, wanted) or _least_harm(keeper, wanted)
                 if not moves:
-                    out.stalled = True
+                    out.stall_for("blocked")
                     break
                 record_forced(keeper, moves, state, t, out)
                 if len(out.forced) > MAX_FORCED:
-                    out.stalled = True  # the relay has lost the line: leave the time to the other pacing
+                    out.stall_for("forced")  # the relay has lost the line: leave the time to the other pacing
                     break
         elif not wanted and release is None:
-            out.stalled = True  # every role waits on another's arrival: cannot happen, but never loop
+            out.stall_for("waiting")  # every role waits on another's arrival: cannot happen, but never loop
             break
         if moves:
             streak = 0
@@ -294,7 +294,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             idle += 1
             pending = release is not None and bool((release > t).any())
             if idle > IDLE_LIMIT and not pending:
-                out.stalled = True  # nobody has moved for long and no departure time is ahead
+                out.stall_for("idle")  # nobody has moved for long and no departure time is ahead
                 break
         for i in range(n):
             paths[i].append(keeper.pos[i])

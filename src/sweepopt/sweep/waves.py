@@ -74,6 +74,9 @@ class _Search:
         self.open = {v: len(self.nbrs[v]) for v in zg.graph.nodes}  # uncleared neighbours
         self.guard_need = 0
         self.guards: set = set()
+        # pockets found so far (connected sets of open inactive zones), by zone: a pocket only loses
+        # zones (to clearing), so it stays right until one of its zones is cleared
+        self._pocket: dict = {}
 
     def cost(self, new) -> int:
         """The guards' need once ``new`` is cleared (new zones count as guards for their wave)."""
@@ -92,6 +95,11 @@ class _Search:
     def clear(self, new) -> tuple:
         new = set(new)
         self.cleared |= new
+        for v in new:
+            gone = self._pocket.get(v)
+            if gone is not None:
+                for x in gone:
+                    self._pocket.pop(x, None)
         for v in new:
             for u in self.nbrs[v]:
                 self.open[u] -= 1
@@ -118,14 +126,20 @@ class _Search:
         for u in sorted(front):
             if u in seen:
                 continue
-            # the pocket of u: open inactive zones reachable from u
-            comp, stack = {u}, [u]
-            while stack:
-                x = stack.pop()
-                for y in self.nbrs[x]:
-                    if y not in comp and y not in self.cleared and not self.active[y]:
-                        comp.add(y)
-                        stack.append(y)
+            comp = self._pocket.get(u)
+            if comp is None:
+                # the pocket of u: open inactive zones reachable from u (orz900d: searched anew for
+                # every front of every wave, this was 120 s of the four directions' bounds)
+                comp, stack = {u}, [u]
+                while stack:
+                    x = stack.pop()
+                    for y in self.nbrs[x]:
+                        if y not in comp and y not in self.cleared and not self.active[y]:
+                            comp.add(y)
+                            stack.append(y)
+                comp = frozenset(comp)
+                for x in comp:
+                    self._pocket[x] = comp
             part = front & comp
             seen |= part
             groups.append(part)
