@@ -176,6 +176,13 @@ def test_the_relay_stops_once_it_is_far_behind_its_timed_schedule(monkeypatch):
     monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # no step at all is within the schedule
     plan = sweepopt.sweep(i, method="milp", pacing="relay", direction="top-to-bottom")
     assert plan.meta["executor"]["stalled"] and plan.meta["stopped"] == "stalled" and not plan.report["secure"]
+    # it says why: the step limit, per try too
+    assert plan.meta["executor"]["stall"] == "steps" and {t["stall"] for t in plan.meta["paced"]} == {"steps"}
+    from sweepopt.cli.sweep_cmd import report_lines
+
+    text = "\n".join(report_lines(plan, i))
+    assert "stalled: the step limit was reached before the last stop" in text
+    assert "stalled: steps)" in text  # the other lanes' try, in the pacing line
 
 
 AISLES = ["..............",
