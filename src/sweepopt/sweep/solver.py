@@ -288,6 +288,11 @@ CHECK_SECONDS_PER_CELL_STEP = 3e-9
 plan it stops with must still be judged within the limit (orz900d, 656 x 1491, at R = 4: 71316 steps
 took the checker about 240 s, 2.5 ms a step, where a 600 s limit had stopped the executor at 510 s)."""
 
+CHECK_SECONDS_PER_STEP_MAX = 1e-3
+"""... and at most this per step whatever the map's size: the checker's replay grew faster since the
+figure above (orz900d at R = 4: 33 362 steps of the stage pacing checked in 4.35 s, 0.13 ms a step,
+where 2.9 ms a step were kept back and the executor stopped at 76 s of a 170 s budget)."""
+
 RELAY_SHARE = 0.4
 """Share of a plan's time the relay pacing may use under ``auto``: the stage pacing, slower but surer
 on large maps, keeps the rest (Berlin_1_256 at R = 2: the relay lost the line after 22 s, the stages
@@ -388,7 +393,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         return nothing if q < 0 else stops.cleared[min(q, len(stops) - 1)]
     sealed = sealed_cells(fgrid, sensor, starts).ravel()
     stop_at = None if time_limit is None else t0 + 0.85 * time_limit
-    per_step = CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width
+    per_step = min(CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width, CHECK_SECONDS_PER_STEP_MAX)
 
     def deadline_at(stop: float | None):
         """A deadline, called once a step: time is up when the checker could not judge the plan so far
