@@ -180,24 +180,23 @@ def _behind(cleared: np.ndarray, component: np.ndarray, line: int, mid: float, e
         rr, cc = np.nonzero(cleared[r0: line + s + 1, c0: int(np.ceil(mid + 2 * s)) + 1])
         rr, cc = rr + r0, cc + c0
         dist = np.abs(rr - line) * 2 + np.abs(cc - mid)
-        near = np.flatnonzero(dist <= 2 * s)
-        out = []
-        for i in near[np.argsort(dist[near], kind="stable")]:
-            cell = (int(rr[i]), int(cc[i]))
-            if cell not in taken:
-                out.append(cell)
-                if len(out) == extra:
-                    return out
+        near = dist <= 2 * s
+        out = _nearest_free(rr[near], cc[near], dist[near], extra, taken)
+        if len(out) == extra:
+            return out
         s *= 2
     rr, cc = np.nonzero(cleared)
     r2, c2 = np.nonzero(component & ~cleared)
-    dist = np.abs(rr - line) * 2 + np.abs(cc - mid)
-    dist2 = np.abs(r2 - line) * 2 + np.abs(c2 - mid) + 1e6
-    order = np.argsort(np.concatenate([dist, dist2]), kind="stable")
-    allr, allc = np.concatenate([rr, r2]), np.concatenate([cc, c2])
+    dist = np.concatenate([np.abs(rr - line) * 2 + np.abs(cc - mid), np.abs(r2 - line) * 2 + np.abs(c2 - mid) + 1e6])
+    return _nearest_free(np.concatenate([rr, r2]), np.concatenate([cc, c2]), dist, extra, taken)
+
+
+def _nearest_free(rr: np.ndarray, cc: np.ndarray, dist: np.ndarray, extra: int, taken: set) -> list:
+    """The first ``extra`` cells ``(rr, cc)`` by ``dist`` (stable: the given order on a tie) not in
+    ``taken``; fewer if there are not so many."""
     out = []
-    for i in order:
-        cell = (int(allr[i]), int(allc[i]))
+    for i in np.argsort(dist, kind="stable"):
+        cell = (int(rr[i]), int(cc[i]))
         if cell not in taken:
             out.append(cell)
             if len(out) == extra:
