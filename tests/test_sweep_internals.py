@@ -9,13 +9,15 @@ import time
 import numpy as np
 import pytest
 from hypothesis import given
+from hypothesis import strategies as st
 
 import sweepopt
 from sweepopt import GridMap, Instance, Plan, Sensor, check
 from sweepopt.sweep.assign import assign_robots
 from sweepopt.sweep.executor import LineKeeper, execute
 from sweepopt.sweep.setup import swept_component
-from sweepopt.sweep.timing import timing_lp
+from sweepopt.sweep.timing import roles, timing_lp
+from sweepopt.sweep.traffic import WalkLengths
 from sweepopt.sweep.waves import clearing_waves, least_team
 from sweepopt.sweep.zonegraph import zone_graph
 
@@ -236,6 +238,51 @@ def test_timing_lp_waiting_is_what_the_chain_needs():
     t = timing_lp(ROUTE, LINK)
     assert t.arrive[1, 1] == pytest.approx(1)
     assert t.waiting == pytest.approx(3)
+
+
+# -- roles chained by the walk, not the Manhattan distance ---------------------------------------------
+
+# (1, 5) is a wall: from (1, 6) to (1, 0) is 6 apart but a walk of 10 (down round the walls)
+WALLED = GridMap(np.array([[c == "#" for c in row] for row in ["..#.#..", ".....#.", "....#..", "......."]]))
+
+
+def test_walk_lengths_go_round_walls_and_say_when_cells_are_apart():
+    w = WalkLengths(WALLED)
+    assert w((1, 6), (1, 0)) == 10 and w.manhattan((1, 6), (1, 0)) == 6
+    assert w((3, 0), (3, 6)) == 6  # a free straight line: no search
+    split = GridMap(np.array([[False, True, False]]))
+    assert WalkLengths(split)((0, 0), (0, 2)) == float("inf")
+
+
+def test_roles_are_chained_by_the_walk():
+    starts, stops = [(1, 6), (2, 1)], [[(1, 0), (3, 1)]]
+    # by Manhattan distance (7 against 9) role 0 would walk round the walls: 10 + 1 = 11 moves
+    assert roles(starts, stops) == [[(1, 6), (1, 0)], [(2, 1), (3, 1)]]
+    # by the walk the two cross over: 7 + 2 = 9 moves
+    assert roles(starts, stops, WalkLengths(WALLED)) == [[(1, 6), (3, 1)], [(2, 1), (1, 0)]]
+
+
+def test_timing_lp_legs_take_their_walk():
+    route = [[(1, 6), (1, 0)]]
+    assert timing_lp(route, [[[]], [[]]]).mission_time == pytest.approx(6)
+    assert timing_lp(route, [[[]], [[]]], length=WalkLengths(WALLED)).mission_time == pytest.approx(10)
+
+
+@given(grids(min_side=3, max_side=9, max_density=0.35), st.integers(1, 4), st.integers(0, 2**31 - 1))
+def test_roles_match_each_stage_at_least_total_walk(grid, n, seed):
+    import itertools
+
+    free = [tuple(map(int, c)) for c in np.argwhere(grid.free)]
+    if len(free) < 2 * n:
+        return
+    rng = np.random.default_rng(seed)
+    pick = rng.choice(len(free), 2 * n, replace=False)
+    starts, stops = [free[i] for i in pick[:n]], [free[i] for i in pick[n:]]
+    w = WalkLengths(grid)
+    route = roles(starts, [stops], w)
+    assert sorted(r[1] for r in route) == sorted(stops)
+    best = min(sum(w(a, b) for a, b in zip(starts, perm)) for perm in itertools.permutations(stops))
+    assert sum(w(r[0], r[1]) for r in route) == best
 
 
 # -- the assignment over the stages: a dead end frees a robot ------------------------------------------

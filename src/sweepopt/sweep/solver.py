@@ -424,18 +424,21 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         timing = None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
+            from .traffic import WalkLengths
 
             # the relay walks lanes (robots keep their columns where the cover allows); the stage
             # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
             lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
             # without given starts the robots start in the lanes they will keep
-            route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops))
+            walks = WalkLengths(fgrid)
+            route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks)
             ids, nodes = zone_index(zg, fgrid.shape)
             stage_guards = [w.guards for w in waves]
             if instance.starts is not None:
                 stage_guards = [()] + stage_guards
             link, zone_at = links(zg, route, stage_guards, ids, nodes)
-            timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining)
+            timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining,
+                               length=walks)
             release = timing.depart if timing.solver.has_solution else None
             # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
             # the stage pacing is left the time

@@ -1,7 +1,7 @@
 """Sync-point timing: robots wait only where a chain needs it (an LP, and the executor that follows it).
 
 The stages of a sweep (:mod:`.waves`, :mod:`.stops`) give sets of stops.  Chaining them by least
-distance (:func:`roles`) turns them into *roles*: per role a stop on every stage.  On a stage, role
+walk (:func:`roles`) turns them into *roles*: per role a stop on every stage.  On a stage, role
 ``r`` is *linked* to the roles whose stops lie on its zone or on a zone next to it (zone-graph
 neighbours): the footprints that form the chain of the line around it.
 
@@ -9,7 +9,7 @@ neighbours): the footprints that form the chain of the line around it.
 ``r`` at stage ``p``::
 
     d[r, p] >= a[r, p]                       a role leaves a stop after reaching it
-    a[r, p+1] == d[r, p] + len[r, p]         legs take their length (Manhattan steps): waits are at stops
+    a[r, p+1] == d[r, p] + len[r, p]         legs take their walk (moves on a shortest path): waits are at stops
     d[r, p] >= a[s, p]   for s linked to r   leave only once the chain around you stands
     M >= a[r, P]                             mission time
 
@@ -50,9 +50,21 @@ IDLE_LIMIT = 200
 """Steps without a move (and no departure time ahead) after which the relay gives up as stalled."""
 
 
-def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]]) -> list[list[Cell]]:
+ROLE_ROUNDS = 20
+"""Rounds of the exact matching per stage in :func:`roles` before its matching is taken as it is."""
+
+
+def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
+          length: Callable[[Cell, Cell], float] | None = None) -> list[list[Cell]]:
     """Chain the stages' stops into roles: role ``i`` starts on ``starts[i]``; stage after stage, the
-    roles are matched to the next stage's stops at least total Manhattan distance."""
+    roles are matched to the next stage's stops at least total walk.
+
+    ``length(a, b)`` is the walk from ``a`` to ``b`` (:class:`.traffic.WalkLengths`, at least the
+    Manhattan distance); without it the Manhattan distance stands in, which in a maze chains a role
+    through stops a wall apart (maze-32-32-4 at R = 2: one role walked 223 steps, the timing LP thought
+    69).  The matching is solved on Manhattan distances, the matched pairs' walks put in and solved
+    again until every matched pair costs its walk: then it is a least-walk matching, as every other
+    costs at least its Manhattan sum (at most :data:`ROLE_ROUNDS` rounds)."""
     from scipy.optimize import linear_sum_assignment
 
     cur = [tuple(map(int, c)) for c in starts]
@@ -60,8 +72,24 @@ def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]]) -> list[list
     for cells in stages:
         q = np.asarray(cells, dtype=np.int64)
         p = np.asarray(cur, dtype=np.int64)
-        cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2)
+        cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2).astype(float)
         r, c = linear_sum_assignment(cost)
+        if length is not None:
+            exact = cost <= 1
+            for _ in range(ROLE_ROUNDS):
+                todo = [(i, j) for i, j in zip(r, c) if not exact[i, j]]
+                if not todo:
+                    break
+                changed = False
+                for i, j in todo:
+                    d = length(cur[i], (int(q[j][0]), int(q[j][1])))
+                    exact[i, j] = True
+                    if d != cost[i, j]:
+                        cost[i, j] = min(d, 1e9)
+                        changed = True
+                if not changed:
+                    break
+                r, c = linear_sum_assignment(cost)
         nxt = list(cur)
         for i, j in zip(r, c):
             nxt[i] = (int(q[j][0]), int(q[j][1]))
@@ -135,8 +163,10 @@ class Timing:
                 "waiting": round(self.waiting, 2), "time": round(self.solver.time, 4), **self.size}
 
 
-def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limit: float | None = None) -> Timing:
-    """Solve the timing LP (see the module docstring) for the roles' ``route`` and ``link`` sets."""
+def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limit: float | None = None,
+              length: Callable[[Cell, Cell], float] | None = None) -> Timing:
+    """Solve the timing LP (see the module docstring) for the roles' ``route`` and ``link`` sets;
+    ``length(a, b)``: a leg's walk (:class:`.traffic.WalkLengths`), default its Manhattan distance."""
     n = len(route)
     stages = len(route[0])
     m = LinearModel("sweep-timing")
@@ -166,7 +196,7 @@ def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limi
             row([(D[r, p], 1.0), (A[r, p], -1.0)], 0.0)
             if p + 1 < stages:
                 (r0, c0), (r1, c1) = route[r][p], route[r][p + 1]
-                leg = float(abs(r0 - r1) + abs(c0 - c1))
+                leg = float(abs(r0 - r1) + abs(c0 - c1)) if length is None else float(length(route[r][p], route[r][p + 1]))
                 row([(A[r, p + 1], 1.0), (D[r, p], -1.0)], leg, leg)  # a robot walks its leg: waits are at stops
             for s in link[p][r]:
                 row([(D[r, p], 1.0), (A[s, p], -1.0)], 0.0)

@@ -15,10 +15,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from ..grid import GridMap
+from ..errors import NoPathError
 from ..paths.astar import astar
 from ..types import Cell
 
-__all__ = ["AHEAD_COST", "Legs", "conflict_free", "swap_goals", "match"]
+__all__ = ["AHEAD_COST", "Legs", "WalkLengths", "conflict_free", "swap_goals", "match"]
 
 AHEAD_COST = 1.0
 """Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`Legs`)."""
@@ -106,6 +107,52 @@ class Legs:
         while path[-1] != start:
             path.append(parent[path[-1]])
         return path[::-1]
+
+
+class WalkLengths:
+    """Moves on a shortest 4-connected path between free cells of ``grid`` (what a leg really walks),
+    cached.  A pair joined by a free straight line or a free L (one turn) is its Manhattan distance,
+    found with two slices; any other pair is an A* search.  Unconnected pairs are ``inf``.
+
+    >>> import numpy as np
+    >>> free = np.ones((3, 5), bool); free[:2, 2] = False   # a wall with a gap in the bottom row
+    >>> w = WalkLengths(GridMap(~free))
+    >>> w((0, 0), (0, 4)), w((2, 0), (2, 4)), w.manhattan((0, 0), (0, 4))
+    (8, 4, 4)
+    """
+
+    def __init__(self, grid: GridMap) -> None:
+        self.grid = grid
+        self.free = grid.free
+        self._known: dict[tuple[Cell, Cell], float] = {}
+
+    @staticmethod
+    def manhattan(a: Cell, b: Cell) -> int:
+        return abs(a[0] - b[0]) + abs(a[1] - b[1])
+
+    def straight(self, a: Cell, b: Cell) -> bool:
+        """Whether an L-shaped path (along a row, then a column, or the other way) joins ``a`` and ``b``."""
+        (r0, c0), (r1, c1) = a, b
+        lo, hi = min(c0, c1), max(c0, c1)
+        top, bot = min(r0, r1), max(r0, r1)
+        f = self.free
+        return bool((f[r0, lo: hi + 1].all() and f[top: bot + 1, c1].all())
+                    or (f[top: bot + 1, c0].all() and f[r1, lo: hi + 1].all()))
+
+    def __call__(self, a: Cell, b: Cell) -> float:
+        a, b = (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))
+        m = self.manhattan(a, b)
+        if m <= 1 or self.straight(a, b):
+            return m
+        key = (a, b) if a <= b else (b, a)
+        d = self._known.get(key)
+        if d is None:
+            try:
+                d = len(astar(self.grid, a, b)) - 1
+            except NoPathError:
+                d = float("inf")
+            self._known[key] = d
+        return d
 
 
 def swap_goals(pos: list[Cell], goal: list[Cell], legs: "Legs", tags: list | None = None,
