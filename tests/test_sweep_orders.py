@@ -174,6 +174,7 @@ def test_the_relay_stops_once_it_is_far_behind_its_timed_schedule(monkeypatch):
     i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
     assert sweepopt.sweep(i, method="milp", pacing="relay", direction="top-to-bottom").report["secure"]
     monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # no step at all is within the schedule
+    monkeypatch.setattr(solver, "WALK_STRETCH", -1000.0)
     plan = sweepopt.sweep(i, method="milp", pacing="relay", direction="top-to-bottom")
     assert plan.meta["executor"]["stalled"] and plan.meta["stopped"] == "stalled" and not plan.report["secure"]
     # it says why: the step limit, per try too

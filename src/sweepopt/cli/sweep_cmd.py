@@ -106,13 +106,15 @@ def report_lines(plan, inst) -> list[str]:
         tried = meta.get("paced") or []
 
         def paced(t) -> str:
-            return t["pacing"] + (f", {t['lanes']} lanes" if t.get("lanes") else "")
+            return (t["pacing"] + (f", {t['lanes']} lanes" if t.get("lanes") else "")
+                    + (", chained by the walk" if t.get("chain") == "walk" else ""))
         chosen = paced(meta)
         others = [t for t in tried if paced(t) != chosen]
         lines.append(f"  pacing: {chosen}"
-                     + ("".join(f" (also tried {paced(t)}: {'secure' if t['secure'] else 'not secure'}, mission "
-                                f"time {t['mission_time']}{_waiting(t)}"
-                                + (f", stalled: {t['stall']}" if t.get("stall") else "") + ")" for t in others)))
+                     + (" (also tried " + "; ".join(
+                         f"{paced(t)}: {'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}"
+                         f"{_waiting(t)}" + (f", stalled: {t['stall']}" if t.get("stall") else "") for t in others)
+                        + ")" if others else ""))
     ex = meta.get("executor")
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
@@ -176,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
     # everything the text report shows (the tries of "also tried" are "teams"), as data
-    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "paced", "executor",
+    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "chain", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),

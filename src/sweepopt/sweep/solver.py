@@ -309,6 +309,22 @@ height and width, in steps: the secure relays of the shared maps took at most 3.
 (maze-32-32-2 at R = 2, left to right, 749 steps against 239); the lost ones walked on for 10 000
 steps and more (random-64-64-10 at R = 2: 12 852 against 597) before the stage pacing could start."""
 
+WALK_STRETCH = 2.0
+""":data:`RELAY_STRETCH` for roles chained by the walk, whose timing LP knows what the legs walk: the
+secure relays of 14 shared maps took 0.93-1.11 times it; the lost ones walked on to 100 times it
+(random-64-64-10 at R = 2, aligned lanes: 33 156 steps against 329)."""
+
+CHAINS = ("manhattan", "walk")
+"""How the relay chains the stages' stops into roles and times their legs (:func:`.timing.roles`):
+by Manhattan distance, or by the walk (moves on a shortest path, :class:`.traffic.WalkLengths`).  The
+walk is what a robot does, and in mazes and rooms it gives shorter plans (maze-32-32-4 at R = 4: 255
+-> 181 steps), but on other maps the relay of such roles does worse (ost003d at R = 4), so both are
+tried."""
+
+RELAY_TRIES = (("steady", "manhattan"), ("aligned", "manhattan"), ("steady", "walk"), ("aligned", "walk"))
+"""The relay's tries in order, ``(lanes, chain)``: each after the first while the relay's share of
+the time has room for three times the last one's seconds."""
+
 
 def _team_row(plan: Plan) -> dict:
     return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"),
@@ -416,9 +432,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     # the relay's share of the time, for both its lanes (the stage pacing is left the rest)
     relay_stop = None if stop_at is None else t_paced + (RELAY_SHARE if pacing == "auto" else 1.0) * (stop_at - t_paced)
 
-    def run(mode: str, cap: float | None = None, lanes: str = "steady"):
+    def run(mode: str, cap: float | None = None, lanes: str = "steady", chain: str = "manhattan"):
         """One pacing's plan, checked; ``cap``: seconds it may take at most (besides the deadline);
-        ``lanes``: the relay's stops (:func:`.stops.wave_stops`)."""
+        ``lanes``: the relay's stops (:func:`.stops.wave_stops`); ``chain``: the relay's roles chained
+        and timed by Manhattan distance or by the walk (:data:`CHAINS`)."""
         t_run = time.perf_counter()
         until = stop_at if cap is None else (t_run + cap if stop_at is None else min(stop_at, t_run + cap))
         timing = None
@@ -430,7 +447,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
             lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
             # without given starts the robots start in the lanes they will keep
-            walks = WalkLengths(fgrid)
+            walks = WalkLengths(fgrid) if chain == "walk" else None
             route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks)
             ids, nodes = zone_index(zg, fgrid.shape)
             stage_guards = [w.guards for w in waves]
@@ -442,7 +459,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             release = timing.depart if timing.solver.has_solution else None
             # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
             # the stage pacing is left the time
-            steps = (int(np.ceil(RELAY_STRETCH * timing.mission_time)) + 2 * (fgrid.height + fgrid.width)
+            stretch = RELAY_STRETCH if walks is None else WALK_STRETCH
+            steps = (int(np.ceil(stretch * timing.mission_time)) + 2 * (fgrid.height + fgrid.width)
                      if release is not None else None)
             ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, max_steps=steps,
                                deadline=deadline_at(relay_stop),
@@ -463,7 +481,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                     method="milp", sync=sync, meta={"direction": direction})
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
-        return {"mode": mode, "lanes": lanes if mode == "relay" else None, "ex": ex, "timing": timing, "plan": plan,
+        return {"mode": mode, "lanes": lanes if mode == "relay" else None, "chain": chain if mode == "relay" else None,
+                "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
 
     tried = []
@@ -482,10 +501,13 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # to a larger team
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
         tried.append(run(mode, cap))
-        if mode == "relay" and (relay_stop is None or time.perf_counter() + 3 * tried[-1]["seconds"] < relay_stop):
-            # the first try's lanes only forward, the other's aligned from the last stage back too,
-            # while the relay's share has room (each does better on some maps)
-            tried.append(run(mode, cap, lanes="aligned"))
+        # the relay's other tries while its share has room (each does better on some maps): the
+        # first try's lanes only forward, the next's aligned from the last stage back too; then both
+        # with the roles chained by the walk
+        for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
+            if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
+                break
+            tried.append(run(mode, cap, lanes=lanes, chain=chain))
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
     progress("sweep stages", len(phases), len(phases))
@@ -507,7 +529,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "timing": None if timing is None else timing.summary(),
         "pacing": chosen["mode"],
         "lanes": chosen["lanes"],
-        "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "secure": bool(x["report"]["secure"]),
+        "chain": chosen["chain"],
+        "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "chain": x["chain"], "secure": bool(x["report"]["secure"]),
                    "mission_time": x["report"]["mission_time"], "waiting": x["report"]["total_waiting"], "forced": len(x["ex"].forced), "stall": x["ex"].stall,
                    "seconds": round(x["seconds"], 2)} for x in tried],
         "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released, "detours": ex.detours, "reliefs": ex.reliefs,

@@ -36,7 +36,7 @@ from ..solve.result import SolveResult
 from ..types import Cell
 from .detour import Detours
 from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _wanted, record_forced, safe_moves
-from .traffic import Legs, swap_goals
+from .traffic import Legs, WalkLengths, swap_goals
 from .zonegraph import ZoneGraph
 
 __all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
@@ -55,44 +55,53 @@ ROLE_ROUNDS = 20
 
 
 def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
-          length: Callable[[Cell, Cell], float] | None = None) -> list[list[Cell]]:
+          length: "WalkLengths | None" = None) -> list[list[Cell]]:
     """Chain the stages' stops into roles: role ``i`` starts on ``starts[i]``; stage after stage, the
     roles are matched to the next stage's stops at least total walk.
 
-    ``length(a, b)`` is the walk from ``a`` to ``b`` (:class:`.traffic.WalkLengths`, at least the
-    Manhattan distance); without it the Manhattan distance stands in, which in a maze chains a role
-    through stops a wall apart (maze-32-32-4 at R = 2: one role walked 223 steps, the timing LP thought
-    69).  The matching is solved on Manhattan distances, the matched pairs' walks put in and solved
-    again until every matched pair costs its walk: then it is a least-walk matching, as every other
-    costs at least its Manhattan sum (at most :data:`ROLE_ROUNDS` rounds)."""
+    ``length`` gives the walks (:class:`.traffic.WalkLengths`, at least the Manhattan distance);
+    without it the Manhattan distance stands in, which in a maze chains a role through stops a wall
+    apart (maze-32-32-4 at R = 2: one role walked 223 steps, the timing LP thought 69).  The matching
+    is solved on a lower bound of the walks (Manhattan distances, the walks known without a search);
+    the rows of the matched pairs not known are searched (one Dijkstra for all of them, within a
+    limit, then without) and it is solved again, until every matched pair costs its walk: then it is
+    a least-walk matching, as every other costs at least its lower bound (at most
+    :data:`ROLE_ROUNDS` rounds; then the matched pairs' walks are searched one by one)."""
     from scipy.optimize import linear_sum_assignment
 
     cur = [tuple(map(int, c)) for c in starts]
     out = [[c] for c in cur]
     for cells in stages:
         q = np.asarray(cells, dtype=np.int64)
+        targets = [(int(a), int(b)) for a, b in q]
         p = np.asarray(cur, dtype=np.int64)
         cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2).astype(float)
         r, c = linear_sum_assignment(cost)
         if length is not None:
             exact = cost <= 1
+            searched = np.zeros(len(cur), dtype=np.int8)  # 0: not yet, 1: within a limit, 2: whole map
             for _ in range(ROLE_ROUNDS):
-                todo = [(i, j) for i, j in zip(r, c) if not exact[i, j]]
+                for i, j in zip(r, c):
+                    if not exact[i, j]:
+                        d = length.known(cur[i], targets[j])
+                        if d is not None:
+                            cost[i, j], exact[i, j] = d, True
+                todo = [i for i, j in zip(r, c) if not exact[i, j]]
                 if not todo:
                     break
-                changed = False
-                for i, j in todo:
-                    d = length(cur[i], (int(q[j][0]), int(q[j][1])))
-                    exact[i, j] = True
-                    if d != cost[i, j]:
-                        cost[i, j] = min(d, 1e9)
-                        changed = True
-                if not changed:
-                    break
+                for level in (0, 1):
+                    rows = [i for i in todo if searched[i] == level]
+                    if not rows:
+                        continue
+                    limit = None if level else 2.0 * float(max(cost[i, j] for i, j in zip(r, c) if i in rows)) + 64.0
+                    d = length.rows([cur[i] for i in rows], targets, limit)
+                    cost[rows] = np.minimum(np.maximum(cost[rows], d), 1e9)
+                    exact[rows] = d <= (np.inf if limit is None else limit)
+                    searched[rows] = level + 1
                 r, c = linear_sum_assignment(cost)
         nxt = list(cur)
         for i, j in zip(r, c):
-            nxt[i] = (int(q[j][0]), int(q[j][1]))
+            nxt[i] = targets[j]
         for i in range(len(cur)):
             out[i].append(nxt[i])
         cur = nxt
@@ -164,7 +173,7 @@ class Timing:
 
 
 def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limit: float | None = None,
-              length: Callable[[Cell, Cell], float] | None = None) -> Timing:
+              length: WalkLengths | None = None) -> Timing:
     """Solve the timing LP (see the module docstring) for the roles' ``route`` and ``link`` sets;
     ``length(a, b)``: a leg's walk (:class:`.traffic.WalkLengths`), default its Manhattan distance."""
     n = len(route)

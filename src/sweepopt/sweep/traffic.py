@@ -111,14 +111,18 @@ class Legs:
 
 class WalkLengths:
     """Moves on a shortest 4-connected path between free cells of ``grid`` (what a leg really walks),
-    cached.  A pair joined by a free straight line or a free L (one turn) is its Manhattan distance,
-    found with two slices; any other pair is an A* search.  Unconnected pairs are ``inf``.
+    cached.  A pair joined by a free straight line or L (one turn), or else by a staircase, is its
+    Manhattan distance, found with two slices or a pass over their bounding box; :meth:`rows` gives whole rows of a matching's cost matrix at once (one
+    multi-source Dijkstra of scipy's, in C); a single other pair is an A* search.  Unconnected pairs
+    are ``inf``.
 
     >>> import numpy as np
     >>> free = np.ones((3, 5), bool); free[:2, 2] = False   # a wall with a gap in the bottom row
     >>> w = WalkLengths(GridMap(~free))
     >>> w((0, 0), (0, 4)), w((2, 0), (2, 4)), w.manhattan((0, 0), (0, 4))
     (8, 4, 4)
+    >>> w.rows([(0, 0), (0, 4)], [(0, 4), (2, 2)], limit=None).tolist()
+    [[8.0, 4.0], [0.0, 4.0]]
     """
 
     def __init__(self, grid: GridMap) -> None:
@@ -139,20 +143,76 @@ class WalkLengths:
         return bool((f[r0, lo: hi + 1].all() and f[top: bot + 1, c1].all())
                     or (f[top: bot + 1, c0].all() and f[r1, lo: hi + 1].all()))
 
+    def monotone(self, a: Cell, b: Cell) -> bool:
+        """Whether a staircase path (every move towards ``b``) joins ``a`` and ``b``: then the walk is the
+        Manhattan distance.  Row by row over their bounding box: a cell is reached from the cell
+        before it in its row or from the row before."""
+        (r0, c0), (r1, c1) = a, b
+        box = self.free[min(r0, r1): max(r0, r1) + 1, min(c0, c1): max(c0, c1) + 1]
+        if r1 < r0:
+            box = box[::-1]
+        if c1 < c0:
+            box = box[:, ::-1]
+        idx = np.arange(box.shape[1])
+        reach = np.zeros(box.shape[1], dtype=bool)
+        reach[0] = True
+        for row in box:
+            seed = reach & row
+            # along the row: a free cell is reached if a seed lies at or before it with no wall between
+            last_wall = np.maximum.accumulate(np.where(~row, idx, -1))
+            last_seed = np.maximum.accumulate(np.where(seed, idx, -1))
+            reach = row & (last_seed > last_wall)
+            if not reach.any():
+                return False
+        return bool(reach[-1])
+
+    @staticmethod
+    def _key(a: Cell, b: Cell) -> tuple[Cell, Cell]:
+        return (a, b) if a <= b else (b, a)
+
+    def known(self, a: Cell, b: Cell) -> float | None:
+        """The walk if it is known without a search (cached, or a free straight line or L), else None."""
+        m = self.manhattan(a, b)
+        if m <= 1:
+            return m
+        d = self._known.get(self._key(a, b))
+        if d is None and (self.straight(a, b) or self.monotone(a, b)):
+            d = self._known[self._key(a, b)] = m
+        return d
+
     def __call__(self, a: Cell, b: Cell) -> float:
         a, b = (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))
-        m = self.manhattan(a, b)
-        if m <= 1 or self.straight(a, b):
-            return m
-        key = (a, b) if a <= b else (b, a)
-        d = self._known.get(key)
+        d = self.known(a, b)
         if d is None:
             try:
                 d = len(astar(self.grid, a, b)) - 1
             except NoPathError:
                 d = float("inf")
-            self._known[key] = d
+            self._known[self._key(a, b)] = d
         return d
+
+    def rows(self, sources: Sequence[Cell], targets: Sequence[Cell], limit: float | None) -> np.ndarray:
+        """``(len(sources), len(targets))`` walks from one multi-source Dijkstra, searched up to
+        ``limit`` moves (None: the whole map); a pair farther than ``limit`` gets ``limit + 1``, a
+        lower bound, and is not cached."""
+        from scipy.sparse.csgraph import dijkstra
+
+        from ..paths.astar import grid_graph
+
+        w = self.grid.width
+        src = [int(r) * w + int(c) for r, c in sources]
+        tgt = [int(r) * w + int(c) for r, c in targets]
+        d = dijkstra(grid_graph(self.grid), directed=True, unweighted=True, indices=src,  # symmetric: no copy
+                     limit=np.inf if limit is None else float(limit))
+        out = np.asarray(d)[:, tgt]
+        for i, a in enumerate(sources):
+            for j, b in enumerate(targets):
+                v = float(out[i, j])
+                if np.isfinite(v) or limit is None:
+                    self._known[self._key(tuple(a), tuple(b))] = v
+        if limit is not None:
+            out = np.where(np.isfinite(out), out, float(limit) + 1.0)
+        return out
 
 
 def swap_goals(pos: list[Cell], goal: list[Cell], legs: "Legs", tags: list | None = None,
