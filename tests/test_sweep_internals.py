@@ -268,6 +268,39 @@ def test_timing_lp_legs_take_their_walk():
     assert timing_lp(route, [[[]], [[]]], length=WalkLengths(WALLED)).mission_time == pytest.approx(10)
 
 
+@given(grids(min_side=1, max_side=9, max_density=0.4, connected=False), st.integers(0, 2**31 - 1))
+def test_walk_lengths_are_the_shortest_paths(grid, seed):
+    from sweepopt.paths.astar import bfs_distances
+
+    free = [tuple(map(int, c)) for c in np.argwhere(grid.free)]
+    rng = np.random.default_rng(seed)
+    a, b = free[rng.integers(len(free))], free[rng.integers(len(free))]
+    true = bfs_distances(grid, a)
+    w = WalkLengths(grid)
+    # the staircase test says exactly when the walk is the Manhattan distance
+    assert w.monotone(a, b) == (true[b] == w.manhattan(a, b))
+    assert w(a, b) == true[b]
+    targets = free[: 6]
+    assert np.array_equal(WalkLengths(grid).rows([a], targets, None)[0], [true[t] for t in targets])
+    # within a limit, farther pairs get the limit plus one (a lower bound)
+    near = WalkLengths(grid).rows([a], targets, 2)[0]
+    assert np.array_equal(near, [true[t] if true[t] <= 2 else 3 for t in targets])
+
+
+def test_walk_lengths_stop_searching_when_their_time_is_up():
+    w = WalkLengths(WALLED, stop=0.0)  # long past
+    assert w.expired and w((1, 6), (1, 0)) == 6  # the Manhattan distance stands in
+    assert w((3, 0), (3, 6)) == 6  # what is known without a search is still exact
+    # roles are still chained (on the lower bounds)
+    assert roles([(1, 6), (2, 1)], [[(1, 0), (3, 1)]], w) == [[(1, 6), (1, 0)], [(2, 1), (3, 1)]]
+
+
+def test_walk_lengths_search_in_chunks(monkeypatch):
+    monkeypatch.setattr(WalkLengths, "ROW_CELLS", 1)  # one source per Dijkstra call
+    got = WalkLengths(WALLED).rows([(1, 6), (2, 1), (0, 0)], [(1, 0), (3, 1)], None)
+    assert got.tolist() == [[10.0, 7.0], [2.0, 1.0], [1.0, 4.0]]
+
+
 @given(grids(min_side=3, max_side=9, max_density=0.35), st.integers(1, 4), st.integers(0, 2**31 - 1))
 def test_roles_match_each_stage_at_least_total_walk(grid, n, seed):
     import itertools

@@ -447,7 +447,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
             lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
             # without given starts the robots start in the lanes they will keep
-            walks = WalkLengths(fgrid) if chain == "walk" else None
+            # the walks' searches stop with the relay's share of the time (then Manhattan stands in)
+            walks = WalkLengths(fgrid, stop=relay_stop) if chain == "walk" else None
             route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks)
             ids, nodes = zone_index(zg, fgrid.shape)
             stage_guards = [w.guards for w in waves]

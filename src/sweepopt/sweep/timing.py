@@ -66,7 +66,8 @@ def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
     the rows of the matched pairs not known are searched (one Dijkstra for all of them, within a
     limit, then without) and it is solved again, until every matched pair costs its walk: then it is
     a least-walk matching, as every other costs at least its lower bound (at most
-    :data:`ROLE_ROUNDS` rounds; then the matched pairs' walks are searched one by one)."""
+    :data:`ROLE_ROUNDS` rounds; then the matched pairs' walks are searched one by one).  Once
+    ``length`` has expired the rest is matched on the lower bounds, without searches."""
     from scipy.optimize import linear_sum_assignment
 
     cur = [tuple(map(int, c)) for c in starts]
@@ -87,7 +88,7 @@ def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
                         if d is not None:
                             cost[i, j], exact[i, j] = d, True
                 todo = [i for i, j in zip(r, c) if not exact[i, j]]
-                if not todo:
+                if not todo or length.expired:
                     break
                 for level in (0, 1):
                     rows = [i for i in todo if searched[i] == level]

@@ -10,6 +10,7 @@ the matching of robots to a stage's cells (:func:`match`).
 from __future__ import annotations
 
 import heapq
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -125,10 +126,20 @@ class WalkLengths:
     [[8.0, 4.0], [0.0, 4.0]]
     """
 
-    def __init__(self, grid: GridMap) -> None:
+    ROW_CELLS = 20_000_000
+    """Most distances one Dijkstra call returns (rows times map cells; scipy gives whole rows): 160 MB."""
+
+    def __init__(self, grid: GridMap, stop: float | None = None) -> None:
         self.grid = grid
         self.free = grid.free
+        self.stop = stop
         self._known: dict[tuple[Cell, Cell], float] = {}
+
+    @property
+    def expired(self) -> bool:
+        """Past ``stop`` (a ``time.perf_counter()`` reading): no more searches, an unknown walk is
+        taken to be its Manhattan distance."""
+        return self.stop is not None and time.perf_counter() > self.stop
 
     @staticmethod
     def manhattan(a: Cell, b: Cell) -> int:
@@ -183,6 +194,8 @@ class WalkLengths:
     def __call__(self, a: Cell, b: Cell) -> float:
         a, b = (int(a[0]), int(a[1])), (int(b[0]), int(b[1]))
         d = self.known(a, b)
+        if d is None and self.expired:
+            return self.manhattan(a, b)
         if d is None:
             try:
                 d = len(astar(self.grid, a, b)) - 1
@@ -202,9 +215,12 @@ class WalkLengths:
         w = self.grid.width
         src = [int(r) * w + int(c) for r, c in sources]
         tgt = [int(r) * w + int(c) for r, c in targets]
-        d = dijkstra(grid_graph(self.grid), directed=True, unweighted=True, indices=src,  # symmetric: no copy
-                     limit=np.inf if limit is None else float(limit))
-        out = np.asarray(d)[:, tgt]
+        graph = grid_graph(self.grid)  # symmetric: searched as directed, no copy
+        chunk = max(1, self.ROW_CELLS // graph.shape[0])
+        out = np.concatenate([
+            np.asarray(dijkstra(graph, directed=True, unweighted=True, indices=src[k: k + chunk],
+                                limit=np.inf if limit is None else float(limit)))[:, tgt]
+            for k in range(0, len(src), chunk)])
         for i, a in enumerate(sources):
             for j, b in enumerate(targets):
                 v = float(out[i, j])
