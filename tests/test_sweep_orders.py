@@ -217,3 +217,18 @@ def test_lanes_back_pulls_a_stage_towards_the_next_unless_two_robots_would_share
     # a waiting robot already stands on (0, 6): the guard keeps its cells
     stages = [((0, 1), (0, 5), (0, 6)), ((1, 2), (1, 6), (0, 6))]
     assert _lanes_back(stages, lanes, 2)[0] == ((0, 1), (0, 5), (0, 6))
+
+
+def test_the_walk_chained_relay_follows_only_a_relay_that_held_or_stopped_at_once(monkeypatch):
+    from sweepopt.sweep import solver
+
+    i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
+    monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # the Manhattan relays stall at once
+
+    def chains(after: float) -> list:
+        monkeypatch.setattr(solver, "WALK_AFTER", after)
+        plan = sweepopt.sweep(i, method="milp", direction="top-to-bottom")
+        return [t["chain"] for t in plan.meta["paced"] if t["pacing"] == "relay"]
+
+    assert chains(-1.0) == ["manhattan", "manhattan"]  # none held, none quick: the time goes to the stages
+    assert chains(60.0) == ["manhattan", "manhattan", "walk", "walk"]

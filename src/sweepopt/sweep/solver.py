@@ -323,7 +323,17 @@ tried."""
 
 RELAY_TRIES = (("steady", "manhattan"), ("aligned", "manhattan"), ("steady", "walk"), ("aligned", "walk"))
 """The relay's tries in order, ``(lanes, chain)``: each after the first while the relay's share of
-the time has room for three times the last one's seconds."""
+the time has room for three times the last one's seconds; the walk's only after a secure Manhattan
+relay, or one that stopped within :data:`WALK_AFTER` seconds.  Run whenever there was time, the
+walk's tries took the time that other directions and the look-ahead pacing needed where no relay
+holds the line (Paris_1_256 at R = 4: 8 294 -> 8 336 steps, den520d at R = 4: 4 743 -> 4 749, the walk's
+tries 9 and 28 s after Manhattan ones of 3-6 s); but where the Manhattan relays lose the line at once
+the walk's may hold it (ht_chantry at R = 2: 1 635 -> 1 178, maze-32-32-4 at R = 2: 224 -> 163, after
+Manhattan relays stalled within 0.4 s)."""
+
+WALK_AFTER = 1.0
+"""Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
+tries to follow it (:data:`RELAY_TRIES`)."""
 
 
 def _team_row(plan: Plan) -> dict:
@@ -508,6 +518,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
             if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
                 break
+            if chain == "walk" and not any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried):
+                break  # the walk shortens a relay that holds the line; else the time is the other pacings'
             tried.append(run(mode, cap, lanes=lanes, chain=chain))
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]

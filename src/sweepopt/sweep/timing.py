@@ -9,7 +9,7 @@ neighbours): the footprints that form the chain of the line around it.
 ``r`` at stage ``p``::
 
     d[r, p] >= a[r, p]                       a role leaves a stop after reaching it
-    a[r, p+1] == d[r, p] + len[r, p]         legs take their walk (moves on a shortest path): waits are at stops
+    a[r, p+1] == d[r, p] + len[r, p]         legs take their length (Manhattan, or the walk): waits are at stops
     d[r, p] >= a[s, p]   for s linked to r   leave only once the chain around you stands
     M >= a[r, P]                             mission time
 
@@ -206,7 +206,9 @@ def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limi
             row([(D[r, p], 1.0), (A[r, p], -1.0)], 0.0)
             if p + 1 < stages:
                 (r0, c0), (r1, c1) = route[r][p], route[r][p + 1]
-                leg = float(abs(r0 - r1) + abs(c0 - c1)) if length is None else float(length(route[r][p], route[r][p + 1]))
+                leg = float(abs(r0 - r1) + abs(c0 - c1))
+                if length is not None:  # stops share the swept area, so a walk is never infinite
+                    leg = float(length(route[r][p], route[r][p + 1]))
                 row([(A[r, p + 1], 1.0), (D[r, p], -1.0)], leg, leg)  # a robot walks its leg: waits are at stops
             for s in link[p][r]:
                 row([(D[r, p], 1.0), (A[s, p], -1.0)], 0.0)
