@@ -15,8 +15,8 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..grid import GridMap
 from ..errors import NoPathError
+from ..grid import GridMap
 from ..paths.astar import astar
 from ..types import Cell
 
@@ -113,9 +113,9 @@ class Legs:
 class WalkLengths:
     """Moves on a shortest 4-connected path between free cells of ``grid`` (what a leg really walks),
     cached.  A pair joined by a free straight line or L (one turn), or else by a staircase, is its
-    Manhattan distance, found with two slices or a pass over their bounding box; :meth:`rows` gives whole rows of a matching's cost matrix at once (one
-    multi-source Dijkstra of scipy's, in C); a single other pair is an A* search.  Unconnected pairs
-    are ``inf``.
+    Manhattan distance, found with two slices or a pass over their bounding box; :meth:`rows` gives
+    whole rows of a matching's cost matrix at once (one multi-source Dijkstra of scipy's, in C); a
+    single other pair is an A* search.  Unconnected pairs are ``inf``.
 
     >>> import numpy as np
     >>> free = np.ones((3, 5), bool); free[:2, 2] = False   # a wall with a gap in the bottom row
@@ -182,7 +182,8 @@ class WalkLengths:
         return (a, b) if a <= b else (b, a)
 
     def known(self, a: Cell, b: Cell) -> float | None:
-        """The walk if it is known without a search (cached, or a free straight line or L), else None."""
+        """The walk if it is known without a search (cached, or a free straight line, L or staircase),
+        else None."""
         m = self.manhattan(a, b)
         if m <= 1:
             return m
