@@ -117,7 +117,10 @@ def test_min_robots_certify_bad_input(capsys):
     assert "max_robots" in capsys.readouterr().err
 
 
-def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys):
+def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys, monkeypatch):
+    from sweepopt.sweep import solver
+
+    monkeypatch.setattr(solver, "WALK_DETOUR", 0.0)  # the walk's tries whatever the walls
     assert main(["sweep", ROOM, "--range", "1"]) == 0
     text = capsys.readouterr().out
     assert re.search(r"timing LP: \d+ columns, \d+ rows; status optimal, [\d.e-]+ s, mission time of every stop \d+", text)

@@ -224,6 +224,7 @@ def test_the_walk_chained_relay_follows_only_a_relay_that_held_or_stopped_at_onc
 
     i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
     monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # the Manhattan relays stall at once
+    monkeypatch.setattr(solver, "WALK_DETOUR", 0.0)
 
     def chains(after: float) -> list:
         monkeypatch.setattr(solver, "WALK_AFTER", after)
@@ -232,3 +233,15 @@ def test_the_walk_chained_relay_follows_only_a_relay_that_held_or_stopped_at_onc
 
     assert chains(-1.0) == ["manhattan", "manhattan"]  # none held, none quick: the time goes to the stages
     assert chains(60.0) == ["manhattan", "manhattan", "walk", "walk"]
+    monkeypatch.setattr(solver, "WALK_DETOUR", 100.0)  # no walk that much longer than its Manhattan length
+    assert chains(60.0) == ["manhattan", "manhattan"]
+
+
+def test_detour_is_how_much_longer_the_roles_walk():
+    from sweepopt.sweep.solver import detour
+    from sweepopt.sweep.traffic import WalkLengths
+
+    walls = grid_of(["..#.#..", ".....#.", "....#..", "......."])
+    # (1, 6) -> (1, 0): 6 apart, a walk of 10; (3, 0) -> (3, 6): a straight 6
+    assert detour([[(1, 6), (1, 0)], [(3, 0), (3, 6)]], WalkLengths(walls)) == pytest.approx(16 / 12)
+    assert detour([[(3, 0)], [(3, 6)]], WalkLengths(walls)) == 1.0  # no leg at all

@@ -36,12 +36,14 @@ from ..frame import DIRECTIONS, Frame, check_direction
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
+from ..types import Cell
 from .assign import assign_robots
 from ..check.contamination import sealed_cells
 from .executor import execute
 from .lookout import lookout_phases, lookouts
 from .setup import swept_component
 from .stops import look_ahead, wave_stops
+from .traffic import WalkLengths
 from .waves import STEPS, Waves, clearing_waves, least_team, row_waves
 from .zonegraph import ZoneGraph, zone_graph
 from .zones import min_robots
@@ -335,6 +337,20 @@ WALK_AFTER = 1.0
 """Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
 tries to follow it (:data:`RELAY_TRIES`)."""
 
+WALK_DETOUR = 1.05
+"""... and the least :func:`detour` of the first relay's roles for them to follow it: on random maps
+the walks are 3 % longer than their Manhattan distance (random-64-64-10 and random-32-32-10, R = 2
+and 4), the walk's matching is about the same and its tries only took time; where it shortened plans
+they were 11-79 % longer (lt_gallowstemplar_n at R = 4 1.11, ht_chantry at R = 2 1.19, room-64-64-8
+at R = 2 1.57, maze-32-32-4 at R = 4 1.79)."""
+
+
+def detour(route: list[list[Cell]], walks: WalkLengths) -> float:
+    """How much longer the roles' legs walk than their Manhattan length (total over total; 1 when
+    no leg is longer)."""
+    man = sum(walks.manhattan(a, b) for rt in route for a, b in zip(rt, rt[1:]))
+    return sum(walks(a, b) for rt in route for a, b in zip(rt, rt[1:])) / man if man else 1.0
+
 
 def _team_row(plan: Plan) -> dict:
     return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"),
@@ -451,7 +467,6 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         timing = None
         if mode == "relay":
             from .timing import execute_roles, links, roles, timing_lp, zone_index
-            from .traffic import WalkLengths
 
             # the relay walks lanes (robots keep their columns where the cover allows); the stage
             # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
@@ -493,7 +508,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
         return {"mode": mode, "lanes": lanes if mode == "relay" else None, "chain": chain if mode == "relay" else None,
-                "ex": ex, "timing": timing, "plan": plan,
+                "route": route if mode == "relay" else None, "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
 
     tried = []
@@ -518,8 +533,9 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
             if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
                 break
-            if chain == "walk" and not any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried):
-                break  # the walk shortens a relay that holds the line; else the time is the other pacings'
+            if chain == "walk" and not (any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried)
+                                        and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR):
+                break  # the walk shortens a relay that holds the line, round walls; else the time is the other pacings'
             tried.append(run(mode, cap, lanes=lanes, chain=chain))
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
