@@ -31,6 +31,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..types import Cell
+from .traffic import manhattan
 
 __all__ = ["solo_detour", "SoloWalk"]
 
@@ -196,10 +197,6 @@ def solo_detour(keeper, i: int, goal: Cell, dist_to_goal, reach: int | None = No
     return way[::-1]
 
 
-def _manhattan(a: Cell, b: Cell) -> int:
-    return abs(a[0] - b[0]) + abs(a[1] - b[1])
-
-
 class Detours:
     """Ways of sure steps the executor follows instead of the shortest one, per robot, until done.
 
@@ -218,7 +215,7 @@ class Detours:
         g, cells = way
         while cells and cells[0] == here:
             cells.popleft()
-        if g != goal or not cells or _manhattan(cells[0], here) != 1:
+        if g != goal or not cells or manhattan(cells[0], here) != 1:
             del self.ways[i]
             return None
         return cells[0]
@@ -226,9 +223,9 @@ class Detours:
     def find(self, keeper, goal, wanted: dict[int, Cell], tries: int = 6):
         """At a stall: the first robot of ``wanted`` (nearest its goal first) with a sure way on; its
         first move and trial state, or None.  The rest of the way is kept for the next steps."""
-        for i in sorted(wanted, key=lambda j: (_manhattan(keeper.pos[j], goal[j]), j))[:tries]:
+        for i in sorted(wanted, key=lambda j: (manhattan(keeper.pos[j], goal[j]), j))[:tries]:
             g = goal[i]
-            way = solo_detour(keeper, i, g, lambda c, g=g: _manhattan(c, g))
+            way = solo_detour(keeper, i, g, lambda c, g=g: manhattan(c, g))
             if way is None or len(way) < 2:
                 continue
             move = {i: way[1]}
@@ -309,18 +306,18 @@ class Relief:
              robots: int = 2, helpers: int = 3) -> bool:
         """Send a helper for one of the stuck robots of ``wanted``; True if one is on its way."""
         pos = keeper.pos
-        for i in sorted(wanted, key=lambda j: (_manhattan(pos[j], goal[j]), j))[:robots]:
+        for i in sorted(wanted, key=lambda j: (manhattan(pos[j], goal[j]), j))[:robots]:
             key = (pos[i], goal[i])
             if key in self.tried:
                 continue
             self.tried.add(key)
-            others = sorted((j for j in range(len(pos)) if j != i), key=lambda j: (_manhattan(pos[j], pos[i]), j))
+            others = sorted((j for j in range(len(pos)) if j != i), key=lambda j: (manhattan(pos[j], pos[i]), j))
             free_to_go = (j for j in others if line_holds(keeper, {j}))
             for j in itertools.islice(free_to_go, helpers):
                 post = relief_post(keeper, i, j, tries=30, taken=set(goal))
                 if post is None:
                     continue
-                until = t + 4 * (_manhattan(pos[j], post) + _manhattan(pos[i], goal[i])) + 20
+                until = t + 4 * (manhattan(pos[j], post) + manhattan(pos[i], goal[i])) + 20
                 self.active = (post, goal[j], goal[i], until)
                 goal[j] = post
                 self.called += 1

@@ -34,7 +34,7 @@ from ..check.contamination import Breached, cleared_unseen, spread, spread_lost
 from ..grid import GridMap
 from ..sensor import Sensor, footprints
 from .detour import Detours, Relief
-from .traffic import Legs, conflict_free, match, swap_goals
+from .traffic import Legs, conflict_free, manhattan, match, swap_goals
 from ..types import Cell
 
 __all__ = ["Execution", "LineKeeper", "execute", "TRANSIT"]
@@ -344,9 +344,7 @@ def _unstall(keeper: "LineKeeper", goal: list[Cell], legs: "Legs", tags: list | 
     pos = keeper.pos
     reach = reach if reach is not None else 2 * keeper.fp.sensor.range + 2
     pairs = []
-    def dist(a: Cell, b: Cell) -> int:
-        return abs(a[0] - b[0]) + abs(a[1] - b[1])
-
+    dist = manhattan
     for i in range(n):
         for j in range(i + 1, n):
             d = dist(pos[i], pos[j])

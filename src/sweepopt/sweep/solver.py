@@ -530,12 +530,16 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # the relay's other tries while its share has room (each does better on some maps): the
         # first try's lanes only forward, the next's aligned from the last stage back too; then both
         # with the roles chained by the walk
+        walk_ok = None  # whether the walk's tries may come (decided once, before the first of them)
         for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
             if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
                 break
-            if chain == "walk" and not (any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried)
-                                        and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR):
-                break  # the walk shortens a relay that holds the line, round walls; else the time is the other pacings'
+            if chain == "walk" and walk_ok is None:
+                # the walk shortens a relay that holds the line, round walls; else the time is the other pacings'
+                walk_ok = (any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried)
+                           and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR)
+            if chain == "walk" and not walk_ok:
+                break
             tried.append(run(mode, cap, lanes=lanes, chain=chain))
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]

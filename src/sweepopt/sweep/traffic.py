@@ -20,10 +20,15 @@ from ..grid import GridMap
 from ..paths.astar import astar
 from ..types import Cell
 
-__all__ = ["AHEAD_COST", "Legs", "WalkLengths", "conflict_free", "swap_goals", "match"]
+__all__ = ["AHEAD_COST", "Legs", "WalkLengths", "conflict_free", "manhattan", "swap_goals", "match"]
 
 AHEAD_COST = 1.0
 """Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`Legs`)."""
+
+def manhattan(a: Cell, b: Cell) -> int:
+    """Moves between two cells with nothing in the way."""
+    return abs(a[0] - b[0]) + abs(a[1] - b[1])
+
 
 def conflict_free(pos: Sequence[Cell], wanted: dict[int, Cell]) -> dict[int, Cell]:
     """The largest subset of ``wanted`` moves, found by holding robots, with no shared cell or swap."""
@@ -141,9 +146,7 @@ class WalkLengths:
         taken to be its Manhattan distance."""
         return self.stop is not None and time.perf_counter() > self.stop
 
-    @staticmethod
-    def manhattan(a: Cell, b: Cell) -> int:
-        return abs(a[0] - b[0]) + abs(a[1] - b[1])
+    manhattan = staticmethod(manhattan)
 
     def straight(self, a: Cell, b: Cell) -> bool:
         """Whether an L-shaped path (along a row, then a column, or the other way) joins ``a`` and ``b``."""
