@@ -337,6 +337,8 @@ WALK_AFTER = 1.0
 """Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
 tries to follow it (:data:`RELAY_TRIES`)."""
 
+COVER_LINKS = True
+
 WALK_DETOUR = 1.05
 """... and the least :func:`detour` of the first relay's roles for them to follow it: on random maps
 the walks are 3 % longer than their Manhattan distance (random-64-64-10 and random-32-32-10, R = 2
@@ -458,30 +460,45 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     # the relay's share of the time, for both its lanes (the stage pacing is left the rest)
     relay_stop = None if stop_at is None else t_paced + (RELAY_SHARE if pacing == "auto" else 1.0) * (stop_at - t_paced)
 
-    def run(mode: str, cap: float | None = None, lanes: str = "steady", chain: str = "manhattan"):
+    def run(mode: str, cap: float | None = None, lanes: str = "steady", chain: str = "manhattan",
+            base: dict | None = None):
         """One pacing's plan, checked; ``cap``: seconds it may take at most (besides the deadline);
         ``lanes``: the relay's stops (:func:`.stops.wave_stops`); ``chain``: the relay's roles chained
-        and timed by Manhattan distance or by the walk (:data:`CHAINS`)."""
+        and timed by Manhattan distance or by the walk (:data:`CHAINS`); ``base``: an earlier relay try
+        whose roles are walked again with the links of the robots their zones need
+        (:func:`.timing.cover_links`); ``None`` when they are its links."""
         t_run = time.perf_counter()
         until = stop_at if cap is None else (t_run + cap if stop_at is None else min(stop_at, t_run + cap))
         timing = None
+        relay = None
         if mode == "relay":
-            from .timing import execute_roles, links, roles, timing_lp, zone_index
+            from .timing import cover_links, execute_roles, links, roles, timing_lp, zone_index
 
-            # the relay walks lanes (robots keep their columns where the cover allows); the stage
-            # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
-            lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
-            # without given starts the robots start in the lanes they will keep
-            # the walks' searches stop with the relay's share of the time (then Manhattan stands in)
-            walks = WalkLengths(fgrid, stop=relay_stop) if chain == "walk" else None
-            route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks)
-            ids, nodes = zone_index(zg, fgrid.shape)
-            stage_guards = [w.guards for w in waves]
-            if instance.starts is not None:
-                stage_guards = [()] + stage_guards
-            link, zone_at = links(zg, route, stage_guards, ids, nodes)
-            timing = timing_lp(route, link, time_limit=None if remaining is None else 0.2 * remaining,
-                               length=walks)
+            lp_limit = None if remaining is None else 0.2 * remaining
+            if base is None:
+                # the relay walks lanes (robots keep their columns where the cover allows); the stage
+                # pacings an even spread (steady lanes stalled them, as on random-64-64-10 at R = 4)
+                lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
+                # without given starts the robots start in the lanes they will keep
+                # the walks' searches stop with the relay's share of the time (then Manhattan stands in)
+                walks = WalkLengths(fgrid, stop=relay_stop) if chain == "walk" else None
+                route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks)
+                ids, nodes = zone_index(zg, fgrid.shape)
+                stage_guards = [w.guards for w in waves]
+                if instance.starts is not None:
+                    stage_guards = [()] + stage_guards
+                link, zone_at = links(zg, route, stage_guards, ids, nodes)
+                timing = timing_lp(route, link, time_limit=lp_limit, length=walks)
+                links_of = "all"
+            else:
+                lanes, chain = base["lanes"], base["chain"]
+                route, ids, nodes, zone_at, walks = (base["relay"][x] for x in ("route", "ids", "nodes", "zone_at", "walks"))
+                link = cover_links(zg, route, base["relay"]["link"], zone_at, nodes, base["timing"].arrive)
+                if link == base["relay"]["link"]:
+                    return None  # every zone needs all its robots: the same try again
+                timing = timing_lp(route, link, time_limit=lp_limit, length=walks)
+                links_of = "cover"
+            relay = {"route": route, "ids": ids, "nodes": nodes, "zone_at": zone_at, "walks": walks, "link": link}
             release = timing.depart if timing.solver.has_solution else None
             # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
             # the stage pacing is left the time
@@ -508,6 +525,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
         return {"mode": mode, "lanes": lanes if mode == "relay" else None, "chain": chain if mode == "relay" else None,
+                "links": links_of if mode == "relay" else None, "relay": relay,
                 "route": route if mode == "relay" else None, "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
 
@@ -541,6 +559,15 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             if chain == "walk" and not walk_ok:
                 break
             tried.append(run(mode, cap, lanes=lanes, chain=chain))
+        if mode == "relay" and COVER_LINKS:
+            # then each secure try again, best first, with links to the robots the zones need
+            for base in sorted((x for x in tried if x["report"]["secure"] and x["timing"].solver.has_solution),
+                               key=lambda x: _rank(x["report"])):
+                if relay_stop is not None and time.perf_counter() + 3 * base["seconds"] >= relay_stop:
+                    break
+                again = run(mode, cap, base=base)
+                if again is not None:
+                    tried.append(again)
     chosen = min(tried, key=lambda x: _rank(x["report"]))  # the first of equals
     ex, timing, plan, report = chosen["ex"], chosen["timing"], chosen["plan"], chosen["report"]
     progress("sweep stages", len(phases), len(phases))
@@ -563,7 +590,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "pacing": chosen["mode"],
         "lanes": chosen["lanes"],
         "chain": chosen["chain"],
-        "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "chain": x["chain"], "secure": bool(x["report"]["secure"]),
+        "links": chosen["links"],
+        "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "chain": x["chain"], "links": x["links"], "secure": bool(x["report"]["secure"]),
                    "mission_time": x["report"]["mission_time"], "waiting": x["report"]["total_waiting"], "forced": len(x["ex"].forced), "stall": x["ex"].stall,
                    "seconds": round(x["seconds"], 2)} for x in tried],
         "executor": {"holds": ex.holds, "blocked": ex.blocked, "swaps": ex.swaps, "forced": len(ex.forced), "released": ex.released, "detours": ex.detours, "reliefs": ex.reliefs,

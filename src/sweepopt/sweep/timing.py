@@ -151,6 +151,74 @@ def links(zg: ZoneGraph, route: list[list[Cell]], guards: Sequence[Sequence], id
     return out, zone_at
 
 
+def cover_links(zg: ZoneGraph, route: list[list[Cell]], link: list[list[list[int]]], zone_at: np.ndarray,
+                nodes: list, arrive: np.ndarray) -> list[list[list[int]]]:
+    """The links of :func:`links` with the robots a zone does not need left out: on a zone held by
+    more roles than it needs, the chain is the fewest roles that see its run whole (footprints of
+    ``zg.radius`` each way along it) and arrive first (least latest ``arrive[r, p]``, the timing LP's
+    arrivals); the others link to that cover and nobody waits on them.
+
+    The flow assignment leaves every robot on some zone, so the zones at the end of a sweep hold
+    the robots no later line needs: on den312d at R = 4 seven roles stood on a last room that one
+    robot sees whole, and all of them waited some 20 steps for the two that came from the far room.
+    A role of the cover leaves only once the whole cover stands (they link to each other), so the run
+    is seen whole when any role leaves it, as before."""
+    rad = zg.radius
+    und = zg.graph.to_undirected(as_view=True)
+    index = {v: i for i, v in enumerate(nodes)}
+    out = []
+    for p, stage in enumerate(link):
+        on: dict[int, list[int]] = {}
+        for r in range(len(stage)):
+            z = int(zone_at[r, p])
+            if z >= 0:
+                on.setdefault(z, []).append(r)
+        cover: dict[int, list[int]] = {}
+        for z, rs in on.items():
+            d = zg.graph.nodes[nodes[z]]
+            cover[z] = rs if len(rs) <= d["need"] else _cover(rs, [route[r][p][1] for r in rs], arrive[rs, p],
+                                                              d["start"], d["end"], rad)
+        new = []
+        for r, near in enumerate(stage):
+            z = int(zone_at[r, p])
+            if z < 0 or not near:
+                new.append(near)
+                continue
+            keep = set(cover[z])
+            for u in und.neighbors(nodes[z]):
+                keep.update(cover.get(index[u], ()))
+            keep.discard(r)
+            new.append(sorted(s for s in near if s in keep))
+        out.append(new)
+    return out
+
+def _cover(rs: list[int], cols: list[int], arrive: np.ndarray, start: int, end: int, rad: int) -> list[int]:
+    """The roles ``rs`` (standing on ``cols``) whose spans ``col +- rad`` cover ``start..end``, taken by
+    arrival (the first ones that cover), then thinned: the latest first, while the rest still cover.
+    All of ``rs`` if even they do not."""
+    def covers(sel: list[int]) -> bool:
+        reach = start
+        for c in sorted(cols[i] for i in sel):
+            if c - rad > reach:
+                return False
+            reach = max(reach, c + rad + 1)
+        return reach > end
+
+    order = sorted(range(len(rs)), key=lambda i: (arrive[i], i))
+    sel: list[int] = []
+    for i in order:
+        sel.append(i)
+        if covers(sel):
+            break
+    else:
+        return rs
+    for i in sorted(sel, key=lambda i: (-arrive[i], -i)):
+        rest = [j for j in sel if j != i]
+        if rest and covers(rest):
+            sel = rest
+    return sorted(rs[i] for i in sel)
+
+
 class Timing:
     """The timing LP's answer: departures per role and stage, mission time (a bound) and waiting."""
 
