@@ -54,6 +54,7 @@ def row_of(name: str, size: str, radius: int, plan, seconds: float) -> dict:
             "assignment_model": {k: meta["assignment"].get(k) for k in ("status", "columns", "rows", "time", "gap")}
             if meta.get("assignment") else None,
             "pacing": meta.get("pacing"), "lanes": meta.get("lanes"), "chain": meta.get("chain"),
+            "links": meta.get("links"),
             "assignment_kind": (meta.get("assignment") or {}).get("kind"), "clearing_order": meta.get("clearing_order"),
             "paced": meta.get("paced"), "teams": meta.get("teams"),
             "candidates": meta.get("candidates"), "seconds": round(seconds, 2)}

@@ -130,19 +130,24 @@ def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys, monkeypatch):
     assert d["pacing"] == "relay" and d["timing"]["status"] == "optimal"
     # the LP times every stop; the executor stops as soon as nothing is contaminated, which may be sooner
     assert d["executor"]["cleared_at"] == d["mission_time"] or d["timing"]["mission_time_bound"] <= d["mission_time"]
-    # a secure relay stops the pacings; both of its lanes, chained both ways, are tried (time is ample)
-    assert [(p["pacing"], p["lanes"], p["chain"]) for p in d["paced"]] == [
+    # a secure relay stops the pacings; both of its lanes, chained both ways, are tried (time is ample),
+    # then the secure ones again with the spare robots unlinked where a zone holds more than it needs
+    assert [(p["pacing"], p["lanes"], p["chain"]) for p in d["paced"] if p["links"] == "all"] == [
         ("relay", "steady", "manhattan"), ("relay", "aligned", "manhattan"), ("relay", "steady", "walk"),
         ("relay", "aligned", "walk")]
-    assert d["lanes"] in ("aligned", "steady") and d["chain"] in ("manhattan", "walk")
-    assert f"  pacing: relay, {d['lanes']} lanes" + (", chained by the walk" if d["chain"] == "walk" else "") in text
+    assert {p["links"] for p in d["paced"]} <= {"all", "cover"}
+    assert d["lanes"] in ("aligned", "steady") and d["chain"] in ("manhattan", "walk") and d["links"] in ("all", "cover")
+
+    def named(p) -> str:
+        return (f"relay, {p['lanes']} lanes" + (", chained by the walk" if p["chain"] == "walk" else "")
+                + (", spares unlinked" if p["links"] == "cover" else ""))
+    assert f"  pacing: {named(d)}" in text
     # every try gives its waiting; the kept one's is the checker's
-    kept = next(p for p in d["paced"] if (p["lanes"], p["chain"]) == (d["lanes"], d["chain"]))
+    kept = next(p for p in d["paced"] if named(p) == named(d))
     assert kept["waiting"] == d["total_waiting"] and all(p["waiting"] >= 0 for p in d["paced"])
     assert all(t["waiting"] >= 0 for t in d["teams"])
-    other = next(p for p in d["paced"] if (p["lanes"], p["chain"]) != (d["lanes"], d["chain"]))
-    walk = ", chained by the walk" if other["chain"] == "walk" else ""
-    assert (f"relay, {other['lanes']} lanes{walk}: secure, mission time {other['mission_time']}, "
+    other = next(p for p in d["paced"] if named(p) != named(d))
+    assert (f"{named(other)}: {'secure' if other['secure'] else 'not secure'}, mission time {other['mission_time']}, "
             f"waiting {other['waiting']}") in text.split("  pacing: ", 1)[1].split("\n", 1)[0]
 
 

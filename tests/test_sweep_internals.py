@@ -16,7 +16,7 @@ from sweepopt import GridMap, Instance, Plan, Sensor, check
 from sweepopt.sweep.assign import assign_robots
 from sweepopt.sweep.executor import LineKeeper, execute
 from sweepopt.sweep.setup import swept_component
-from sweepopt.sweep.timing import roles, timing_lp
+from sweepopt.sweep.timing import _cover, roles, timing_lp
 from sweepopt.sweep.traffic import WalkLengths
 from sweepopt.sweep.waves import clearing_waves, least_team
 from sweepopt.sweep.zonegraph import zone_graph
@@ -226,6 +226,19 @@ def test_timing_lp_on_two_linked_roles():
             leg = abs(rt[p][0] - rt[p + 1][0]) + abs(rt[p][1] - rt[p + 1][1])
             assert t.depart[r, p] >= t.arrive[r, p] - 1e-9
             assert t.arrive[r, p + 1] >= t.depart[r, p] + leg - 1e-9
+
+
+def test_a_zone_waits_for_the_first_robots_that_see_its_run_whole():
+    # a run of columns 0..7 at R = 2; roles 10..13 stand on columns 1, 3, 5, 7 and arrive at 5, 0, 0, 9
+    # the first two to arrive (3 and 5: columns 1..7) miss column 0, so the third (column 1) comes in;
+    # then column 3 is not needed (1 and 5 see 0..7); the last (column 7, at 9) nobody waits on
+    assert _cover([10, 11, 12, 13], [1, 3, 5, 7], np.array([5, 0, 0, 9]), 0, 7, 2) == [10, 12]
+    # then thinned, latest first: columns 2 and 6 see 0..8 without column 3
+    assert _cover([0, 1, 2], [2, 3, 6], np.array([0, 1, 2]), 0, 8, 2) == [0, 2]
+    # the first to arrive alone sees the run: nobody else is waited on
+    assert _cover([4, 5, 6], [2, 3, 4], np.array([1, 0, 2]), 1, 5, 2) == [5]
+    # if even all of them leave a hole, all are kept
+    assert _cover([0, 1], [0, 9], np.array([0, 0]), 0, 9, 2) == [0, 1]
 
 
 def test_timing_lp_without_links_is_the_longest_route():

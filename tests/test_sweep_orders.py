@@ -202,7 +202,7 @@ def test_aligned_lanes_start_the_robots_in_the_aisles_they_keep():
     later; aligned lanes (the same from the last stage back) start them in the aisles."""
     i = Instance(grid=grid_of(AISLES), sensor=Sensor(1))
     p = sweep_milp(i, direction="left-to-right", pacing="relay")
-    tried = {x["lanes"]: x for x in p.meta["paced"]}
+    tried = {x["lanes"]: x for x in p.meta["paced"] if x["links"] == "all"}
     assert p.report["secure"] and p.meta["lanes"] == "aligned"
     assert sorted(int(path[0][0]) for path in p.paths) == [0, 2, 4, 6, 8]
     assert p.report["total_waiting"] == 0
@@ -229,7 +229,7 @@ def test_the_walk_chained_relay_follows_only_a_relay_that_held_or_stopped_at_onc
     def chains(after: float) -> list:
         monkeypatch.setattr(solver, "WALK_AFTER", after)
         plan = sweepopt.sweep(i, method="milp", direction="top-to-bottom")
-        return [t["chain"] for t in plan.meta["paced"] if t["pacing"] == "relay"]
+        return [t["chain"] for t in plan.meta["paced"] if t["pacing"] == "relay" and t["links"] == "all"]
 
     assert chains(-1.0) == ["manhattan", "manhattan"]  # none held, none quick: the time goes to the stages
     assert chains(60.0) == ["manhattan", "manhattan", "walk", "walk"]
@@ -245,3 +245,44 @@ def test_detour_is_how_much_longer_the_roles_walk():
     # (1, 6) -> (1, 0): 6 apart, a walk of 10; (3, 0) -> (3, 6): a straight 6
     assert detour([[(1, 6), (1, 0)], [(3, 0), (3, 6)]], WalkLengths(walls)) == pytest.approx(16 / 12)
     assert detour([[(3, 0)], [(3, 6)]], WalkLengths(walls)) == 1.0  # no leg at all
+
+
+HALL = ["............",
+        "............",
+        "............",
+        "#####..#####",
+        "#####..#####",
+        "#####..#####",
+        "#####..#####"]
+
+
+def test_spare_robots_unlinked_shorten_the_relay_where_zones_hold_more_than_they_need(monkeypatch):
+    """Left to right at R = 1 the hall's columns need one robot each (three free cells), but the
+    corridor's two columns three (seven cells). The team of three goes on to the last columns, where
+    one robot sees the run whole; with every robot on a zone linked to all the others, each waited for
+    the last of them (17 steps, waiting 13). Linked to the first that sees it whole, 13 steps."""
+    from sweepopt.sweep import solver, timing
+
+    seen = []
+    real = timing.cover_links
+
+    def spy(zg, route, link, zone_at, nodes, arrive):
+        out = real(zg, route, link, zone_at, nodes, arrive)
+        seen.append((link, out))
+        return out
+
+    monkeypatch.setattr(timing, "cover_links", spy)
+    i = Instance(grid=grid_of(HALL), sensor=Sensor(1))
+    p = sweep_milp(i, direction="left-to-right", pacing="relay")
+    assert check(p, i.grid).valid and p.report["secure"] and p.n_robots == 3
+    assert p.meta["links"] == "cover" and (p.report["mission_time"], p.report["total_waiting"]) == (13, 5)
+    full = [x for x in p.meta["paced"] if x["links"] == "all"]
+    assert min(x["mission_time"] for x in full) == 17
+    # the cover's links are some of the zone's links, never new ones, and some role lost some
+    assert seen and all(set(b) <= set(a) for link, out in seen for sa, sb in zip(link, out) for a, b in zip(sa, sb))
+    assert any(out != link for link, out in seen)
+
+    monkeypatch.setattr(solver, "COVER_LINKS", False)
+    q = sweep_milp(i, direction="left-to-right", pacing="relay")
+    assert {x["links"] for x in q.meta["paced"]} == {"all"}
+    assert (q.report["mission_time"], q.report["total_waiting"]) == (17, 13)

@@ -107,7 +107,8 @@ def report_lines(plan, inst) -> list[str]:
 
         def paced(t) -> str:
             return (t["pacing"] + (f", {t['lanes']} lanes" if t.get("lanes") else "")
-                    + (", chained by the walk" if t.get("chain") == "walk" else ""))
+                    + (", chained by the walk" if t.get("chain") == "walk" else "")
+                    + (", spares unlinked" if t.get("links") == "cover" else ""))
         chosen = paced(meta)
         others = [t for t in tried if paced(t) != chosen]
         lines.append(f"  pacing: {chosen}"
@@ -178,7 +179,7 @@ def run(args: argparse.Namespace) -> int:
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
     # everything the text report shows (the tries of "also tried" are "teams"), as data
-    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "chain", "paced", "executor",
+    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "chain", "links", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),

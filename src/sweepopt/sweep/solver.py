@@ -338,6 +338,11 @@ WALK_AFTER = 1.0
 tries to follow it (:data:`RELAY_TRIES`)."""
 
 COVER_LINKS = True
+"""After the relay's tries, each secure one again with the spare robots unlinked
+(:func:`.timing.cover_links`), best first, while the relay's share has room: where a zone holds more
+robots than it needs, a role waits only for the first that see its run whole (den312d at R = 4:
+461 -> 370 steps). Extra tries, not a replacement: on random-32-32-20 at R = 2 their relay lost the
+line where the full links held it."""
 
 WALK_DETOUR = 1.05
 """... and the least :func:`detour` of the first relay's roles for them to follow it: on random maps
