@@ -184,3 +184,40 @@ def test_min_robots_names_a_one_cell_zone_by_its_cell(tmp_path, capsys):
     assert main(["min-robots", str(path), "--range", "1"]) == 0
     assert "set by row 0: 3 zones (cols) 0 (width 1, needs 1), 2 (width 1, needs 1), 4 (width 1, needs 1)" in \
         capsys.readouterr().out
+
+
+def test_a_time_limit_ranks_only_the_directions_it_affords_and_says_so(capsys, monkeypatch):
+    """With ``--direction best`` the directions after the instance's own are ranked only within a
+    share of the time limit; with none left, one direction is planned and the report names it."""
+    from sweepopt.sweep import solver
+
+    monkeypatch.setattr(solver, "RANK_SHARE", 0.0)
+    assert main(["sweep", ROOM, "--range", "1", "--direction", "best", "--time-limit", "30", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["directions_ranked"] == ["top-to-bottom"] and d["direction"] == "top-to-bottom"
+    assert main(["sweep", ROOM, "--range", "1", "--direction", "best", "--time-limit", "30"]) == 0
+    assert ("direction best: 1 of the 4 directions ranked within the time limit (top-to-bottom); give more "
+            "time to rank all four") in capsys.readouterr().out
+    monkeypatch.setattr(solver, "RANK_SHARE", 0.25)
+    assert main(["sweep", ROOM, "--range", "1", "--direction", "best", "--time-limit", "30", "--json"]) == 0
+    assert sorted(json.loads(capsys.readouterr().out)["directions_ranked"]) == sorted(
+        ["top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"])
+
+
+def test_a_relay_whose_timing_lp_would_not_fit_leaves_the_time_to_the_stage_pacing(capsys, monkeypatch):
+    from sweepopt.sweep import solver
+
+    monkeypatch.setattr(solver, "LP_SECONDS_PER_ROW", 1e6)  # every LP would take longer than any limit
+    assert main(["sweep", ROOM, "--range", "1", "--time-limit", "30", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["secure"] and d["pacing"] in ("stages", "ahead") and d["relay_skipped"]
+    assert all(p["pacing"] != "relay" for p in d["paced"])
+    assert main(["sweep", ROOM, "--range", "1", "--time-limit", "30"]) == 0
+    assert "; the relay was skipped: its timing LP would not fit in the time limit" in capsys.readouterr().out
+    # without a time limit (from Python), or with the relay asked for, the relay runs whatever its LP costs
+    import sweepopt
+
+    inst = sweepopt.load_instance(ROOM).replace(range=1)
+    plan = sweepopt.sweep(inst)
+    assert plan.meta["relay_skipped"] is None and plan.meta["paced"][0]["pacing"] == "relay"
+    assert sweepopt.sweep(inst, time_limit=30, pacing="relay").meta["pacing"] == "relay"

@@ -78,6 +78,10 @@ def report_lines(plan, inst) -> list[str]:
         f"  mission time: {rep.get('mission_time')}, distance: {rep.get('total_distance')}, "
         f"waiting: {rep.get('total_waiting')}",
     ]
+    ranked = meta.get("directions_ranked")
+    if ranked and len(ranked) < 4:
+        lines.append(f"  direction best: {len(ranked)} of the 4 directions ranked within the time limit "
+                     f"({', '.join(ranked)}); give more time to rank all four")
     a = meta.get("assignment")
     if a:
         lines.append(f"  assignment MILP{' (' + a['kind'] + ')' if a.get('kind') else ''}: "
@@ -115,7 +119,8 @@ def report_lines(plan, inst) -> list[str]:
                      + (" (also tried " + "; ".join(
                          f"{paced(t)}: {'secure' if t['secure'] else 'not secure'}, mission time {t['mission_time']}"
                          f"{_waiting(t)}" + (f", stalled: {t['stall']}" if t.get("stall") else "") for t in others)
-                        + ")" if others else ""))
+                        + ")" if others else "")
+                     + (f"; the relay was skipped: {meta['relay_skipped']}" if meta.get("relay_skipped") else ""))
     ex = meta.get("executor")
     if ex:
         lines.append(f"  executor: {ex.get('steps')} steps, holds {ex.get('holds')}, forced {ex.get('forced')}"
@@ -179,7 +184,7 @@ def run(args: argparse.Namespace) -> int:
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
     # everything the text report shows (the tries of "also tried" are "teams"), as data
-    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "chain", "links", "paced", "executor",
+    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "chain", "links", "relay_skipped", "directions_ranked", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),

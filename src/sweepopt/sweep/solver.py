@@ -122,9 +122,25 @@ def plan_bounds(instance: Instance, direction: str, starts: Sequence | None = No
     return out
 
 
-def ranked_directions(instance: Instance) -> list[SweepBounds]:
-    """The four directions' bounds, fewest robots first (ties: row scan, then fewer stages)."""
-    cands = [plan_bounds(instance, d, instance.starts) for d in DIRECTIONS]
+RANK_SHARE = 0.25
+"""With ``direction="best"`` and a time limit, the share of it in which the directions are ranked:
+after the first (the instance's own direction), another direction's bounds are computed only if one
+more, as slow as the slowest so far, ends within it. On orz900d at R = 4 a direction takes 16 s, and
+with ``--time-limit 60`` the four took the whole minute before any plan was made (97.7 s in all)."""
+
+
+def ranked_directions(instance: Instance, stop: float | None = None) -> list[SweepBounds]:
+    """The directions' bounds, fewest robots first (ties: row scan, then fewer stages): all four, or
+    with ``stop`` (a ``time.perf_counter()`` time) the instance's direction and the others whose
+    bounds can be had before it (see :data:`RANK_SHARE`)."""
+    cands: list[SweepBounds] = []
+    slowest = 0.0
+    for d in sorted(DIRECTIONS, key=lambda d: d != instance.direction):
+        t = time.perf_counter()
+        if cands and stop is not None and t + slowest > stop:
+            break
+        cands.append(plan_bounds(instance, d, instance.starts))
+        slowest = max(slowest, time.perf_counter() - t)
     # ties: the row scan, then fewer stages of the pocket order (the row scan has one per line anyway)
     return sorted(cands, key=lambda b: (b.assignment, b.row_scan.count, len((b.options or (b.waves,))[-1]),
                                         DIRECTIONS.index(b.direction)))
@@ -180,7 +196,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     """
     t0 = time.perf_counter()
     _check_request(instance, robots, time_limit, pacing)
-    ranked = ranked_directions(instance) if direction == "best" else None
+    ranked = (ranked_directions(instance, None if time_limit is None else t0 + RANK_SHARE * time_limit)
+              if direction == "best" else None)
     if ranked is not None:
         first = ranked[0]
     else:
@@ -227,6 +244,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last):
             break
         best = _better(best, orders(b))
+    if ranked is not None:
+        best.meta["directions_ranked"] = [b.direction for b in ranked]
     if not grow or best.report["secure"]:
         best.meta["teams"] = tried
         best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
@@ -248,6 +267,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             best = p
         if p.report["secure"]:
             break
+    if ranked is not None:
+        best.meta["directions_ranked"] = [b.direction for b in ranked]
     best.meta["teams"] = tried
     best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
     return best
@@ -336,6 +357,12 @@ Manhattan relays stalled within 0.4 s)."""
 WALK_AFTER = 1.0
 """Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
 tries to follow it (:data:`RELAY_TRIES`)."""
+
+LP_SECONDS_PER_ROW = 6e-6
+"""Seconds to build and solve the timing LP, per row (orz900d at R = 4, 60 s: 3.7 million rows took
+20 s and found no solution; at R = 2 the relay's setup and LP took 67 s of the minute). Under
+``pacing="auto"`` with a time limit, a relay whose LP would not fit in its share is skipped and the
+stage pacing gets the time."""
 
 COVER_LINKS = True
 """After the relay's tries, each secure one again with the spare robots unlinked
@@ -493,6 +520,9 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 if instance.starts is not None:
                     stage_guards = [()] + stage_guards
                 link, zone_at = links(zg, route, stage_guards, ids, nodes)
+                if pacing == "auto" and relay_stop is not None and time.perf_counter() + LP_SECONDS_PER_ROW * (
+                        sum(len(x) for st in link for x in st) + 3 * n * len(route[0])) > relay_stop:
+                    return None  # its timing LP alone would take the relay's time: the stage pacing gets it
                 timing = timing_lp(route, link, time_limit=lp_limit, length=walks)
                 links_of = "all"
             else:
@@ -504,6 +534,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 timing = timing_lp(route, link, time_limit=lp_limit, length=walks)
                 links_of = "cover"
             relay = {"route": route, "ids": ids, "nodes": nodes, "zone_at": zone_at, "walks": walks, "link": link}
+            if not timing.solver.has_solution and relay_stop is not None and pacing == "auto":
+                # an LP too large for the time (orz900d at R = 4 with 60 s: 3.7 million rows, 20 s, no
+                # solution) leaves the relay no schedule and no time: the stage pacing gets it
+                return None
             release = timing.depart if timing.solver.has_solution else None
             # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
             # the stage pacing is left the time
@@ -535,6 +569,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 "report": report, "seconds": time.perf_counter() - t_run}
 
     tried = []
+    relay_skipped = None
     for mode in (("relay", "stages", "ahead") if pacing == "auto" else (pacing,)):
         if tried:
             left = None if stop_at is None else stop_at - time.perf_counter()
@@ -549,7 +584,11 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # after stages that were not secure the look-ahead may take what they took: the rest is left
         # to a larger team
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
-        tried.append(run(mode, cap))
+        done = run(mode, cap)
+        if done is None:
+            relay_skipped = "its timing LP would not fit in the time limit"
+            continue
+        tried.append(done)
         # the relay's other tries while its share has room (each does better on some maps): the
         # first try's lanes only forward, the next's aligned from the last stage back too; then both
         # with the roles chained by the walk
@@ -563,7 +602,10 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                            and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR)
             if chain == "walk" and not walk_ok:
                 break
-            tried.append(run(mode, cap, lanes=lanes, chain=chain))
+            done = run(mode, cap, lanes=lanes, chain=chain)
+            if done is None:
+                break  # no time for its timing LP: none for another
+            tried.append(done)
         if mode == "relay" and COVER_LINKS:
             # then each secure try again, best first, with links to the robots the zones need
             for base in sorted((x for x in tried if x["report"]["secure"] and x["timing"].solver.has_solution),
@@ -596,6 +638,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "lanes": chosen["lanes"],
         "chain": chosen["chain"],
         "links": chosen["links"],
+        "relay_skipped": relay_skipped,
         "paced": [{"pacing": x["mode"], "lanes": x["lanes"], "chain": x["chain"], "links": x["links"], "secure": bool(x["report"]["secure"]),
                    "mission_time": x["report"]["mission_time"], "waiting": x["report"]["total_waiting"], "forced": len(x["ex"].forced), "stall": x["ex"].stall,
                    "seconds": round(x["seconds"], 2)} for x in tried],
