@@ -358,6 +358,10 @@ WALK_AFTER = 1.0
 """Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
 tries to follow it (:data:`RELAY_TRIES`)."""
 
+AHEAD_AFTER = 1.5
+"""After a secure stage pacing, the look-ahead is tried when the time left is at least this many
+times the stage pacing's seconds (see :data:`PACINGS`)."""
+
 LP_SECONDS_PER_ROW = 6e-6
 """Seconds to build and solve the timing LP, per row (orz900d at R = 4, 60 s: 3.7 million rows took
 20 s and found no solution; at R = 2 the relay's setup and LP took 67 s of the minute). Under
@@ -574,9 +578,12 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         if tried:
             left = None if stop_at is None else stop_at - time.perf_counter()
             if any(x["report"]["secure"] for x in tried):
-                # secure: the look-ahead may still shorten the stage pacing's mission, if time is ample
+                # secure: the look-ahead may still shorten the stage pacing's mission, if time is left for
+                # about as long a try (it took 0.9-2.1 times the stages' seconds on the shared maps; with
+                # three times, maze-128-128-2 at R = 2 kept the stages' 55 684 steps for the look-ahead's
+                # 14 252)
                 if mode != "ahead" or tried[-1]["mode"] != "stages" or (
-                        left is not None and left < 3 * tried[-1]["seconds"]):
+                        left is not None and left < AHEAD_AFTER * tried[-1]["seconds"]):
                     break
             elif left is not None and (left < 0.25 * (stop_at - t0) or (
                     mode == "ahead" and left < 1.5 * tried[-1]["seconds"])):
