@@ -286,3 +286,20 @@ def test_spare_robots_unlinked_shorten_the_relay_where_zones_hold_more_than_they
     q = sweep_milp(i, direction="left-to-right", pacing="relay")
     assert {x["links"] for x in q.meta["paced"]} == {"all"}
     assert (q.report["mission_time"], q.report["total_waiting"]) == (17, 13)
+
+
+def test_the_look_ahead_follows_a_secure_stage_pacing_while_about_as_long_a_try_fits(monkeypatch):
+    from sweepopt.sweep import solver
+
+    i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
+    monkeypatch.setattr(solver, "RELAY_STRETCH", -1000.0)  # the relays stall at once: the stages pace it
+    monkeypatch.setattr(solver, "WALK_STRETCH", -1000.0)
+
+    def pacings(after: float) -> list:
+        monkeypatch.setattr(solver, "AHEAD_AFTER", after)
+        plan = sweepopt.sweep(i, method="milp", direction="top-to-bottom", time_limit=60)
+        assert plan.report["secure"]
+        return [t["pacing"] for t in plan.meta["paced"] if t["pacing"] != "relay"]
+
+    assert pacings(1.5) == ["stages", "ahead"]
+    assert pacings(1e9) == ["stages"]  # no time left for another try that long
