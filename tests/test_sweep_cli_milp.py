@@ -213,7 +213,7 @@ def test_a_relay_whose_timing_lp_would_not_fit_leaves_the_time_to_the_stage_paci
     assert d["secure"] and d["pacing"] in ("stages", "ahead") and d["relay_skipped"]
     assert all(p["pacing"] != "relay" for p in d["paced"])
     assert main(["sweep", ROOM, "--range", "1", "--time-limit", "30"]) == 0
-    assert "; the relay was skipped: its timing LP would not fit in the time limit" in capsys.readouterr().out
+    assert "; the relay was skipped: its timing LP did not fit in the time limit" in capsys.readouterr().out
     # without a time limit (from Python), or with the relay asked for, the relay runs whatever its LP costs
     import sweepopt
 

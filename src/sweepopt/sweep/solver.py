@@ -568,7 +568,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         report = check(plan, grid)
         timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t3
         return {"mode": mode, "lanes": lanes if mode == "relay" else None, "chain": chain if mode == "relay" else None,
-                "links": links_of if mode == "relay" else None, "relay": relay,
+                # a secure relay's roles and links are kept for its try with the spares unlinked
+                "links": links_of if mode == "relay" else None, "relay": relay if report["secure"] else None,
                 "route": route if mode == "relay" else None, "ex": ex, "timing": timing, "plan": plan,
                 "report": report, "seconds": time.perf_counter() - t_run}
 
@@ -593,7 +594,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
         done = run(mode, cap)
         if done is None:
-            relay_skipped = "its timing LP would not fit in the time limit"
+            relay_skipped = "its timing LP did not fit in the time limit"
             continue
         tried.append(done)
         # the relay's other tries while its share has room (each does better on some maps): the
@@ -615,7 +616,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
             tried.append(done)
         if mode == "relay" and COVER_LINKS:
             # then each secure try again, best first, with links to the robots the zones need
-            for base in sorted((x for x in tried if x["report"]["secure"] and x["timing"].solver.has_solution),
+            for base in sorted((x for x in tried if x["relay"] is not None and x["timing"].solver.has_solution),
                                key=lambda x: _rank(x["report"])):
                 if relay_stop is not None and time.perf_counter() + 3 * base["seconds"] >= relay_stop:
                     break

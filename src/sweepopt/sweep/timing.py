@@ -39,7 +39,7 @@ from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _wanted, reco
 from .traffic import Legs, WalkLengths, swap_goals
 from .zonegraph import ZoneGraph
 
-__all__ = ["roles", "links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
+__all__ = ["roles", "links", "cover_links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
 
 MAX_FORCED = 5
 """Forced moves after which an executor gives up: the line is lost, and a plan whose line gave way
@@ -154,9 +154,10 @@ def links(zg: ZoneGraph, route: list[list[Cell]], guards: Sequence[Sequence], id
 def cover_links(zg: ZoneGraph, route: list[list[Cell]], link: list[list[list[int]]], zone_at: np.ndarray,
                 nodes: list, arrive: np.ndarray) -> list[list[list[int]]]:
     """The links of :func:`links` with the robots a zone does not need left out: on a zone held by
-    more roles than it needs, the chain is the fewest roles that see its run whole (footprints of
-    ``zg.radius`` each way along it) and arrive first (least latest ``arrive[r, p]``, the timing LP's
-    arrivals); the others link to that cover and nobody waits on them.
+    more roles than it needs, the chain is a *cover*, roles that see its run whole (footprints of
+    ``zg.radius`` each way along it) taken in the order of the timing LP's arrivals ``arrive[r, p]``
+    until they do, then thinned latest first (:func:`_cover`); the others link to that cover and
+    nobody waits on them.
 
     The flow assignment leaves every robot on some zone, so the zones at the end of a sweep hold
     the robots no later line needs: on den312d at R = 4 seven roles stood on a last room that one
@@ -191,6 +192,7 @@ def cover_links(zg: ZoneGraph, route: list[list[Cell]], link: list[list[list[int
             new.append(sorted(s for s in near if s in keep))
         out.append(new)
     return out
+
 
 def _cover(rs: list[int], cols: list[int], arrive: np.ndarray, start: int, end: int, rad: int) -> list[int]:
     """The roles ``rs`` (standing on ``cols``) whose spans ``col +- rad`` cover ``start..end``, taken by
