@@ -173,8 +173,9 @@ def test_report_leaves_out_empty_fields_and_says_a_stall_after_the_area_was_clea
     # room-32-32-4 at R = 4: the relay jams in a corner on its last stops, after everything is clear
     assert main(["sweep", str(maps_dir / "room-32-32-4.map"), "--range", "4"]) == 0
     text = capsys.readouterr().out
-    if "stalled" in text:
-        assert "stalled (after the area was clear: the checker finds it secure)" in text
+    executor = next(ln for ln in text.splitlines() if ln.startswith("  executor:"))
+    if "stalled" in executor:  # (other tries' stalls are named on the pacing line)
+        assert "stalled (after the area was clear: the checker finds it secure)" in executor
     assert "stopped: secure" in text and "checker: PASSED" in text
 
 

@@ -121,12 +121,30 @@ def test_milp_dead_end_and_pocket(rows, robots):
     assert_secure_by_both(plan, i.grid)
 
 
-def test_dead_end_robot_walks_back_behind_the_line():
+def test_dead_end_robot_walks_back_behind_the_line(monkeypatch):
+    from sweepopt.sweep import solver
+
+    def dead_end_robot(plan):
+        left = [k for k, p in enumerate(plan.paths) if any(r == 3 and c <= 2 for r, c in p.tolist())]
+        assert len(left) == 1
+        return plan.paths[left[0]]
+
+    # with every robot on a zone linked to the others, the robot that takes the dead end (column <= 2 at
+    # frame line 3) walks back and stands in the widened corridor with the other before the line goes on
+    monkeypatch.setattr(solver, "COVER_LINKS", False)
     plan = sweepopt.sweep(inst_of(DEAD_END), "milp")
-    # the robot that takes the dead end (column <= 2 at frame line 3) later stands in the widened corridor
-    left = [k for k, p in enumerate(plan.paths) if any(r == 3 and c <= 2 for r, c in p.tolist())]
-    assert len(left) == 1
-    assert plan.paths[left[0]][-1][0] >= 5 and plan.paths[left[0]][-1][1] >= 4
+    path = dead_end_robot(plan)
+    assert path[-1][0] >= 5 and path[-1][1] >= 4
+    assert plan.meta["assignment"]["transfers"] == 1
+    assert (plan.report["secure"], plan.report["mission_time"]) == (True, 17)
+    # with the spares unlinked the other robot does not wait for it: one robot at R = 1 sees the
+    # two-row corridor's height, and the map is clear at step 9 while the first is still on its way
+    # back (out of the dead end, towards the corridor)
+    monkeypatch.setattr(solver, "COVER_LINKS", True)
+    plan = sweepopt.sweep(inst_of(DEAD_END), "milp")
+    path = dead_end_robot(plan)
+    assert (plan.report["secure"], plan.report["mission_time"], plan.meta["links"]) == (True, 9, "cover")
+    assert path[-1][1] >= 3 and path[-1][0] < 3
     assert plan.meta["assignment"]["transfers"] == 1
 
 
