@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = ["bench_sweep_maps.py", "bench_cover_complete.py", "bench_solver_maps.py"]
+SCRIPTS = ["bench_sweep_maps.py", "bench_cover_complete.py", "bench_solver_maps.py", "bench_sweep_time_limit.py"]
 
 
 def _run(script: str, *args: str) -> subprocess.CompletedProcess:
@@ -46,3 +46,12 @@ def test_a_tiny_folder_runs_end_to_end(tmp_path: Path) -> None:
     p = _run("bench_sweep_maps.py", str(tmp_path), "--ranges", "1", "--time-limit", "30")
     assert p.returncode == 0, p.stderr
     assert "tiny" in p.stdout and "1 of 1 runs secure" in p.stdout
+
+
+def test_the_time_limit_benchmark_times_the_whole_command(tmp_path: Path) -> None:
+    (tmp_path / "tiny.map").write_text("type octile\nheight 3\nwidth 5\nmap\n.....\n.@...\n.....\n")
+    p = _run("bench_sweep_time_limit.py", str(tmp_path), "--only", "tiny", "--ranges", "1", "--limits", "20")
+    assert p.returncode == 0, p.stderr
+    row = next(ln for ln in p.stdout.splitlines() if ln.startswith("tiny"))
+    assert row.split()[:3] == ["tiny", "1", "20"] and row.split()[4:6] == ["yes", "yes"]
+    assert "every run within 10 % of its limit plus the start-up" in p.stdout
