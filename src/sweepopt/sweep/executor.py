@@ -344,13 +344,13 @@ def _unstall(keeper: "LineKeeper", goal: list[Cell], legs: "Legs", tags: list | 
     pos = keeper.pos
     reach = reach if reach is not None else 2 * keeper.fp.sensor.range + 2
     pairs = []
-    dist = manhattan
     for i in range(n):
         for j in range(i + 1, n):
-            d = dist(pos[i], pos[j])
+            d = manhattan(pos[i], pos[j])
             # an exchange that lengthens the pair's way would be undone by the next goal swap
             if (d <= reach and goal[i] != goal[j] and (pos[i] != goal[i] or pos[j] != goal[j])
-                    and dist(pos[i], goal[j]) + dist(pos[j], goal[i]) <= dist(pos[i], goal[i]) + dist(pos[j], goal[j])):
+                    and manhattan(pos[i], goal[j]) + manhattan(pos[j], goal[i])
+                    <= manhattan(pos[i], goal[i]) + manhattan(pos[j], goal[j])):
                 pairs.append((d, i, j))
     pairs.sort()
     for _, i, j in pairs[:4 * n]:

@@ -244,12 +244,16 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last):
             break
         best = _better(best, orders(b))
-    if ranked is not None:
-        best.meta["directions_ranked"] = [b.direction for b in ranked]
+    def done(plan: Plan) -> Plan:
+        """``plan`` with every try of this call, the directions ranked and the whole time in its meta."""
+        if ranked is not None:
+            plan.meta["directions_ranked"] = [b.direction for b in ranked]
+        plan.meta["teams"] = tried
+        plan.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
+        return plan
+
     if not grow or best.report["secure"]:
-        best.meta["teams"] = tried
-        best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
-        return best
+        return done(best)
     # the least team did not make it: a little slack (up to a quarter over the row scan) often does, and
     # with direction "best" the other directions, least bound first
     n0, scan, chosen = best.n_robots, best.meta["bounds"]["row_scan"], best.meta["direction"]
@@ -267,11 +271,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             best = p
         if p.report["secure"]:
             break
-    if ranked is not None:
-        best.meta["directions_ranked"] = [b.direction for b in ranked]
-    best.meta["teams"] = tried
-    best.meta["timings"]["total"] = round(time.perf_counter() - t0, 4)
-    return best
+    return done(best)
 
 
 def _rank(report) -> tuple:

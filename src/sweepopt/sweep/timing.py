@@ -36,7 +36,7 @@ from ..solve.result import SolveResult
 from ..types import Cell
 from .detour import Detours
 from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _wanted, record_forced, safe_moves
-from .traffic import Legs, WalkLengths, swap_goals
+from .traffic import Legs, WalkLengths, manhattan, swap_goals
 from .zonegraph import ZoneGraph
 
 __all__ = ["roles", "links", "cover_links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
@@ -275,10 +275,8 @@ def timing_lp(route: list[list[Cell]], link: list[list[list[int]]], *, time_limi
         for p in range(stages):
             row([(D[r, p], 1.0), (A[r, p], -1.0)], 0.0)
             if p + 1 < stages:
-                (r0, c0), (r1, c1) = route[r][p], route[r][p + 1]
-                leg = float(abs(r0 - r1) + abs(c0 - c1))
-                if length is not None:  # stops share the swept area, so a walk is never infinite
-                    leg = float(length(route[r][p], route[r][p + 1]))
+                # stops share the swept area, so a walk is never infinite
+                leg = float((manhattan if length is None else length)(route[r][p], route[r][p + 1]))
                 row([(A[r, p + 1], 1.0), (D[r, p], -1.0)], leg, leg)  # a robot walks its leg: waits are at stops
             for s in link[p][r]:
                 row([(D[r, p], 1.0), (A[s, p], -1.0)], 0.0)
@@ -315,7 +313,7 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
         arrived[r][0] = 0
     paths: list[list[Cell]] = [[keeper.pos[i]] for i in range(n)]
     out = Execution(paths=paths)
-    total = sum(abs(a[0] - b[0]) + abs(a[1] - b[1]) for rt in route for a, b in zip(rt, rt[1:]))
+    total = sum(manhattan(a, b) for rt in route for a, b in zip(rt, rt[1:]))
     limit = max_steps if max_steps is not None else 6 * total + 20 * stages + 20 * (grid.height + grid.width)
     t = 0
     streak = 0

@@ -25,6 +25,7 @@ __all__ = ["AHEAD_COST", "Legs", "WalkLengths", "conflict_free", "manhattan", "s
 AHEAD_COST = 1.0
 """Cost of a step onto a cell not yet cleared, against 1 behind the line (see :class:`Legs`)."""
 
+
 def manhattan(a: Cell, b: Cell) -> int:
     """Moves between two cells with nothing in the way."""
     return abs(a[0] - b[0]) + abs(a[1] - b[1])
