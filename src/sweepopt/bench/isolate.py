@@ -34,6 +34,9 @@ __all__ = ["run_isolated", "Worker", "stop_all_workers", "allow_workers", "START
 START_TIMEOUT = 120.0
 """Seconds a new worker may take to import the planners (not counted in any case's limit)."""
 
+POLL = 0.5
+"""Seconds a wait for a worker's message blocks at most before it looks whether the worker was killed."""
+
 _LIVE: set["Worker"] = set()
 _LIVE_LOCK = threading.Lock()
 _STOPPING = threading.Event()
@@ -61,6 +64,7 @@ class Worker:
         except OSError as e:
             raise BatchError(f"cannot start a bench worker process: {e}") from None
         self._buf = b""
+        self.killed = False
         self._sel = selectors.DefaultSelector()
         self._sel.register(self.proc.stdout, selectors.EVENT_READ)
         with _LIVE_LOCK:
@@ -93,9 +97,16 @@ class Worker:
             if wait is not None and wait <= 0:
                 self.expired = True
                 return None
-            if not self._sel.select(wait):
-                continue
-            chunk = os.read(fd, 1 << 16)
+            # never block for long: another thread may kill this worker (Ctrl-C) and close its pipe,
+            # and a select() on a pipe closed under it may never wake (the batch then hung on exit)
+            if self.killed:
+                return None
+            try:
+                if not self._sel.select(POLL if wait is None else min(wait, POLL)):
+                    continue
+                chunk = os.read(fd, 1 << 16)
+            except (OSError, ValueError):  # closed by kill() meanwhile
+                return None
             if not chunk:
                 return None
             self._buf += chunk
@@ -111,6 +122,7 @@ class Worker:
         return lines[-1][:300] if lines else ""
 
     def kill(self) -> None:
+        self.killed = True
         try:
             os.killpg(self.proc.pid, signal.SIGKILL)  # the worker and anything it started
         except (ProcessLookupError, PermissionError):
