@@ -288,6 +288,33 @@ def test_spare_robots_unlinked_shorten_the_relay_where_zones_hold_more_than_they
     assert (q.report["mission_time"], q.report["total_waiting"]) == (17, 13)
 
 
+NOOK = ["###....",
+        "....#..",
+        "..#....",
+        "...#.#.",
+        ".....#."]
+
+
+def test_relay_robots_leave_once_their_links_stand_not_at_the_lps_departures(monkeypatch):
+    """The timing LP, least waiting once the mission is least, puts off the departures of robots off
+    the critical chain; held to them, the relay took 10 steps here (waiting 9), leaving as soon as the
+    linked roles stand 9 (waiting 6). The LP is the same both ways (10 steps to walk every stop; the
+    plan ends once nothing is contaminated)."""
+    from sweepopt.sweep import solver
+
+    i = Instance(grid=grid_of(NOOK), sensor=Sensor(1))
+
+    def relay(release: bool):
+        monkeypatch.setattr(solver, "LP_RELEASE", release)
+        p = sweep_milp(i, direction="top-to-bottom", pacing="relay")
+        assert check(p, i.grid).valid and p.report["secure"]
+        return p.report["mission_time"], p.report["total_waiting"], p.meta["timing"]["mission_time_bound"]
+
+    held, free = relay(True), relay(False)
+    assert held[:2] == (10, 9) and free[:2] == (9, 6)
+    assert held[2] == free[2] == 10
+
+
 def test_the_look_ahead_follows_a_secure_stage_pacing_while_about_as_long_a_try_fits(monkeypatch):
     from sweepopt.sweep import solver
 

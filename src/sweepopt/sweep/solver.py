@@ -368,6 +368,17 @@ LP_SECONDS_PER_ROW = 6e-6
 ``pacing="auto"`` with a time limit, a relay whose LP would not fit in its share is skipped and the
 stage pacing gets the time."""
 
+LP_RELEASE = False
+"""Whether a relay robot also waits for the timing LP's departure time before it leaves a stop (it
+always waits for the roles linked to it).  The LP, which minimises the waiting once the mission time
+is least, puts off the departures of robots off the critical chain; the executor's robots then leave
+late wherever the plan falls behind the LP (holds, traffic), and the off-chain robots become the
+chain.  Measured on 22 relay runs of the shared maps (``_sweep_once(..., pacing="relay")``, no time
+limit): without the departures none was longer and 8 shorter (lt_gallowstemplar_n at R = 4 1035 ->
+1022, den312d at R = 4 370 -> 365, room-64-64-16 at R = 2 276 -> 273, ht_chantry at R = 2 secure in
+1110 steps where every relay had lost the line).  The LP stays the relay's bound, its step limit and
+the order of its covers."""
+
 COVER_LINKS = True
 """After the relay's tries, each secure one again with the spare robots unlinked
 (:func:`.timing.cover_links`), best first, while the relay's share has room: where a zone holds more
@@ -542,12 +553,12 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 # an LP too large for the time (orz900d at R = 4 with 60 s: 3.7 million rows, 20 s, no
                 # solution) leaves the relay no schedule and no time: the stage pacing gets it
                 return None
-            release = timing.depart if timing.solver.has_solution else None
+            release = timing.depart if timing.solver.has_solution and LP_RELEASE else None
             # a relay far behind its timed schedule has lost its way (it walks in circles round a stall):
             # the stage pacing is left the time
             stretch = RELAY_STRETCH if walks is None else WALK_STRETCH
             steps = (int(np.ceil(stretch * timing.mission_time)) + 2 * (fgrid.height + fgrid.width)
-                     if release is not None else None)
+                     if timing.solver.has_solution else None)
             ex = execute_roles(fgrid, sensor, route, link, ids, zone_at, release=release, max_steps=steps,
                                deadline=deadline_at(relay_stop),
                                until_clear=instance.goals is None, sealed=sealed)

@@ -18,8 +18,9 @@ minimise ``M`` (weighted by the number of roles, so that it comes first), then t
 a lower bound on the mission time of these stops (robots never meet, nothing is held back).
 
 **The relay executor** (:func:`execute_roles`) walks the roles with the robots.  A role leaves its
-stop of stage ``p`` only when every role linked to it has reached its own stop of stage ``p``, and not
-before the LP's departure time; the zone it leaves is *protected* from then on: at that moment its
+stop of stage ``p`` only when every role linked to it has reached its own stop of stage ``p`` (and,
+given ``release``, not before the LP's departure time; the solver no longer gives it,
+``solver.LP_RELEASE``); the zone it leaves is *protected* from then on: at that moment its
 run is seen whole, so it is clear, and no later move may contaminate it again (the checker's rule,
 as in :mod:`.executor`).  Robots exchange roles where they would wait on each other.
 """
