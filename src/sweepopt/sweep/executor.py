@@ -85,6 +85,7 @@ STALLS = {
     "forced": "too many moves let contamination behind the line (the line is lost)",
     "idle": "nobody moved for long and no departure time was ahead",
     "waiting": "every role waited on another's arrival",
+    "pace": "at its pace so far the relay would have walked far past its step limit",
 }
 """Why an executor stalls: ``Execution.stall``, and ``meta["executor"]["stall"]`` of a plan."""
 

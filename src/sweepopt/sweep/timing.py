@@ -40,12 +40,19 @@ from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _wanted, reco
 from .traffic import Legs, WalkLengths, manhattan, swap_goals
 from .zonegraph import ZoneGraph
 
-__all__ = ["roles", "links", "cover_links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED"]
+__all__ = ["roles", "links", "cover_links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED",
+           "PACE"]
 
 MAX_FORCED = 5
 """Forced moves after which an executor gives up: the line is lost, and a plan whose line gave way
 more than a few times is never swept clear again (measured on the shared maps: secure plans had at
 most 3).  The relay gives up for the stage pacing, the stage pacing for a larger team."""
+
+PACE = 2.0
+"""A relay with a step limit gives up (stall ``pace``) once a quarter of it is walked if, at the pace
+of its roles so far (the stops they passed per step), its last stops are more than this many times
+the limit away: maze-128-128-2 at R = 2 walked its whole limit, 27 420 steps and 94 s, and left 70 %
+of the map contaminated."""
 
 IDLE_LIMIT = 200
 """Steps without a move (and no departure time ahead) after which the relay gives up as stalled."""
@@ -361,6 +368,9 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
             break
         if t >= limit:
             out.stall_for("steps")
+            break
+        if max_steps is not None and t >= limit // 4 and t % 16 == 0 and PACE * limit * sum(k) < t * n * (stages - 1):
+            out.stall_for("pace")  # at this pace the last stops are PACE times the step limit away
             break
         if deadline is not None and deadline():
             out.hurried = True  # out of time: the plan so far comes back
