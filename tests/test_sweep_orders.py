@@ -321,13 +321,13 @@ def test_a_relay_far_behind_its_pace_gives_up_before_its_step_limit(monkeypatch)
     from sweepopt.sweep import solver, timing
 
     i = Instance(grid=grid_of(["........"] * 40), sensor=Sensor(1))
-    monkeypatch.setattr(solver, "RELAY_STRETCH", 0.01)  # a step limit of 2 (40 + 8) = 96: checked from step 24
+    monkeypatch.setattr(solver, "RELAY_STRETCH", 0.01)  # a step limit of 1 + 2 (40 + 8) = 97: checked from step 24
     p = sweep_milp(i, direction="top-to-bottom", pacing="relay")
     assert p.report["secure"] and p.meta["executor"]["stall"] is None and p.report["mission_time"] > 32
     monkeypatch.setattr(timing, "PACE", 1e-9)  # every pace is too slow
     q = sweep_milp(i, direction="top-to-bottom", pacing="relay")
     assert not q.report["secure"] and q.meta["executor"]["stall"] == "pace"
-    assert q.meta["executor"]["steps"] == 32  # the first step checked (every 16th, from a quarter of 96)
+    assert q.meta["executor"]["steps"] == 32  # the first step checked (every 16th, from a quarter of 97)
 
 
 def test_the_look_ahead_follows_a_secure_stage_pacing_while_about_as_long_a_try_fits(monkeypatch):

@@ -369,8 +369,9 @@ def execute_roles(grid, sensor, route: list[list[Cell]], link: list[list[list[in
         if t >= limit:
             out.stall_for("steps")
             break
-        if max_steps is not None and t >= limit // 4 and t % 16 == 0 and PACE * limit * sum(k) < t * n * (stages - 1):
-            out.stall_for("pace")  # at this pace the last stops are PACE times the step limit away
+        if (max_steps is not None and t >= limit // 4 and t % 16 == 0
+                and PACE * limit * sum(k) < t * n * (stages - 1)):
+            out.stall_for("pace")  # at this pace the last stops are over PACE times the step limit away
             break
         if deadline is not None and deadline():
             out.hurried = True  # out of time: the plan so far comes back
