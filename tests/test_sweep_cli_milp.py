@@ -130,13 +130,13 @@ def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys, monkeypatch):
     assert d["pacing"] == "relay" and d["timing"]["status"] == "optimal"
     # the LP times every stop; the executor stops as soon as nothing is contaminated, which may be sooner
     assert d["executor"]["cleared_at"] == d["mission_time"] or d["timing"]["mission_time_bound"] <= d["mission_time"]
-    # a secure relay stops the pacings; both of its lanes, chained both ways, are tried (time is ample),
-    # then the secure ones again with the spare robots unlinked where a zone holds more than it needs
+    # a secure relay stops the pacings; both of its lanes, chained the three ways, are tried (time is
+    # ample), then the secure ones again with the spare robots unlinked where a zone holds more than it needs
     assert [(p["pacing"], p["lanes"], p["chain"]) for p in d["paced"] if p["links"] == "all"] == [
         ("relay", "steady", "manhattan"), ("relay", "aligned", "manhattan"), ("relay", "steady", "walk"),
-        ("relay", "aligned", "walk")]
+        ("relay", "aligned", "walk"), ("relay", "steady", "timed"), ("relay", "aligned", "timed")]
     assert {p["links"] for p in d["paced"]} <= {"all", "cover"}
-    assert d["lanes"] in ("aligned", "steady") and d["chain"] in ("manhattan", "walk") and d["links"] in ("all", "cover")
+    assert d["lanes"] in ("aligned", "steady") and d["chain"] in solver.CHAINS and d["links"] in ("all", "cover")
 
     def named(p) -> str:
         return (f"relay, {p['lanes']} lanes" + (", chained by the walk" if p["chain"] == "walk" else "")

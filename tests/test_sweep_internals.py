@@ -16,7 +16,7 @@ from sweepopt import GridMap, Instance, Plan, Sensor, check
 from sweepopt.sweep.assign import assign_robots
 from sweepopt.sweep.executor import LineKeeper, execute
 from sweepopt.sweep.setup import swept_component
-from sweepopt.sweep.timing import _cover, roles, timing_lp
+from sweepopt.sweep.timing import _cover, roles, timed_roles, timing_lp
 from sweepopt.sweep.traffic import WalkLengths
 from sweepopt.sweep.waves import clearing_waves, least_team
 from sweepopt.sweep.zonegraph import zone_graph
@@ -407,3 +407,19 @@ def test_an_unknown_pacing_is_refused_with_the_valid_ones():
     inst = sweepopt.Instance(grid=GridMap(np.zeros((4, 3), bool)), sensor=Sensor(1))
     with pytest.raises(UnknownOptionError, match="valid: auto, relay, stages"):
         sweep_milp(inst, pacing="fast")
+
+
+def test_timed_roles_give_the_far_stop_to_the_role_that_arrives_first():
+    """Two roles on a row: one reaches (0, 8) at step 1, the other (0, 10) at step 20. Least walk
+    sends the late one on to the far stop (0, 40), arriving at 50; chained by arrival the early one
+    goes (arriving at 33) and the late one steps to (0, 9) (at 21)."""
+    starts = [(0, 7), (0, 30)]
+    stages = [[(0, 8), (0, 10)], [(0, 9), (0, 40)]]
+    assert roles(starts, stages) == [[(0, 7), (0, 8), (0, 9)], [(0, 30), (0, 10), (0, 40)]]
+    unlinked = lambda p, cells: [[] for _ in cells]  # noqa: E731
+    assert timed_roles(starts, stages, None, unlinked) == [[(0, 7), (0, 8), (0, 40)], [(0, 30), (0, 10), (0, 9)]]
+    assert roles(starts, stages, linked=unlinked) == timed_roles(starts, stages, None, unlinked)
+    # linked to the late role at (0, 8), the early one leaves at 20 too: the far stop is then reached
+    # sooner from (0, 10) (50 against 52), as least walk has it
+    both = lambda p, cells: [[1], [0]] if p == 1 else [[], []]  # noqa: E731
+    assert timed_roles(starts, stages, None, both) == [[(0, 7), (0, 8), (0, 9)], [(0, 30), (0, 10), (0, 40)]]

@@ -220,6 +220,7 @@ def test_lanes_back_pulls_a_stage_towards_the_next_unless_two_robots_would_share
 
 
 def test_the_walk_chained_relay_follows_only_a_relay_that_held_or_stopped_at_once(monkeypatch):
+    """The walk's tries and the tries chained by arrival (which walk too) come under the same rule."""
     from sweepopt.sweep import solver
 
     i = Instance(grid=grid_of(POCKET), sensor=Sensor(1))
@@ -232,7 +233,7 @@ def test_the_walk_chained_relay_follows_only_a_relay_that_held_or_stopped_at_onc
         return [t["chain"] for t in plan.meta["paced"] if t["pacing"] == "relay" and t["links"] == "all"]
 
     assert chains(-1.0) == ["manhattan", "manhattan"]  # none held, none quick: the time goes to the stages
-    assert chains(60.0) == ["manhattan", "manhattan", "walk", "walk"]
+    assert chains(60.0) == ["manhattan", "manhattan", "walk", "walk", "timed", "timed"]
     monkeypatch.setattr(solver, "WALK_DETOUR", 100.0)  # no walk that much longer than its Manhattan length
     assert chains(60.0) == ["manhattan", "manhattan"]
 

@@ -111,7 +111,7 @@ def report_lines(plan, inst) -> list[str]:
 
         def paced(t) -> str:
             return (t["pacing"] + (f", {t['lanes']} lanes" if t.get("lanes") else "")
-                    + (", chained by the walk" if t.get("chain") == "walk" else "")
+                    + {"walk": ", chained by the walk", "timed": ", chained by arrival"}.get(t.get("chain"), "")
                     + (", spares unlinked" if t.get("links") == "cover" else ""))
         chosen = paced(meta)
         others = [t for t in tried if paced(t) != chosen]

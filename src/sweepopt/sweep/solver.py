@@ -337,14 +337,15 @@ WALK_STRETCH = 2.0
 secure relays of 14 shared maps took 0.93-1.11 times it; the lost ones walked on to 100 times it
 (random-64-64-10 at R = 2, aligned lanes: 33 156 steps against 329)."""
 
-CHAINS = ("manhattan", "walk")
+CHAINS = ("manhattan", "walk", "timed")
 """How the relay chains the stages' stops into roles and times their legs (:func:`.timing.roles`):
 by Manhattan distance, or by the walk (moves on a shortest path, :class:`.traffic.WalkLengths`).  The
 walk is what a robot does, and in mazes and rooms it gives shorter plans (maze-32-32-4 at R = 4: 255
 -> 181 steps), but on other maps the relay of such roles does worse (ost003d at R = 4), so both are
 tried."""
 
-RELAY_TRIES = (("steady", "manhattan"), ("aligned", "manhattan"), ("steady", "walk"), ("aligned", "walk"))
+RELAY_TRIES = (("steady", "manhattan"), ("aligned", "manhattan"), ("steady", "walk"), ("aligned", "walk"),
+               ("steady", "timed"), ("aligned", "timed"))
 """The relay's tries in order, ``(lanes, chain)``: each after the first while the relay's share of
 the time has room for three times the last one's seconds; the walk's only after a secure Manhattan
 relay, or one that stopped within :data:`WALK_AFTER` seconds.  Run whenever there was time, the
@@ -528,12 +529,18 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
                 # without given starts the robots start in the lanes they will keep
                 # the walks' searches stop with the relay's share of the time (then Manhattan stands in)
-                walks = WalkLengths(fgrid, stop=relay_stop) if chain == "walk" else None
-                route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks)
+                walks = WalkLengths(fgrid, stop=relay_stop) if chain in ("walk", "timed") else None
                 ids, nodes = zone_index(zg, fgrid.shape)
                 stage_guards = [w.guards for w in waves]
                 if instance.starts is not None:
                     stage_guards = [()] + stage_guards
+
+                def linked(p: int, cells: list) -> list:
+                    """The links among ``cells`` standing as stops of route index ``p``."""
+                    return links(zg, [[c] for c in cells], stage_guards[p:p + 1], ids, nodes)[0][0]
+
+                route = roles(starts if first == 0 else list(lane_stops.cells[0]), walk(lane_stops), walks,
+                              linked if chain == "timed" else None)
                 link, zone_at = links(zg, route, stage_guards, ids, nodes)
                 if pacing == "auto" and relay_stop is not None and time.perf_counter() + LP_SECONDS_PER_ROW * (
                         sum(len(x) for st in link for x in st) + 3 * n * len(route[0])) > relay_stop:
@@ -615,11 +622,11 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
             if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
                 break
-            if chain == "walk" and walk_ok is None:
+            if chain in ("walk", "timed") and walk_ok is None:
                 # the walk shortens a relay that holds the line, round walls; else the time is the other pacings'
                 walk_ok = (any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried)
                            and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR)
-            if chain == "walk" and not walk_ok:
+            if chain in ("walk", "timed") and not walk_ok:
                 break
             done = run(mode, cap, lanes=lanes, chain=chain)
             if done is None:

@@ -40,7 +40,7 @@ from .executor import TRANSIT, Execution, LineKeeper, _least_harm, _wanted, reco
 from .traffic import Legs, WalkLengths, manhattan, swap_goals
 from .zonegraph import ZoneGraph
 
-__all__ = ["roles", "links", "cover_links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED",
+__all__ = ["roles", "timed_roles", "links", "cover_links", "timing_lp", "execute_roles", "Timing", "IDLE_LIMIT", "MAX_FORCED",
            "PACE"]
 
 MAX_FORCED = 5
@@ -63,7 +63,8 @@ ROLE_ROUNDS = 20
 
 
 def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
-          length: "WalkLengths | None" = None) -> list[list[Cell]]:
+          length: "WalkLengths | None" = None,
+          linked: "Callable[[int, list[Cell]], list[list[int]]] | None" = None) -> list[list[Cell]]:
     """Chain the stages' stops into roles: role ``i`` starts on ``starts[i]``; stage after stage, the
     roles are matched to the next stage's stops at least total walk.
 
@@ -75,7 +76,11 @@ def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
     limit, then without) and it is solved again, until every matched pair costs its walk: then it is
     a least-walk matching, as every other costs at least its lower bound (at most
     :data:`ROLE_ROUNDS` rounds; then the matched pairs' walks are searched one by one).  Once
-    ``length`` has expired the rest is matched on the lower bounds, without searches."""
+    ``length`` has expired the rest is matched on the lower bounds, without searches.
+
+    With ``linked`` the chaining is *timed* (:func:`timed_roles`)."""
+    if linked is not None:
+        return timed_roles(starts, stages, length, linked)
     from scipy.optimize import linear_sum_assignment
 
     cur = [tuple(map(int, c)) for c in starts]
@@ -111,6 +116,41 @@ def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
         nxt = list(cur)
         for i, j in zip(r, c):
             nxt[i] = targets[j]
+        for i in range(len(cur)):
+            out[i].append(nxt[i])
+        cur = nxt
+    return out
+
+
+def timed_roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]], length: "WalkLengths | None",
+                linked: Callable[[int, list[Cell]], list[list[int]]]) -> list[list[Cell]]:
+    """Chain the stages' stops into roles by when they arrive, not by least walk: stage after stage,
+    each role leaves its stop once the roles linked to it there (``linked(p, stops)``: per stop of
+    route index ``p``, the indices of the stops linked to it) have arrived, and the roles are matched
+    to the next stage's stops at least sum of *squared* arrival times.  A role that arrives late so
+    takes a short leg and an early one the long transfer, where least walk may give the long leg to
+    the late role and make it the critical chain (maze-32-32-4 at R = 2: 161 -> 157 steps).  Legs are
+    walks (``length``, one multi-source search a stage; Manhattan once it has expired), arrivals the
+    timing LP's without its waiting."""
+    from scipy.optimize import linear_sum_assignment
+
+    cur = [tuple(map(int, c)) for c in starts]
+    out = [[c] for c in cur]
+    arrive = np.zeros(len(cur))
+    for p, cells in enumerate(stages):
+        near = linked(p, cur)
+        depart = np.array([max([arrive[r]] + [arrive[s] for s in near[r]]) for r in range(len(cur))])
+        targets = [(int(a), int(b)) for a, b in cells]
+        if length is not None and not length.expired:
+            cost = np.asarray(length.rows(cur, targets, None), dtype=float)
+        else:
+            q, here = np.asarray(targets, dtype=np.int64), np.asarray(cur, dtype=np.int64)
+            cost = np.abs(here[:, None, :] - q[None, :, :]).sum(axis=2).astype(float)
+        at = depart[:, None] + np.minimum(cost, 1e9)
+        r, c = linear_sum_assignment(at ** 2)
+        nxt = list(cur)
+        for i, j in zip(r, c):
+            nxt[i], arrive[i] = targets[j], at[i, j]
         for i in range(len(cur)):
             out[i].append(nxt[i])
         cur = nxt
