@@ -342,7 +342,9 @@ CHAINS = ("manhattan", "walk", "timed")
 by Manhattan distance, or by the walk (moves on a shortest path, :class:`.traffic.WalkLengths`).  The
 walk is what a robot does, and in mazes and rooms it gives shorter plans (maze-32-32-4 at R = 4: 255
 -> 181 steps), but on other maps the relay of such roles does worse (ost003d at R = 4), so both are
-tried."""
+tried.  ``timed`` chains by arrival (:func:`.timing.timed_roles`, legs walked): a role that arrives
+late takes a short leg and an early one the long transfer (lt_gallowstemplar_n at R = 4: 1022 -> 845
+steps)."""
 
 RELAY_TRIES = (("steady", "manhattan"), ("aligned", "manhattan"), ("steady", "walk"), ("aligned", "walk"),
                ("steady", "timed"), ("aligned", "timed"))
@@ -353,7 +355,10 @@ walk's tries took the time that other directions and the look-ahead pacing neede
 holds the line (Paris_1_256 at R = 4: 8 294 -> 8 336 steps, den520d at R = 4: 4 743 -> 4 749, the walk's
 tries 9 and 28 s after Manhattan ones of 3-6 s); but where the Manhattan relays lose the line at once
 the walk's may hold it (ht_chantry at R = 2: 1 635 -> 1 178, maze-32-32-4 at R = 2: 224 -> 163, after
-Manhattan relays stalled within 0.4 s)."""
+Manhattan relays stalled within 0.4 s).  The two chained by arrival come last, under the walk's
+rule and only after a secure relay (:data:`CHAINS`): they shorten relays that hold the line, and
+where none did (ost003d at R = 4, top to bottom: every relay blocked at once) their 7 s kept the
+other direction, which the relay holds, out of the time (1721 -> 4667 steps)."""
 
 WALK_AFTER = 1.0
 """Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
@@ -628,6 +633,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                            and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR)
             if chain in ("walk", "timed") and not walk_ok:
                 break
+            if chain == "timed" and not any(x["report"]["secure"] for x in tried):
+                break  # it shortens a relay that holds the line; it did not rescue a lost one
             done = run(mode, cap, lanes=lanes, chain=chain)
             if done is None:
                 break  # no time for its timing LP: none for another
