@@ -346,6 +346,9 @@ tried.  ``timed`` chains by arrival (:func:`.timing.timed_roles`, legs walked): 
 late takes a short leg and an early one the long transfer (lt_gallowstemplar_n at R = 4: 1022 -> 845
 steps)."""
 
+WALKED = ("walk", "timed")
+"""The chains whose legs are walks (:class:`.traffic.WalkLengths`), not Manhattan distances."""
+
 RELAY_TRIES = (("steady", "manhattan"), ("aligned", "manhattan"), ("steady", "walk"), ("aligned", "walk"),
                ("steady", "timed"), ("aligned", "timed"))
 """The relay's tries in order, ``(lanes, chain)``: each after the first while the relay's share of
@@ -534,7 +537,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 lane_stops = wave_stops(zg, waves, holds, n, comp, lanes=lanes)
                 # without given starts the robots start in the lanes they will keep
                 # the walks' searches stop with the relay's share of the time (then Manhattan stands in)
-                walks = WalkLengths(fgrid, stop=relay_stop) if chain in ("walk", "timed") else None
+                walks = WalkLengths(fgrid, stop=relay_stop) if chain in WALKED else None
                 ids, nodes = zone_index(zg, fgrid.shape)
                 stage_guards = [w.guards for w in waves]
                 if instance.starts is not None:
@@ -627,11 +630,11 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
             if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
                 break
-            if chain in ("walk", "timed") and walk_ok is None:
+            if chain in WALKED and walk_ok is None:
                 # the walk shortens a relay that holds the line, round walls; else the time is the other pacings'
                 walk_ok = (any(x["report"]["secure"] or x["seconds"] < WALK_AFTER for x in tried)
                            and detour(tried[0]["route"], WalkLengths(fgrid, stop=relay_stop)) >= WALK_DETOUR)
-            if chain in ("walk", "timed") and not walk_ok:
+            if chain in WALKED and not walk_ok:
                 break
             if chain == "timed" and not any(x["report"]["secure"] for x in tried):
                 break  # it shortens a relay that holds the line; it did not rescue a lost one

@@ -86,10 +86,8 @@ def roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]],
     cur = [tuple(map(int, c)) for c in starts]
     out = [[c] for c in cur]
     for cells in stages:
-        q = np.asarray(cells, dtype=np.int64)
-        targets = [(int(a), int(b)) for a, b in q]
-        p = np.asarray(cur, dtype=np.int64)
-        cost = np.abs(p[:, None, :] - q[None, :, :]).sum(axis=2).astype(float)
+        targets = [(int(a), int(b)) for a, b in cells]
+        cost = _manhattan_matrix(cur, targets)
         r, c = linear_sum_assignment(cost)
         if length is not None:
             exact = cost <= 1
@@ -144,8 +142,7 @@ def timed_roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]], length
         if length is not None and not length.expired:
             cost = np.asarray(length.rows(cur, targets, None), dtype=float)
         else:
-            q, here = np.asarray(targets, dtype=np.int64), np.asarray(cur, dtype=np.int64)
-            cost = np.abs(here[:, None, :] - q[None, :, :]).sum(axis=2).astype(float)
+            cost = _manhattan_matrix(cur, targets)
         at = depart[:, None] + np.minimum(cost, 1e9)
         r, c = linear_sum_assignment(at ** 2)
         nxt = list(cur)
@@ -155,6 +152,12 @@ def timed_roles(starts: Sequence[Cell], stages: Sequence[Sequence[Cell]], length
             out[i].append(nxt[i])
         cur = nxt
     return out
+
+
+def _manhattan_matrix(sources: Sequence[Cell], targets: Sequence[Cell]) -> np.ndarray:
+    """``(len(sources), len(targets))`` Manhattan distances, as floats."""
+    a, b = np.asarray(sources, dtype=np.int64), np.asarray(targets, dtype=np.int64)
+    return np.abs(a[:, None, :] - b[None, :, :]).sum(axis=2).astype(float)
 
 
 def zone_index(zg: ZoneGraph, shape: tuple[int, int]) -> tuple[np.ndarray, list]:
