@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import sweepopt
 from sweepopt import GridMap, Instance, Plan, Sensor, check
 from sweepopt.sweep.assign import assign_robots
-from sweepopt.sweep.executor import LineKeeper, execute
+from sweepopt.sweep.executor import Execution, LineKeeper, execute, safe_moves
 from sweepopt.sweep.setup import swept_component
 from sweepopt.sweep.timing import _cover, roles, timed_roles, timing_lp
 from sweepopt.sweep.traffic import WalkLengths
@@ -170,6 +170,31 @@ def test_a_sideways_step_out_of_the_line_is_held_back_while_the_neighbour_moves_
     assert lost[0].all() and lost[1:].sum() == 0  # up column 2 to row 0, then all along it
     assert keeper.safe({1: (3, 4)}) is not None  # robot 1 alone keeps it
     assert keeper.safe({0: (2, 0)}) is None      # robot 0 alone does not
+
+
+# two robots head for one cell: the first (robot 0, on the line) would break the line, the second
+# (robot 1, coming up from a dead end) would not
+CORNER = ["......",
+          "..#...",
+          "....##",
+          "...#.#",
+          "......"]
+
+
+def test_a_robot_held_for_a_conflict_moves_when_the_other_robots_move_is_held_back():
+    grid, sensor = grid_of(CORNER), Sensor(1)
+    keeper = LineKeeper(grid, sensor, [(0, 4), (1, 5)])
+    rows = np.arange(grid.height * grid.width) // grid.width
+    keeper.contaminated = keeper.free & ~keeper.seen & (rows >= 2)  # below the line on row 1
+    keeper.guard = keeper.free & (rows == 0)  # row 0 is cleared and must stay so
+    target = (0, 5)
+    # robot 0 stepping right would leave column 3 to nobody: contamination runs up it from row 2
+    assert keeper.safe({0: target}) is None
+    assert keeper.safe({1: target}) is not None  # robot 1 leaves walls and column 4 behind it
+    out = Execution(paths=[])
+    moves, state = safe_moves(keeper, [target, target], {0: target, 1: target}, None, out)
+    assert moves == {1: target} and state is not None
+    assert out.holds == 1 and out.blocked == 0  # robot 0 held back for the line, robot 1 not for robot 0
 
 
 # a room (rows 0-2) over a corridor one cell wide: the robot in the corridor's mouth alone seals it

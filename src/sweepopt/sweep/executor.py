@@ -393,6 +393,12 @@ def safe_moves(keeper: LineKeeper, goal: Sequence[Cell], wanted: dict[int, Cell]
         before = len(moves)
         moves, state = _greedy_safe(keeper, moves, watch)
         out.holds += before - len(moves)
+        if len(moves) < len(wanted):
+            # a robot held for a conflict with a move that is now held back may make its own move (two
+            # robots head for one cell: the first alone was tried, and it would break the line)
+            more, state = _greedy_safe(keeper, wanted, watch, moves, state)
+            out.blocked -= len(more) - len(moves)
+            moves = more
     return moves, state
 
 
@@ -407,12 +413,15 @@ def record_forced(keeper: LineKeeper, moves: dict[int, Cell], state, t: int, out
         out.released += 1
 
 
-def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell], transit: _Transit | None = None):
-    """A safe, conflict-free subset of ``moves``: robots furthest behind first, each kept if still safe."""
+def _greedy_safe(keeper: LineKeeper, moves: dict[int, Cell], transit: _Transit | None = None,
+                 kept: dict[int, Cell] | None = None, state=None):
+    """A safe, conflict-free subset of ``moves``: robots furthest behind first, each kept if still safe;
+    ``kept`` (with its trial ``state``) are moves already chosen, which the subset extends."""
     order = sorted(moves, key=lambda i: (keeper.pos[i][0], i))
-    kept: dict[int, Cell] = {}
-    state = None
+    kept = {} if kept is None else dict(kept)
     for i in order:
+        if i in kept:
+            continue
         cand = dict(kept)
         cand[i] = moves[i]
         if conflict_free(keeper.pos, cand) != cand:
