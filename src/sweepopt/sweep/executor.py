@@ -41,9 +41,9 @@ __all__ = ["Execution", "LineKeeper", "execute", "TRANSIT"]
 
 TRANSIT: int | None = None
 """A robot farther than this (Manhattan) from its target is *in transit*: no guard may rely on it.
-Off by default (measured: on random maps it stalls more lines than it saves); the solver's ``auto``
-pacing tries it (2) when a plan without it is not secure (it saves lines that a passer-by sealed for a
-moment, as on Berlin_1_256 at R = 4)."""
+Off (measured: on random maps it stalls more lines than it saves).  The ``auto`` pacing once tried it
+(2) after a try without it was not secure, for lines that a passer-by sealed for a moment (Berlin_1_256
+at R = 4); the stage pacing with look-ahead took that place (``execute(transit=...)`` still takes it)."""
 
 
 @dataclass
@@ -377,8 +377,9 @@ def safe_moves(keeper: LineKeeper, goal: Sequence[Cell], wanted: dict[int, Cell]
     """The moves of ``wanted`` that are conflict-free and keep the line, with their trial state.
 
     All of them if they keep the line together; else robots furthest behind first, each kept if the
-    line still holds (and, with ``transit``, holds without the robots far from their targets).  Counts
-    what it held back in ``out``.
+    line still holds (and, with ``transit``, holds without the robots far from their targets), then
+    the robots held for a conflict with a move that was held back (two robots bound for one cell: the
+    second may go where the first may not).  Counts what it held back in ``out``.
     """
     moves = conflict_free(keeper.pos, wanted)
     out.blocked += len(wanted) - len(moves)
