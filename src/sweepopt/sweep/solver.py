@@ -241,7 +241,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     # mission time and the waiting differ much between directions (room-64-64-16 at R = 4: 357 steps
     # top to bottom, 322 left to right)
     for b in (ranked or ())[1:]:
-        if not best.report["secure"] or b.assignment > best.n_robots or not time_for(3 * last):
+        if not best.report["secure"] or b.assignment > best.n_robots or not time_for(OTHER_DIRECTION_AFTER * last):
             break
         best = _better(best, orders(b))
     def done(plan: Plan) -> Plan:
@@ -301,6 +301,13 @@ def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
     if robots is not None and (isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1):
         raise InstanceError(f"robots must be a whole number >= 1, got {robots!r}")
 
+
+OTHER_DIRECTION_AFTER = 1.5
+"""With ``direction="best"``, after a secure plan the next direction is tried while the time left (of
+0.9 times the limit) is at least this many times the last try's seconds; the try is cut at the limit,
+and the better plan kept.  With 3, ost003d at R = 4 (120 s) tried the second direction or not by a few
+seconds of machine speed: 1760 steps (bottom to top) in one benchmark run, 4665 (top to bottom, its
+last try 24.7 s at 45 s) in the next."""
 
 SHARE_OPTION = 0.5
 """Share of the time limit the first clearing order may use when another one fits the team (the row
