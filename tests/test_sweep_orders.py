@@ -168,6 +168,18 @@ def test_direction_best_tries_every_direction_the_least_team_affords_and_keeps_t
     assert plan.meta["direction"] in {t["direction"] for t in same if t["mission_time"] == plan.report["mission_time"]}
 
 
+def test_with_a_time_limit_the_next_direction_waits_for_time_for_a_multiple_of_the_last_try(monkeypatch):
+    from sweepopt.sweep import solver
+
+    i = Instance(grid=grid_of([".....", ".....", ".#...", ".....", "....."]), sensor=Sensor(1))
+    every = sweepopt.sweep(i, method="milp", direction="best", time_limit=60)
+    assert len({t["direction"] for t in every.meta["teams"]}) == 4  # each try well under a second
+    monkeypatch.setattr(solver, "OTHER_DIRECTION_AFTER", 1e9)  # never time for another direction
+    first = sweepopt.sweep(i, method="milp", direction="best", time_limit=60)
+    assert first.report["secure"] and {t["direction"] for t in first.meta["teams"]} == {first.meta["direction"]}
+    assert first.meta["direction"] == first.meta["directions_ranked"][0]
+
+
 def test_the_relay_stops_once_it_is_far_behind_its_timed_schedule(monkeypatch):
     from sweepopt.sweep import solver
 
