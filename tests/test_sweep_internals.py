@@ -172,8 +172,8 @@ def test_a_sideways_step_out_of_the_line_is_held_back_while_the_neighbour_moves_
     assert keeper.safe({0: (2, 0)}) is None      # robot 0 alone does not
 
 
-# two robots head for one cell: the first (robot 0, on the line) would break the line, the second
-# (robot 1, coming up from a dead end) would not
+# two robots bound for one cell, (0, 5): robot 0, from (0, 4), would break the line; robot 1, from
+# (1, 5), would not
 CORNER = ["......",
           "..#...",
           "....##",
@@ -190,7 +190,7 @@ def test_a_robot_held_for_a_conflict_moves_when_the_other_robots_move_is_held_ba
     target = (0, 5)
     # robot 0 stepping right would leave column 3 to nobody: contamination runs up it from row 2
     assert keeper.safe({0: target}) is None
-    assert keeper.safe({1: target}) is not None  # robot 1 leaves walls and column 4 behind it
+    assert keeper.safe({1: target}) is not None  # robot 1 stepping up loses only walls (row 2)
     out = Execution(paths=[])
     moves, state = safe_moves(keeper, [target, target], {0: target, 1: target}, None, out)
     assert moves == {1: target} and state is not None
