@@ -153,6 +153,29 @@ def test_registry_lists_valid_keys_on_unknown_key():
         reg.add("a", 3)
 
 
+def test_a_lazy_registry_entry_is_imported_when_first_looked_up_and_filled_once_before_the_first_read():
+    calls = []
+    reg: Registry = Registry("function", fill=lambda: calls.append(1) or reg.add_lazy("join", "os.path:join", "x"))
+    assert calls == []  # nothing filled or imported at construction
+    assert reg.describe() == {"join": "x"} and calls == [1]
+    assert reg["join"]("a", "b") == "a/b" and len(reg) == 1 and calls == [1]
+    with pytest.raises(ValueError, match="not 'module:attribute'"):
+        reg.add_lazy("bad", "os.path.join", "no colon")
+
+
+def test_import_and_the_cli_parser_do_not_load_the_planners_until_a_plan_is_made():
+    import subprocess
+    import sys
+
+    code = ("import sys, sweepopt, sweepopt.cli; sweepopt.cli.build_parser(); "
+            "heavy = [m for m in ('networkx', 'scipy.optimize', 'highspy', 'cvxpy') if m in sys.modules]; "
+            "loaders = sorted(sweepopt.registry.INSTANCE_LOADERS); "  # the first read fills every registry
+            "assert 'milp' in sweepopt.methods('sweep'), 'sweep methods not filled'; "
+            "print(heavy, loaders, callable(sweepopt.cover), 'networkx' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.split()
+    assert out == ["[]", "['.istc.json',", "'.mcpp',", "'.toml']", "True", "True"]
+
+
 def test_plan_file_finds_its_map_from_another_working_directory(tmp_path, monkeypatch):
     import sweepopt
 

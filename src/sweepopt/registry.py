@@ -1,7 +1,9 @@
 """Named choices instead of if/elif chains: the :class:`Registry` type and the package's registries.
 
-The registries start empty; :mod:`sweepopt._assemble` fills them once, when the package is imported
-(no module registers itself as a side effect of being imported):
+The registries start empty; :mod:`sweepopt._assemble` fills them once, the first time one of them is
+read (no module registers itself as a side effect of being imported).  An entry may name its
+implementation as ``"module:attribute"``, imported when it is first looked up, so that listing the
+methods, or loading a map, does not import every planner (``sweepopt check`` starts in half the time):
 
 * :data:`COVER_METHODS`: coverage methods, ``fn(instance, *, progress, **options) -> Plan`` (unchecked);
 * :data:`SWEEP_METHODS`: security-sweep methods, ``fn(instance, **options) -> Plan``;
@@ -12,6 +14,7 @@ The registries start empty; :mod:`sweepopt._assemble` fills them once, when the 
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterator
 from typing import Any, Generic, TypeVar
 
@@ -44,14 +47,21 @@ class Registry(Generic[T]):
     sweepopt.errors.UnknownOptionError: unknown method 'slow'; valid: fast
     """
 
-    def __init__(self, what: str) -> None:
+    def __init__(self, what: str, fill: Callable[[], None] | None = None) -> None:
         self.what = what
         self._items: dict[str, T] = {}
         self._about: dict[str, str] = {}
+        self._fill = fill  # called once, before the first read
+
+    def _filled(self) -> dict[str, T]:
+        if self._fill is not None:
+            fill, self._fill = self._fill, None
+            fill()
+        return self._items
 
     def register(self, name: str, description: str | None = None) -> Callable[[T], T]:
         def deco(obj: T) -> T:
-            if name in self._items:
+            if name in self._filled():  # the package's own entries first, so a clash is caught here
                 raise RegistrationError(f"{self.what} {name!r} registered twice")
             self._items[name] = obj
             self._about[name] = description if description is not None else _first_line(obj)
@@ -63,13 +73,29 @@ class Registry(Generic[T]):
         """Register ``obj`` as ``name``; ``description`` defaults to the first line of its docstring."""
         self.register(name, description)(obj)
 
+    def add_lazy(self, name: str, target: str, description: str) -> None:
+        """Register ``target``, ``"package.module:attribute"``, as ``name``: imported when first looked up.
+
+        >>> r = Registry("function")
+        >>> r.add_lazy("join", "os.path:join", "join path parts")
+        >>> r["join"]("a", "b")
+        'a/b'
+        """
+        if ":" not in target:
+            raise RegistrationError(f"{self.what} {name!r}: target {target!r} is not 'module:attribute'")
+        self.register(name, description)(_Lazy(target))  # type: ignore[arg-type]
+
     def __getitem__(self, name: str) -> T:
+        items = self._filled()
         try:
-            return self._items[name]
+            obj = items[name]
         except KeyError:
             raise UnknownOptionError(
-                f"unknown {self.what} {name!r}; valid: {', '.join(sorted(self._items))}"
+                f"unknown {self.what} {name!r}; valid: {', '.join(sorted(items))}"
             ) from None
+        if isinstance(obj, _Lazy):
+            obj = items[name] = obj.load()
+        return obj
 
     def check(self, name: str) -> str:
         """Return ``name`` if registered, else raise :class:`UnknownOptionError`."""
@@ -78,24 +104,44 @@ class Registry(Generic[T]):
 
     def describe(self) -> dict[str, str]:
         """``{name: one-line description}``, in name order."""
-        return {k: self._about[k] for k in sorted(self._items)}
+        return {k: self._about[k] for k in sorted(self._filled())}
 
     def __contains__(self, name: object) -> bool:
-        return name in self._items
+        return name in self._filled()
 
     def __iter__(self) -> Iterator[str]:
-        return iter(sorted(self._items))
+        return iter(sorted(self._filled()))
 
     def __len__(self) -> int:
-        return len(self._items)
+        return len(self._filled())
 
     def keys(self) -> list[str]:
-        return sorted(self._items)
+        return sorted(self._filled())
 
 
-COVER_METHODS: Registry[Callable[..., Any]] = Registry("coverage method")
-SWEEP_METHODS: Registry[Callable[..., Any]] = Registry("sweep method")
-INSTANCE_LOADERS: Registry[Callable[..., Any]] = Registry("instance format")
+class _Lazy:
+    """An entry named by ``"module:attribute"``, imported on first use."""
+
+    def __init__(self, target: str) -> None:
+        self.target = target
+
+    def load(self) -> Any:
+        module, attr = self.target.split(":")
+        return getattr(importlib.import_module(module), attr)
+
+
+def _assemble() -> None:
+    from ._assemble import assemble
+
+    assemble()
+
+
+SWEEP_DEFAULT = "milp"
+"""The sweep method used when none is named (the solver layer)."""
+
+COVER_METHODS: Registry[Callable[..., Any]] = Registry("coverage method", fill=_assemble)
+SWEEP_METHODS: Registry[Callable[..., Any]] = Registry("sweep method", fill=_assemble)
+INSTANCE_LOADERS: Registry[Callable[..., Any]] = Registry("instance format", fill=_assemble)
 
 _KINDS = {"cover": COVER_METHODS, "sweep": SWEEP_METHODS}
 

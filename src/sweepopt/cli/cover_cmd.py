@@ -4,8 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ..coverage import METHODS, cover
-from ..registry import methods
+from ..registry import COVER_METHODS as METHODS, methods
 from ..instance import PREFERENCES, VARIANTS
 from ..io.mcpp import mcpp_summary
 from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
@@ -53,6 +52,8 @@ def _complete_lines(c: dict | None) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..coverage import cover  # the planners load on use: `sweepopt check` and --help stay quick
+
     inst = instance_from_args(args, variant=args.variant, prefer=args.prefer, method=args.method,
                               time_limit=args.time_limit, gap=args.gap)
     METHODS.check(inst.method)

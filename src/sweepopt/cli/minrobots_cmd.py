@@ -7,7 +7,6 @@ import argparse
 
 from ..errors import InstanceError
 from ..instance import DIRECTIONS, load_instance
-from ..sweep import best_direction, certify_team, plan_bounds
 from .common import emit
 
 __all__ = ["add_parser", "run"]
@@ -47,6 +46,8 @@ def _where(set_by: dict) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..sweep import best_direction, certify_team, plan_bounds  # loaded on use, as in `sweep`
+
     inst = load_instance(args.instance, range=args.range)
     if args.certify and inst.sensor.range < 1:
         raise InstanceError("sensor.range is 0: at R = 0 no sweep is secure (a moving robot never blocks); "

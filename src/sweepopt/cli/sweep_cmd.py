@@ -6,8 +6,7 @@ import argparse
 from pathlib import Path
 
 from ..instance import DIRECTIONS
-from ..sweep import DEFAULT_METHOD, METHODS, plan_bounds, sweep
-from ..sweep.executor import STALLS
+from ..registry import SWEEP_DEFAULT as DEFAULT_METHOD, SWEEP_METHODS as METHODS
 from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 __all__ = ["add_parser", "run", "report_lines"]
@@ -67,6 +66,8 @@ def _set_by(where: dict) -> str:
 
 def report_lines(plan, inst) -> list[str]:
     """The sweep-specific lines of the text report (the checker's lines follow them)."""
+    from ..sweep.executor import STALLS
+
     rep, meta = plan.report, plan.meta
     bounds = meta.get("bounds") or {}
     secure = bool(rep.get("valid"))
@@ -160,6 +161,8 @@ def report_lines(plan, inst) -> list[str]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from ..sweep import plan_bounds, sweep  # the planners load on use: `sweepopt check` and --help stay quick
+
     inst = instance_from_args(args, max_rounds=args.max_rounds)  # the heuristic reads max_rounds from it
     METHODS.check(args.method)
     bar = progress_bar(args)

@@ -13,6 +13,7 @@ from ..errors import InstanceError, UnknownOptionError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
+from ..registry import SWEEP_DEFAULT
 from .certify import TeamCertificate, certify_team
 from .frame import Frame
 from .methods import METHODS, check_sweep_direction, row_scan_direction
@@ -24,7 +25,7 @@ __all__ = ["sweep", "METHODS", "DEFAULT_METHOD", "heuristic_sweep", "sweep_milp"
            "row_scan_direction", "SweepBounds", "certify_team", "TeamCertificate", "min_robots", "row_zones",
            "MinRobots", "Zone", "Frame"]
 
-DEFAULT_METHOD = "milp"
+DEFAULT_METHOD = SWEEP_DEFAULT
 
 
 def _options(name: str, fn, opts: dict[str, Any]) -> None:
