@@ -207,6 +207,18 @@ MOUTH = [".....",
          "##.##"]
 
 
+
+def test_the_executor_counts_a_move_made_on_the_second_pass_once_never_below_zero():
+    # on the default terrain at R = 1 (left to right) moves held back at first for the line are made on
+    # the pass for conflicts; they were taken off the conflict count, which went to -2 (holds 24)
+    from sweepopt.sweep import solver
+
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("default")).replace(range=1)
+    p = solver._sweep_once(inst, robots=None, direction="left-to-right", time_limit=20, progress=None,
+                           pacing="relay")
+    ex = p.meta["executor"]
+    assert p.report["secure"] and ex["blocked"] == 0 and ex["holds"] == 22
+
 def test_leaving_a_corridor_mouth_that_one_robot_alone_seals_is_forced_and_recorded():
     grid, sensor = grid_of(MOUTH), Sensor(1)
     room = np.zeros(grid.shape, dtype=bool)

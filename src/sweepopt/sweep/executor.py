@@ -381,7 +381,7 @@ def safe_moves(keeper: LineKeeper, goal: Sequence[Cell], wanted: dict[int, Cell]
     the robots held for a conflict with a move that was held back (two robots bound for one cell: the
     second may go where the first may not).  Counts what it held back in ``out``.
     """
-    moves = conflict_free(keeper.pos, wanted)
+    free_of_conflict = moves = conflict_free(keeper.pos, wanted)
     out.blocked += len(wanted) - len(moves)
     if not moves:
         return moves, None
@@ -398,7 +398,9 @@ def safe_moves(keeper: LineKeeper, goal: Sequence[Cell], wanted: dict[int, Cell]
             # a robot held for a conflict with a move that is now held back may make its own move (two
             # robots head for one cell: the first alone was tried, and it would break the line)
             more, state = _greedy_safe(keeper, wanted, watch, moves, state)
-            out.blocked -= len(more) - len(moves)
+            added = more.keys() - moves.keys()  # each was counted once, as blocked or as held
+            out.blocked -= sum(i not in free_of_conflict for i in added)
+            out.holds -= sum(i in free_of_conflict for i in added)
             moves = more
     return moves, state
 
