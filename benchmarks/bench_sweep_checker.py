@@ -3,7 +3,9 @@
 Usage: ``python benchmarks/bench_sweep_checker.py [MAPS_DIR] [--robots 26] [--range 4] [--repeat 3]
 [--walk-steps 3000] [--plan FILE] [--heuristic FILE]``
 
-MAPS_DIR defaults to ``../shared/benchmarks/maps`` relative to the repository.  The plans:
+MAPS_DIR defaults to ``../shared/benchmarks/maps`` relative to the repository.  With ``--plan FILE`` the
+whole ``sweepopt check FILE`` command is timed as well (fresh interpreters, best and worst of
+``--repeat``).  The plans:
 
 * ``lanes``: the map cut into ``N`` vertical lanes, each robot from the first to the last row of its lane
   that the largest free component reaches, all planned conflict-free by cooperative A* (``--slow k``
@@ -23,6 +25,8 @@ heuristic den520d R = 4 plan under 2 s.
 from __future__ import annotations
 
 import argparse
+import subprocess
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -135,6 +139,23 @@ def main() -> None:
         measure("heuristic", heuristic_plan(map_path, args.robots, args.range, args.heuristic), grid, args.repeat)
     if args.plan is not None:
         measure(args.plan.name[:14], read_plan(args.plan), grid, args.repeat)
+        command(args.plan, args.repeat)
+
+
+def command(plan: Path, repeat: int) -> None:
+    """The whole ``sweepopt check PLAN`` command, a fresh interpreter each time (start-up and imports
+    included): what the issue's target (2 s for the den520d R = 4 plan) is about."""
+    cmd = [sys.executable, "-m", "sweepopt", "check", str(plan)]
+    times, code = [], None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        code = subprocess.run(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL).returncode
+        times.append(time.perf_counter() - t)
+    t = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import sweepopt"], check=True)
+    start = time.perf_counter() - t
+    print(f"command: sweepopt check {plan.name}: {min(times):.2f}-{max(times):.2f} s over {repeat} runs "
+          f"(exit code {code}; python -c 'import sweepopt' alone {start:.2f} s)")
 
 
 if __name__ == "__main__":
