@@ -197,17 +197,6 @@ def test_a_robot_held_for_a_conflict_moves_when_the_other_robots_move_is_held_ba
     assert out.holds == 1 and out.blocked == 0  # robot 0 held back for the line, robot 1 not for robot 0
 
 
-# a room (rows 0-2) over a corridor one cell wide: the robot in the corridor's mouth alone seals it
-MOUTH = [".....",
-         ".....",
-         ".....",
-         "##.##",
-         "##.##",
-         "##.##",
-         "##.##"]
-
-
-
 def test_the_executor_counts_a_move_made_on_the_second_pass_once_never_below_zero():
     # on the default terrain at R = 1 (left to right) moves held back at first for the line are made on
     # the pass for conflicts; they were taken off the conflict count, which went to -2 (holds 24)
@@ -218,6 +207,17 @@ def test_the_executor_counts_a_move_made_on_the_second_pass_once_never_below_zer
                            pacing="relay")
     ex = p.meta["executor"]
     assert p.report["secure"] and ex["blocked"] == 0 and ex["holds"] == 22
+
+
+# a room (rows 0-2) over a corridor one cell wide: the robot in the corridor's mouth alone seals it
+MOUTH = [".....",
+         ".....",
+         ".....",
+         "##.##",
+         "##.##",
+         "##.##",
+         "##.##"]
+
 
 def test_leaving_a_corridor_mouth_that_one_robot_alone_seals_is_forced_and_recorded():
     grid, sensor = grid_of(MOUTH), Sensor(1)
