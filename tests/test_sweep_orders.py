@@ -285,6 +285,7 @@ def test_spare_robots_unlinked_shorten_the_relay_where_zones_hold_more_than_they
         return out
 
     monkeypatch.setattr(timing, "cover_links", spy)
+    monkeypatch.setattr(solver, "has_passages", lambda zg: False)  # the even stops' relay only
     i = Instance(grid=grid_of(HALL), sensor=Sensor(1))
     p = sweep_milp(i, direction="left-to-right", pacing="relay")
     assert check(p, i.grid).valid and p.report["secure"] and p.n_robots == 3
@@ -316,6 +317,8 @@ def test_relay_robots_leave_once_their_links_stand_not_at_the_lps_departures(mon
     from sweepopt.sweep import solver
 
     i = Instance(grid=grid_of(NOOK), sensor=Sensor(1))
+
+    monkeypatch.setattr(solver, "has_passages", lambda zg: False)  # the even stops' relay only
 
     def relay(release: bool):
         monkeypatch.setattr(solver, "LP_RELEASE", release)
@@ -358,3 +361,39 @@ def test_the_look_ahead_follows_a_secure_stage_pacing_while_about_as_long_a_try_
 
     assert pacings(1.5) == ["stages", "ahead"]
     assert pacings(1e9) == ["stages"]  # no time left for another try that long
+
+
+SHELVES = ["................", "................"] + ["...####..####...", "...####..####...",
+                                                      "................", "................"] * 3
+
+
+def test_aisle_stops_near_the_shelf_gaps_shorten_a_warehouse_sweep(monkeypatch):
+    """At R = 2 an aisle of 16 cells needs 4 robots; the even spread stands them on columns 1, 5, 9
+    and 13, two of them 2 columns from the gaps of the shelf rows (columns 0-2, 7-8, 13-15), so every
+    shelf row waits for two walks to a gap and back. The passage cover stands them in the gaps'
+    columns (2, 7, 8, 13): 14 steps instead of 18, waiting 4 instead of 18."""
+    from sweepopt.sweep import solver
+    from sweepopt.sweep.stops import passage_spread
+
+    shelf = np.array([c == "." for c in SHELVES[2]])
+    assert passage_spread(Zone(0, 15, 4), 4, 2, [shelf]) == [2, 7, 8, 13]
+    assert passage_spread(Zone(0, 15, 4), 5, 2, [shelf]) is None  # more robots than the need: no cover rule
+    i = Instance(grid=grid_of(SHELVES), sensor=Sensor(2))
+    p = sweep_milp(i, direction="top-to-bottom")
+    assert check(p, i.grid).valid and p.report["secure"] and p.n_robots == 4
+    assert p.meta["stops"] == "passages" and p.meta["lanes"] == "passages"
+    assert (p.report["mission_time"], p.report["total_waiting"]) == (14, 4)
+    monkeypatch.setattr(solver, "has_passages", lambda zg: False)
+    even = sweep_milp(i, direction="top-to-bottom")
+    assert even.report["secure"] and (even.report["mission_time"], even.report["total_waiting"]) == (18, 18)
+    assert even.meta["stops"] == "even"
+
+
+def test_an_open_hall_has_no_passage_tries_and_a_shelf_map_has():
+    from sweepopt.sweep.solver import has_passages
+
+    assert not has_passages(zone_graph(np.ones((5, 9), bool), 1))
+    comp = np.array([[c == "." for c in row] for row in SHELVES])
+    assert has_passages(zone_graph(comp, 2))
+    p = sweep_milp(Instance(grid=GridMap(np.zeros((5, 9), bool)), sensor=Sensor(1)), direction="top-to-bottom")
+    assert p.report["secure"] and all("passages" not in (t["assignment"] or "") for t in p.meta["teams"])

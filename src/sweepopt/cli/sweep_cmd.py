@@ -187,7 +187,7 @@ def run(args: argparse.Namespace) -> int:
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
     # everything the text report shows (the tries of "also tried" are "teams"), as data
-    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "lanes", "chain", "links",
+    keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "stops", "lanes", "chain", "links",
             "relay_skipped", "directions_ranked", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by")

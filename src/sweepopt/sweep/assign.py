@@ -132,15 +132,23 @@ def _centre(d: dict) -> float:
     return (d["start"] + d["end"]) / 2.0
 
 
-def shares(whole: dict, parts: list[dict]) -> list[float]:
+def shares(whole: dict, parts: list[dict], at: list[int] | None = None) -> list[float]:
     """Where the robots of ``whole`` (spread evenly over its run) would go if each went to the part
     nearest it: per part but the last, the share of ``whole``'s run left of the boundary between it
     and the next (the midpoint of their centres), as a fraction of the run.  ``parts`` are the zones
-    of the next (or the last) line that ``whole`` touches, left to right.
+    of the next (or the last) line that ``whole`` touches, left to right.  With ``at`` (the columns
+    the robots stand on, :func:`.stops.passage_columns`): the fraction of them nearer to the parts up to
+    it than to the others (distance to a part's run).
 
     >>> shares({"start": 0, "end": 11}, [{"start": 0, "end": 1}, {"start": 6, "end": 7}, {"start": 10, "end": 11}])
     [0.3333333333333333, 0.75]
+    >>> shares({"start": 0, "end": 11}, [{"start": 0, "end": 1}, {"start": 6, "end": 7}, {"start": 10, "end": 11}], at=[4, 9])
+    [0.0, 0.5]
     """
+    if at is not None:
+        nearest = [min(range(len(parts)), key=lambda j: (max(parts[j]["start"] - c, 0, c - parts[j]["end"]), j))
+                   for c in at]
+        return [sum(j <= i for j in nearest) / len(at) for i in range(len(parts) - 1)]
     lo, hi = whole["start"], whole["end"] + 1
     out = []
     for a, b in zip(parts, parts[1:]):
@@ -180,16 +188,18 @@ def _groups(g, touches: set) -> dict:
             for k, arcs_ in out.items() if len(arcs_) >= 2}
 
 
-def balance_targets(g, groups: dict, flow: dict) -> dict:
+def balance_targets(g, groups: dict, flow: dict, columns=None) -> dict:
     """Robots keep their order inside a zone, so where a zone splits the robots going to its ``j``
     leftmost parts are its leftmost ones: each part's fair number is the difference of the rounded
     cumulative shares (:func:`shares`) of the robots the flow ``flow`` (arc -> robots) sends on; the
-    same for zones that merge.  ``{arc: [fair numbers]}`` (an arc in a split and a merge has two)."""
+    same for zones that merge.  ``{arc: [fair numbers]}`` (an arc in a split and a merge has two).
+    ``columns(node)``: the columns a zone's robots stand on, or ``None`` for the even spread."""
     out: dict = {}
     for (s, kind, w), arcs in groups.items():
         total = sum(flow.get(e, 0) for e in arcs)
         parts = [g.nodes[e[2] if kind == "split" else e[1]] for e in arcs]
-        cum = [0] + [int(np.floor(f * total + 0.5)) for f in shares(g.nodes[w], parts)] + [total]
+        at = None if columns is None else columns(w)
+        cum = [0] + [int(np.floor(f * total + 0.5)) for f in shares(g.nodes[w], parts, at)] + [total]
         for j, e in enumerate(arcs):
             out.setdefault(e, []).append(max(0, cum[j + 1] - cum[j]))
     return out
@@ -208,12 +218,15 @@ def _balance(m: LinearModel, col_of: dict, targets: dict, cost: float) -> None:
 
 
 def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, time_limit: float | None = None,
-                  overflow_cost: float = 2.0, balance_cost: float = 1.0) -> Assignment:
+                  overflow_cost: float = 2.0, balance_cost: float = 1.0, lanes: str = "even") -> Assignment:
     """Solve the robot-to-zone assignment for a team of ``robots`` (see the module docstring).
 
     ``layers`` lists, stage after stage, the zones that must be held (default: the active zones of
     each line); consecutive stages are joined by continuations (the same zone, or zones that touch)
-    and transfers.  The keys of :attr:`Assignment.holds` are ``(stage, zone)``.
+    and transfers.  The keys of :attr:`Assignment.holds` are ``(stage, zone)``.  ``lanes="passages"``:
+    the order balance's fair numbers count the robots of a zone held by its need as standing on the
+    cover nearest the gaps beside it (:func:`.stops.passage_columns`), as the relay's stops of that
+    name place them, not as spread evenly.
 
     Raises :class:`TooFewRobotsError` naming the stage whose zones need more robots than the team has.
 
@@ -308,11 +321,19 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
         col_of = {e: int(c) for e, c in zip(edges, x)}
         vals = np.round(np.asarray(res.values)).astype(int)
         flow = {e: int(vals[c]) for e, c in col_of.items()}
-        _balance(m, col_of, balance_targets(g, groups, flow), balance_cost * (2 * zg.radius + 1))
+        columns = None
+        if lanes == "passages":
+            from .stops import passage_columns
+
+            width = 1 + max(d["end"] for _, d in g.nodes(data=True))
+
+            def columns(v):
+                return passage_columns(zg, v, width)
+        _balance(m, col_of, balance_targets(g, groups, flow, columns), balance_cost * (2 * zg.radius + 1))
         left = None if time_limit is None else time_limit - (time.perf_counter() - t_flow)
         balanced = solve(m, time_limit=left) if left is None or left > 0 else None
         if balanced is not None and balanced.has_solution:
-            res, kind = balanced, "ordered"
+            res, kind = balanced, "ordered" if lanes == "even" else f"ordered, {lanes}"
     size = {"columns": m.num_cols, "rows": m.num_rows, "integer_columns": int(len(h) + len(x)),
             "stages": len(layers), "kind": kind}
     if not res.has_solution:

@@ -220,17 +220,21 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         # each order with the flow model, then (while time is ample, or no plan is secure) with the
         # ordered assignment: on the large maps the first tries need all the time they get (Paris_1_256
         # at R = 2 is secure with the flow model's relay in 42 s, not within half of 120 s)
-        options = [(w, ordered) for ordered in (False, True) for w in waves]
+        options = [(w, ordered, "even") for ordered in (False, True) for w in waves]
+        if pacing in ("auto", "relay") and has_passages(b.zone_graph):
+            # then the relay alone on stops near the gaps ahead, the assignment sharing robots out by them
+            options += [(w, True, "passages") for w in waves]
         out = None
-        for j, (w, ordered) in enumerate(options):
+        for j, (w, ordered, lanes) in enumerate(options):
             if out is not None and (out.report["secure"] and not time_for(3 * last)
                                     or not time_for(0.1 * (time_limit or 0.0))):
                 break  # the first order is secure and another try might not finish, or no time is left
             t1 = time.perf_counter()
             left = None if time_limit is None else time_limit - (t1 - t0)
             cap = None if left is None else (SHARE_OPTION * left if j == 0 and len(waves) > 1 else left)
-            p = _sweep_once(instance, robots=robots, direction=b.direction, progress=progress, pacing=pacing,
-                            bounds=b.with_waves(w), time_limit=cap, ordered=ordered)
+            p = _sweep_once(instance, robots=robots, direction=b.direction, progress=progress,
+                            pacing="relay" if lanes == "passages" else pacing, bounds=b.with_waves(w),
+                            time_limit=cap, ordered=ordered, lanes=lanes)
             last = time.perf_counter() - t1
             tried.append({**_team_row(p), "direction": b.direction})
             out = p if out is None else _better(out, p)
@@ -370,6 +374,25 @@ rule and only after a secure relay (:data:`CHAINS`): they shorten relays that ho
 where none did (ost003d at R = 4, top to bottom: every relay blocked at once) their 7 s kept the
 other direction, which the relay holds, out of the time (1721 -> 4667 steps)."""
 
+PASSAGE_TRIES = (("passages", "manhattan"), ("passages", "walk"), ("passages", "timed"))
+"""The relay's tries on stops near the gaps of the lines beside them (:func:`.stops.passage_spread`),
+with the ordered assignment sharing robots out by the same stops, under the rules of
+:data:`RELAY_TRIES`; run after every clearing order's flow and ordered tries, while time is ample.
+Where a line is cut into gaps the robots between them walk to the nearest gap and back at every such
+line, and the even spread can put them a column or two further than a cover must: on
+warehouse-10-20-10-2-2 at R = 4 every shelf row took 14 steps, 12 on these stops (280 -> 243 steps,
+waiting 2400 -> 1699)."""
+
+
+def has_passages(zg) -> bool:
+    """Whether some zone has a cover nearer the gaps beside it than the even spread's
+    (:func:`.stops.passage_columns`): without one the ``passages`` tries are the ordered ones again."""
+    from .stops import passage_columns
+
+    width = 1 + max((d["end"] for _, d in zg.graph.nodes(data=True)), default=0)
+    return any(passage_columns(zg, v, width) is not None for v in zg.graph.nodes)
+
+
 WALK_AFTER = 1.0
 """Seconds within which a Manhattan relay that was not secure must have stopped for the walk's
 tries to follow it (:data:`RELAY_TRIES`)."""
@@ -417,20 +440,30 @@ def detour(route: list[list[Cell]], walks: WalkLengths) -> float:
     return sum(walks(a, b) for rt in route for a, b in zip(rt, rt[1:])) / man if man else 1.0
 
 
+def _assignment_label(plan: Plan) -> str | None:
+    """The assignment's kind (``flow``, ``ordered``), with ``passages`` for the tries on stops near the gaps."""
+    kind = plan.meta.get("assignment", {}).get("kind")
+    if plan.meta.get("stops") == "passages" and kind and "passages" not in kind:
+        kind += ", passages"
+    return kind
+
+
 def _team_row(plan: Plan) -> dict:
     return {"robots": plan.n_robots, "order": plan.meta.get("clearing_order"),
-            "assignment": plan.meta.get("assignment", {}).get("kind"), "secure": bool(plan.report["secure"]),
+            "assignment": _assignment_label(plan), "secure": bool(plan.report["secure"]),
             "mission_time": plan.report["mission_time"], "waiting": plan.report["total_waiting"], "forced": plan.meta["executor"]["forced"],
             "seconds": plan.meta["timings"].get("total")}
 
 
 def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None, time_limit: float | None,
                 progress: Progress | None, pacing: str, bounds: SweepBounds | None = None,
-                ordered: bool = True) -> Plan:
+                ordered: bool = True, lanes: str = "even") -> Plan:
     """One plan for one team and direction (arguments checked by :func:`sweep_milp`); ``bounds``, when
     the caller has them, are those of the direction (with the least team's waves); ``ordered``: the
     assignment shares robots out where zones split and merge as their order along the line has them
-    (:func:`.assign.balance_targets`), else it is the flow model alone."""
+    (:func:`.assign.balance_targets`), else it is the flow model alone; ``lanes="passages"``: the
+    relay's stops are near the gaps of the lines beside them and the ordered assignment shares robots
+    out by them (:data:`PASSAGE_TRIES`)."""
     t0 = time.perf_counter()
     progress = progress or no_progress
     if bounds is None:
@@ -464,7 +497,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
     remaining = None if time_limit is None else max(1.0, time_limit - (t1 - t0))
     assignment = assign_robots(zg, n, [layers[p] for p in keep],
                                time_limit=None if remaining is None else 0.3 * remaining,
-                               balance_cost=ORDER_COST if ordered else 0.0)
+                               balance_cost=ORDER_COST if ordered else 0.0, lanes=lanes)
     holds = {(keep[s], v): k for (s, v), k in assignment.holds.items()}
     fgrid = frame.grid(grid)
     comp = zone_cells(zg, fgrid.shape)
@@ -625,7 +658,8 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # after stages that were not secure the look-ahead may take what they took: the rest is left
         # to a larger team
         cap = tried[-1]["seconds"] if mode == "ahead" and tried and not tried[-1]["report"]["secure"] else None
-        done = run(mode, cap)
+        relay_tries = RELAY_TRIES if lanes == "even" else PASSAGE_TRIES
+        done = run(mode, cap, *(relay_tries[0] if mode == "relay" else ()))
         if done is None:
             relay_skipped = "its timing LP did not fit in the time limit"
             continue
@@ -634,7 +668,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         # first try's lanes only forward, the next's aligned from the last stage back too; then both
         # with the roles chained by the walk
         walk_ok = None  # whether the walk's tries may come (decided once, before the first of them)
-        for lanes, chain in (RELAY_TRIES[1:] if mode == "relay" else ()):
+        for lane_try, chain in (relay_tries[1:] if mode == "relay" else ()):
             if relay_stop is not None and time.perf_counter() + 3 * tried[-1]["seconds"] >= relay_stop:
                 break
             if chain in WALKED and walk_ok is None:
@@ -645,7 +679,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
                 break
             if chain == "timed" and not any(x["report"]["secure"] for x in tried):
                 break  # it shortens a relay that holds the line; it did not rescue a lost one
-            done = run(mode, cap, lanes=lanes, chain=chain)
+            done = run(mode, cap, lanes=lane_try, chain=chain)
             if done is None:
                 break  # no time for its timing LP: none for another
             tried.append(done)
@@ -678,6 +712,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         "assignment": assignment.summary(),
         "timing": None if timing is None else timing.summary(),
         "pacing": chosen["mode"],
+        "stops": lanes,
         "lanes": chosen["lanes"],
         "chain": chosen["chain"],
         "links": chosen["links"],

@@ -105,6 +105,78 @@ def steady(zone: Zone, k: int, radius: int, before: Sequence[int],
     return pos
 
 
+def passage_spread(zone: Zone, k: int, radius: int, passages: Sequence[np.ndarray]) -> list[int] | None:
+    """``k`` columns whose footprints (``radius`` each way) cover ``zone``, the farthest of them from a
+    free cell of a neighbouring line as near as a cover allows (robots as far left as that allows);
+    ``passages`` holds per neighbouring line the mask of its free cells, indexed by column.  ``None``
+    when ``k`` is not the zone's need (robots beyond it overlap anyway) or no neighbouring line is
+    narrowed by an obstacle within the zone's run (the even spread is as good).
+
+    Where the line ahead is cut into gaps (a shelf row), a robot that stands in the middle of a shelf
+    walks to a gap and back: on warehouse-10-20-10-2-2 at R = 4 the even spread of an aisle's 19 robots
+    leaves two of them 5 columns from a gap, this cover none more than 4 (a stage of 14 steps, 12 with it).
+
+    >>> ahead = np.array([True, False, False, False, False, False, False, True, True])
+    >>> passage_spread(Zone(0, 8, 2), 2, 2, [ahead])   # each robot within 1 of a free cell ahead
+    [1, 6]
+    >>> passage_spread(Zone(0, 8, 2), 2, 2, [np.ones(9, bool)]) is None   # nothing narrows the line
+    True
+    """
+    if k != zone.need or k == 0:
+        return None
+    x = np.arange(zone.width)
+    far = np.zeros(zone.width, dtype=np.int64)  # per column of the run: the farthest neighbour line's free cell
+    narrowed = False
+    for free in passages:
+        run = free[zone.start: zone.end + 1]
+        if run.all() or not run.any():
+            continue
+        narrowed = True
+        at = np.flatnonzero(run)
+        i = np.clip(np.searchsorted(at, x), 0, len(at) - 1)
+        far = np.maximum(far, np.minimum(np.abs(x - at[i]), np.abs(x - at[np.maximum(i - 1, 0)])))
+    if not narrowed:
+        return None
+
+    def cover(limit: int) -> list[int] | None:
+        """The greedy cover by columns within ``limit`` of a passage (each as far right as still covers
+        the first column not yet seen), or ``None``: the greedy cover uses the fewest columns."""
+        ok = far <= limit
+        out: list[int] = []
+        first = zone.start  # the first column not yet seen
+        while first <= zone.end:
+            lo = max(first - radius, zone.start, out[-1] + 1 if out else zone.start)
+            c = next((c for c in range(min(first + radius, zone.end), lo - 1, -1) if ok[c - zone.start]), None)
+            if c is None or len(out) == k:
+                return None
+            out.append(c)
+            first = c + radius + 1
+        return out if len(out) == k else None
+
+    for limit in range(int(far.max()) + 1):
+        got = cover(limit)
+        if got is not None:
+            return got
+    return None
+
+
+def line_mask(zg: ZoneGraph, k: int, width: int) -> np.ndarray:
+    """The swept cells of line ``k`` (its zones' runs) as a mask of ``width`` columns; none off the graph."""
+    out = np.zeros(width, dtype=bool)
+    if 0 <= k < len(zg.lines):
+        for z in zg.lines[k]:
+            out[z.start: z.end + 1] = True
+    return out
+
+
+def passage_columns(zg: ZoneGraph, v, width: int) -> list[int] | None:
+    """:func:`passage_spread` for node ``v`` held by its need, the neighbouring lines from the graph."""
+    d = zg.graph.nodes[v]
+    k = d["line"]
+    return passage_spread(Zone(d["start"], d["end"], d["need"]), d["need"], zg.radius,
+                          [line_mask(zg, j, width) for j in (k - 1, k + 1)])
+
+
 def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component: np.ndarray,
                spares: str = "hold", lanes: str = "even") -> Stops:
     """The stops of every wave for ``holds[(wave, zone)]`` robots per guard (see the module docstring).
@@ -116,6 +188,10 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
     ``lanes="steady"`` a guard's robots keep the columns they came along where the cover allows
     (:func:`steady`), else they are spread evenly; ``lanes="aligned"`` is steady lanes, then the same
     from the last stage back (:func:`_lanes_back`), so that robots start in the lanes they keep.
+    ``lanes="passages"``: a guard held by its need takes the cover nearest the gaps of the lines beside
+    it (:func:`passage_spread`), one with spares the columns its robots come from (:func:`_coming`),
+    the others steady lanes; to be used with the assignment that shares robots out by the same covers
+    (:func:`.assign.assign_robots` with ``lanes="passages"``).
     """
     shape = component.shape
     h, w = shape
@@ -136,12 +212,25 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
         taken: set[tuple[int, int]] = set()
         over: list[tuple] = []
         lanes_of.append([])
+        coming: dict = {}
+        if lanes == "passages":
+            coming = _coming(zg, wave.guards, prev)
         for v in wave.guards:
             z = _zone(zg, v)
             k = zg.graph.nodes[v]["line"]
             n = holds.get((p, v), z.need) if spares == "hold" else z.need
             m = min(n, z.width)
-            cols = steady(z, m, zg.radius, _beside(prev, k, z)) if lanes in ("steady", "aligned") else spread(z, m)
+            cols = None
+            if lanes == "passages":
+                # a guard held by its need takes the cover nearest the passages beside it; one with
+                # spares, the columns of the robots that come to it from the line before (as near as
+                # the cover allows)
+                cols = passage_columns(zg, v, w) if m == z.need else None
+                if cols is None and len(coming.get(v, ())) == m:
+                    cols = steady(z, m, zg.radius, coming[v])
+            if cols is None:
+                cols = (steady(z, m, zg.radius, _beside(prev, k, z)) if lanes in ("steady", "aligned", "passages")
+                        else spread(z, m))
             lanes_of[-1].append((k, z, len(cells), m))
             for c in cols:
                 cells.append((k, int(c)))
@@ -202,6 +291,21 @@ def _nearest_free(rr: np.ndarray, cc: np.ndarray, dist: np.ndarray, extra: int, 
             if len(out) == extra:
                 break
     return out
+
+
+def _coming(zg: ZoneGraph, guards, prev) -> dict:
+    """Per guard (node), the columns of the cells of ``prev`` on a line next to its own that are
+    nearer to its run than to any other guard's run on that line, clamped into its run, sorted: where
+    the robots of the stage before come to it from."""
+    by_line: dict = {}
+    for v in guards:
+        by_line.setdefault(zg.graph.nodes[v]["line"], []).append(zg.graph.nodes[v] | {"node": v})
+    out: dict = {}
+    for r, c in prev:
+        for d in (min(by_line[k], key=lambda d: max(d["start"] - c, 0, c - d["end"]))
+                  for k in (r - 1, r + 1) if k in by_line):
+            out.setdefault(d["node"], []).append(min(max(c, d["start"]), d["end"]))
+    return {v: sorted(cs) for v, cs in out.items()}
 
 
 def _beside(cells: Sequence[tuple[int, int]], line: int, zone: Zone) -> list[int]:
