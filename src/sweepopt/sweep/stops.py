@@ -153,11 +153,16 @@ def passage_spread(zone: Zone, k: int, radius: int, passages: Sequence[np.ndarra
             first = c + radius + 1
         return out if len(out) == k else None
 
-    for limit in range(int(far.max()) + 1):
-        got = cover(limit)
-        if got is not None:
-            return got
-    return None
+    # the least bound with a cover, by bisection (a cover within a bound is one within every larger
+    # bound; within the largest, every column may stand, and the need is the fewest that cover)
+    lo, hi = 0, int(far.max())
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if cover(mid) is None:
+            lo = mid + 1
+        else:
+            hi = mid
+    return cover(lo)
 
 
 def line_mask(zg: ZoneGraph, k: int, width: int) -> np.ndarray:
