@@ -21,9 +21,21 @@ def test_a_4_by_4_block_in_a_scrambled_order_gets_a_shortest_tour_of_16():
     # 16 points at unit spacing: every closed tour has 16 edges of length >= 1, and 16 is reached
     D = _grid_points(4, 4)
     start = np.random.default_rng(1).permutation(16)
-    t = improve(start, D, deadline=time.perf_counter() + 1.0, rng=np.random.default_rng(0))
+    t = improve(start, D, deadline=time.perf_counter() + 0.2)
     assert sorted(t.tolist()) == list(range(16))
     assert tour_length(t, D) == 16
+
+
+def test_improve_works_on_a_subset_of_the_nodes_and_keeps_a_tour_nothing_beats():
+    # nodes 2 = (0, 2), 5 = (1, 1), 7 = (1, 3), 11 = (2, 3) of the block: what comes back visits exactly
+    # those and is no longer than the given order
+    D = _grid_points(4, 4)
+    given = np.array([2, 5, 11, 7])
+    t = improve(given, D, deadline=time.perf_counter() + 0.1)
+    assert sorted(t.tolist()) == [2, 5, 7, 11]
+    assert tour_length(t, D) <= tour_length(given, D)
+    square = np.array([0, 1, 5, 4])  # a unit square, already shortest: kept as given
+    assert improve(square, D, deadline=time.perf_counter() + 0.1).tolist() == [0, 1, 5, 4]
 
 
 @settings(max_examples=25, deadline=None, derandomize=True)

@@ -45,7 +45,7 @@ from .split import equal_cuts, parts_of
 __all__ = ["complete_plan", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
            "COMPLETE_TIME", "OBJECTIVES"]
 
-COMPLETE_TIME = 10.0
+COMPLETE_TIME = 25.0
 """At most this many seconds for the set cover (and as much again for the local moves)."""
 
 

@@ -7,7 +7,7 @@ walks a shortest path (A*, remembered).
 A second start is a tour through a greedy set cover of every cell the cycle must sense.  From each
 start a local step, then from the best, while time and :data:`PATIENCE` last, alternately a ruin (a
 stretch of keypoints removed, the local step builds it again) and iterated local search on the order
-(:func:`~sweepopt.coverage.tsp.improve`) followed by steps 2 and 3.  The local step:
+(:func:`~sweepopt.coverage.tsp.improve`, fast_tsp's search) followed by steps 2 and 3.  The local step:
 
 1. **Re-order:** 2-opt and or-opt on neighbour lists (:func:`~sweepopt.coverage.tsp.local_search`).
 2. **Repair:** the cells the walk no longer senses get viewpoints (greedy cover, cheaper nearer the
@@ -233,7 +233,7 @@ def retour(grid: GridMap, sensor: Sensor, cycle: np.ndarray, need: np.ndarray, *
             order = _local(pool, cover, [o[(s + m + x) % n] for x in range(n - m)], deadline)
         else:
             burst = min(deadline, time.perf_counter() + max(0.1, time_limit / 20))
-            order = improve(np.asarray(best[1]), pool.D, deadline=burst, rng=rng)
+            order = improve(np.asarray(best[1]), pool.D, deadline=burst)
             order = _cover_again(pool, cover, [int(x) for x in order])
         info["iterations"] += 1
         stale += 1

@@ -1,11 +1,11 @@
-"""Closed tours on a symmetric distance matrix: 2-opt and or-opt on neighbour lists, iterated local search.
+"""Closed tours on a symmetric distance matrix: 2-opt and or-opt on neighbour lists, and fast_tsp's search.
 
 A tour is an array of distinct node ids (rows of ``D``).  :func:`local_search` works through a queue of
 nodes (all, at first): for node ``a`` it tries the 2-opt moves that give ``a`` one of its ``k`` nearest
 nodes as a neighbour, then moves the segments of 1-3 nodes starting at ``a`` next to one of their
 nearest nodes (either direction); after a move the nodes at the changed edges go back on the queue.
-:func:`improve` adds kicks (a double bridge within a window of the tour) and keeps a kicked tour
-when local search brings it below the best (iterated local search).
+:func:`improve` hands the tour's nodes to ``fast_tsp`` (a compiled local search with kicks) for a time
+budget and keeps its tour when it is shorter.
 
 >>> import numpy as np
 >>> pts = np.array([[0, 0], [0, 2], [1, 0], [1, 2], [0, 1], [1, 1]])
@@ -162,28 +162,23 @@ def local_search(tour, D: np.ndarray, *, deadline: float, queue=None, k: int = N
     return T.t
 
 
-def improve(tour, D: np.ndarray, *, deadline: float, rng: np.random.Generator, window: int = 50,
-            k: int = NEIGHBOURS) -> np.ndarray:
-    """Iterated local search: kick the best tour (a double bridge of three cuts within ``window``
-    positions), search locally from the cut ends, keep it if shorter; until ``deadline`` or
-    ``max(50, 2 n)`` kicks in a row without a shorter tour."""
-    best = local_search(tour, D, deadline=deadline, k=k)
-    n = len(best)
-    if n < 8:
-        return best
-    nb = _neighbours(best, D, k)
-    L = tour_length(best, D)
-    stale = 0
-    while time.perf_counter() < deadline and stale < max(50, 2 * n):
-        stale += 1
-        s = int(rng.integers(n))
-        cuts = np.sort(rng.choice(np.arange(1, min(window, n - 1)), 3, replace=False))
-        old = np.roll(best, -s)
-        a, b, c = (int(x) for x in cuts)
-        t = np.concatenate([old[:a], old[b:c], old[a:b], old[c:]])
-        ends = [int(old[x % n]) for x in (a - 1, a, b - 1, b, c - 1, c)]
-        t = local_search(t, D, deadline=deadline, queue=ends, near=nb)
-        Lt = tour_length(t, D)
-        if Lt < L:
-            best, L, stale = t, Lt, 0
-    return best
+def improve(tour, D: np.ndarray, *, deadline: float) -> np.ndarray:
+    """A closed tour through the nodes of ``tour`` at most as long as it: the local search of
+    :func:`fast_tsp.find_tour` (Or-opt and 2-opt moves on candidate lists, with kicks) until
+    ``deadline``, or ``tour`` when that is not shorter.  ``D`` must be a metric (BFS distances are);
+    entries above ``65535`` (fast_tsp's limit) are cut to it, which keeps it a metric.
+
+    It took the place of a double-bridge iterated local search of this module's own: on the three
+    complete-coverage rows above 1.15 (warehouse-10-20-10-2-1, -2-2 and random-64-64-20 at R = 3) the
+    re-tour's walks came out 1-3 % shorter in the same time (``models/coverage-complete.md``).
+    """
+    import fast_tsp
+
+    t = np.asarray(tour, dtype=np.int64)
+    if len(t) <= 3:
+        return t
+    sub = np.minimum(D[np.ix_(t, t)], 65535).astype(np.int64)
+    seconds = max(0.05, deadline - time.perf_counter())
+    found = t[np.asarray(fast_tsp.find_tour(sub.tolist(), duration_seconds=seconds, stop_when_converged=True),
+                         dtype=np.int64)]
+    return found if tour_length(found, D) < tour_length(t, D) else t
