@@ -229,6 +229,10 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             if out is not None and (out.report["secure"] and not time_for(3 * last)
                                     or not time_for(0.1 * (time_limit or 0.0))):
                 break  # the first order is secure and another try might not finish, or no time is left
+            if lanes == "passages" and not (out is not None and out.report["secure"]):
+                # they shorten a plan that holds the line (relay only); where none does, the time is
+                # the larger teams' and the other directions'
+                break
             t1 = time.perf_counter()
             left = None if time_limit is None else time_limit - (t1 - t0)
             cap = None if left is None else (SHARE_OPTION * left if j == 0 and len(waves) > 1 else left)
@@ -377,7 +381,8 @@ other direction, which the relay holds, out of the time (1721 -> 4667 steps)."""
 PASSAGE_TRIES = (("passages", "manhattan"), ("passages", "walk"), ("passages", "timed"))
 """The relay's tries on stops near the gaps of the lines beside them (:func:`.stops.passage_spread`),
 with the ordered assignment sharing robots out by the same stops, under the rules of
-:data:`RELAY_TRIES`; run after every clearing order's flow and ordered tries, while time is ample.
+:data:`RELAY_TRIES`; run after every clearing order's flow and ordered tries, once one of them is
+secure and while time is ample.
 Where a line is cut into gaps the robots between them walk to the nearest gap and back at every such
 line, and the even spread can put them a column or two further than a cover must: on
 warehouse-10-20-10-2-2 at R = 4 every shelf row took 14 steps, 12 on these stops (280 -> 243 steps,
