@@ -133,13 +133,12 @@ def _or_opt_at(T: _Tour, D: np.ndarray, nb: dict, a: int) -> tuple[int, ...] | N
     return None
 
 
-def local_search(tour, D: np.ndarray, *, deadline: float, queue=None, k: int = NEIGHBOURS,
-                 near: dict | None = None) -> np.ndarray:
+def local_search(tour, D: np.ndarray, *, deadline: float, queue=None, k: int = NEIGHBOURS) -> np.ndarray:
     """A 2-opt / or-opt local optimum from ``tour`` (nodes on ``queue`` first looked at: all by default)."""
     tour = np.asarray(tour, dtype=np.int64)
     if len(tour) < 5:
         return tour
-    nb = near if near is not None else _neighbours(tour, D, k)
+    nb = _neighbours(tour, D, k)
     T = _Tour(tour, D.shape[0])
     todo = deque(int(x) for x in (tour if queue is None else queue))
     waiting = set(todo)

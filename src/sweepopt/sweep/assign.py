@@ -323,12 +323,11 @@ def assign_robots(zg: ZoneGraph, robots: int, layers: list | None = None, *, tim
         flow = {e: int(vals[c]) for e, c in col_of.items()}
         columns = None
         if lanes == "passages":
+            from functools import partial
+
             from .stops import passage_columns
 
-            width = 1 + max(d["end"] for _, d in g.nodes(data=True))
-
-            def columns(v):
-                return passage_columns(zg, v, width)
+            columns = partial(passage_columns, zg)
         _balance(m, col_of, balance_targets(g, groups, flow, columns), balance_cost * (2 * zg.radius + 1))
         left = None if time_limit is None else time_limit - (time.perf_counter() - t_flow)
         balanced = solve(m, time_limit=left) if left is None or left > 0 else None

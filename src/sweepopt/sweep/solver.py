@@ -394,8 +394,7 @@ def has_passages(zg) -> bool:
     (:func:`.stops.passage_columns`): without one the ``passages`` tries are the ordered ones again."""
     from .stops import passage_columns
 
-    width = 1 + max((d["end"] for _, d in zg.graph.nodes(data=True)), default=0)
-    return any(passage_columns(zg, v, width) is not None for v in zg.graph.nodes)
+    return any(passage_columns(zg, v) is not None for v in zg.graph.nodes)
 
 
 WALK_AFTER = 1.0

@@ -166,7 +166,8 @@ def passage_spread(zone: Zone, k: int, radius: int, passages: Sequence[np.ndarra
 
 
 def line_mask(zg: ZoneGraph, k: int, width: int) -> np.ndarray:
-    """The swept cells of line ``k`` (its zones' runs) as a mask of ``width`` columns; none off the graph."""
+    """The swept cells of line ``k`` (its zones' runs) as a mask of its first ``width`` columns; none off
+    the graph."""
     out = np.zeros(width, dtype=bool)
     if 0 <= k < len(zg.lines):
         for z in zg.lines[k]:
@@ -174,12 +175,13 @@ def line_mask(zg: ZoneGraph, k: int, width: int) -> np.ndarray:
     return out
 
 
-def passage_columns(zg: ZoneGraph, v, width: int) -> list[int] | None:
-    """:func:`passage_spread` for node ``v`` held by its need, the neighbouring lines from the graph."""
+def passage_columns(zg: ZoneGraph, v) -> list[int] | None:
+    """:func:`passage_spread` for node ``v`` held by its need, the neighbouring lines from the graph
+    (their columns up to the zone's end, all the cover looks at)."""
     d = zg.graph.nodes[v]
     k = d["line"]
     return passage_spread(Zone(d["start"], d["end"], d["need"]), d["need"], zg.radius,
-                          [line_mask(zg, j, width) for j in (k - 1, k + 1)])
+                          [line_mask(zg, j, d["end"] + 1) for j in (k - 1, k + 1)])
 
 
 def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component: np.ndarray,
@@ -230,7 +232,7 @@ def wave_stops(zg: ZoneGraph, waves: Waves, holds: dict, robots: int, component:
                 # a guard held by its need takes the cover nearest the passages beside it; one with
                 # spares, the columns of the robots that come to it from the line before (as near as
                 # the cover allows)
-                cols = passage_columns(zg, v, w) if m == z.need else None
+                cols = passage_columns(zg, v) if m == z.need else None
                 if cols is None and len(coming.get(v, ())) == m:
                     cols = steady(z, m, zg.radius, coming[v])
             if cols is None:
