@@ -142,9 +142,14 @@ def test_sweep_report_shows_the_timing_lp_and_the_pacing(capsys, monkeypatch):
         return (f"relay, {p['lanes']} lanes" + (", chained by the walk" if p["chain"] == "walk" else "")
                 + (", spares unlinked" if p["links"] == "cover" else ""))
     assert f"  pacing: {named(d)}" in text
-    # every try gives its waiting; the kept one's is the checker's
+    # every try gives its waiting; the kept one's is the checker's before compaction, which only pulls
+    # moves earlier (the distance stays; the waiting and the mission time never grow)
     kept = next(p for p in d["paced"] if named(p) == named(d))
-    assert kept["waiting"] == d["total_waiting"] and all(p["waiting"] >= 0 for p in d["paced"])
+    comp = d["compaction"]
+    before = comp["waiting_before"] if comp.get("kept") else d["total_waiting"]
+    assert kept["waiting"] == before >= d["total_waiting"] and all(p["waiting"] >= 0 for p in d["paced"])
+    assert kept["mission_time"] >= d["mission_time"]
+    assert ("  compaction: " + (f"{comp['passes']} passes" if comp.get("kept") else "nothing pulled")) in text
     assert all(t["waiting"] >= 0 for t in d["teams"])
     other = next(p for p in d["paced"] if named(p) != named(d))
     assert (f"{named(other)}: {'secure' if other['secure'] else 'not secure'}, mission time {other['mission_time']}, "

@@ -136,7 +136,8 @@ def test_dead_end_robot_walks_back_behind_the_line(monkeypatch):
     path = dead_end_robot(plan)
     assert path[-1][0] >= 5 and path[-1][1] >= 4
     assert plan.meta["assignment"]["transfers"] == 1
-    assert (plan.report["secure"], plan.report["mission_time"]) == (True, 17)
+    assert (plan.report["secure"], plan.report["mission_time"]) == (True, 15)
+    assert plan.meta["compaction"]["mission_before"] == 17  # the executor's; compaction pulls moves earlier
     # with the spares unlinked the other robot does not wait for it: one robot at R = 1 sees the
     # two-row corridor's height, and the map is clear at step 9 while the first is still on its way
     # back (out of the dead end, towards the corridor)

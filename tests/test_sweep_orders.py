@@ -213,7 +213,7 @@ def test_aligned_lanes_start_the_robots_in_the_aisles_they_keep():
     """Steady lanes spread the open first column evenly and robots step sideways into the aisles
     later; aligned lanes (the same from the last stage back) start them in the aisles."""
     i = Instance(grid=grid_of(AISLES), sensor=Sensor(1))
-    p = sweep_milp(i, direction="left-to-right", pacing="relay")
+    p = sweep_milp(i, direction="left-to-right", pacing="relay", compact=False)
     tried = {x["lanes"]: x for x in p.meta["paced"] if x["links"] == "all"}
     assert p.report["secure"] and p.meta["lanes"] == "aligned"
     assert sorted(int(path[0][0]) for path in p.paths) == [0, 2, 4, 6, 8]
@@ -287,7 +287,7 @@ def test_spare_robots_unlinked_shorten_the_relay_where_zones_hold_more_than_they
     monkeypatch.setattr(timing, "cover_links", spy)
     monkeypatch.setattr(solver, "has_passages", lambda zg: False)  # the even stops' relay only
     i = Instance(grid=grid_of(HALL), sensor=Sensor(1))
-    p = sweep_milp(i, direction="left-to-right", pacing="relay")
+    p = sweep_milp(i, direction="left-to-right", pacing="relay", compact=False)
     assert check(p, i.grid).valid and p.report["secure"] and p.n_robots == 3
     assert p.meta["links"] == "cover" and (p.report["mission_time"], p.report["total_waiting"]) == (13, 5)
     full = [x for x in p.meta["paced"] if x["links"] == "all"]
@@ -297,7 +297,7 @@ def test_spare_robots_unlinked_shorten_the_relay_where_zones_hold_more_than_they
     assert any(out != link for link, out in seen)
 
     monkeypatch.setattr(solver, "COVER_LINKS", False)
-    q = sweep_milp(i, direction="left-to-right", pacing="relay")
+    q = sweep_milp(i, direction="left-to-right", pacing="relay", compact=False)
     assert {x["links"] for x in q.meta["paced"]} == {"all"}
     assert (q.report["mission_time"], q.report["total_waiting"]) == (17, 13)
 
@@ -322,7 +322,7 @@ def test_relay_robots_leave_once_their_links_stand_not_at_the_lps_departures(mon
 
     def relay(release: bool):
         monkeypatch.setattr(solver, "LP_RELEASE", release)
-        p = sweep_milp(i, direction="top-to-bottom", pacing="relay")
+        p = sweep_milp(i, direction="top-to-bottom", pacing="relay", compact=False)
         assert check(p, i.grid).valid and p.report["secure"]
         return p.report["mission_time"], p.report["total_waiting"], p.meta["timing"]["mission_time_bound"]
 
@@ -379,12 +379,16 @@ def test_aisle_stops_near_the_shelf_gaps_shorten_a_warehouse_sweep(monkeypatch):
     assert passage_spread(Zone(0, 15, 4), 4, 2, [shelf]) == [2, 7, 8, 13]
     assert passage_spread(Zone(0, 15, 4), 5, 2, [shelf]) is None  # more robots than the need: no cover rule
     i = Instance(grid=grid_of(SHELVES), sensor=Sensor(2))
-    p = sweep_milp(i, direction="top-to-bottom")
+    p = sweep_milp(i, direction="top-to-bottom", compact=False)
     assert check(p, i.grid).valid and p.report["secure"] and p.n_robots == 4
     assert p.meta["stops"] == "passages" and p.meta["lanes"] == "passages"
     assert (p.report["mission_time"], p.report["total_waiting"]) == (14, 4)
+    # compaction then pulls the four waits past the robots' last moves
+    q = sweep_milp(i, direction="top-to-bottom")
+    assert q.report["secure"] and (q.report["mission_time"], q.report["total_waiting"]) == (14, 0)
+    assert q.meta["compaction"]["waiting_before"] == 4 and q.report["total_distance"] == p.report["total_distance"]
     monkeypatch.setattr(solver, "has_passages", lambda zg: False)
-    even = sweep_milp(i, direction="top-to-bottom")
+    even = sweep_milp(i, direction="top-to-bottom", compact=False)
     assert even.report["secure"] and (even.report["mission_time"], even.report["total_waiting"]) == (18, 18)
     assert even.meta["stops"] == "even"
 

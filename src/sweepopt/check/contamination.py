@@ -43,7 +43,7 @@ from scipy import ndimage
 from ..grid import GridMap
 from ..sensor import Sensor, footprints
 
-__all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread",
+__all__ = ["Recontamination", "Contamination", "simulate", "iter_contamination", "sensed_steps", "spread", "FootprintTable",
            "spread_lost", "cleared_unseen", "sealed_cells", "Breached", "BREACH", "FLICKER"]
 
 _CROSS = ndimage.generate_binary_structure(2, 1)  # 4-connectivity
@@ -240,7 +240,7 @@ def sensed_steps(grid: GridMap, sensor: Sensor, positions: npt.ArrayLike, chunk:
             yield s + k, masks[k]
 
 
-class _FootprintTable:
+class FootprintTable:
     """The footprint of every distinct cell of a plan, computed in one vectorised call (CSR layout)."""
 
     def __init__(self, grid: GridMap, sensor: Sensor, flat_positions: np.ndarray) -> None:
@@ -378,7 +378,7 @@ def _replay(grid: GridMap, sensor: Sensor, positions: np.ndarray) -> Iterator[_S
     if n_steps == 0:
         return
     flat = positions[..., 0] * w + positions[..., 1]
-    table = _FootprintTable(grid, sensor, flat)
+    table = FootprintTable(grid, sensor, flat)
     ids = table.index
     moved = ids[1:] != ids[:-1]  # (T, N): robot i changes cell between steps t and t + 1
     any_moved = moved.any(axis=1)

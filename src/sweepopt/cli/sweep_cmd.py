@@ -97,7 +97,10 @@ def report_lines(plan, inst) -> list[str]:
         lines.append(f"  clearing order: {meta['clearing_order']}, {meta.get('stages')} stages")
         here = meta.get("direction")
         kind = (meta.get("assignment") or {}).get("kind")
-        chosen = (here, meta["clearing_order"], kind, plan.n_robots, plan.report["mission_time"])
+        comp = meta.get("compaction") or {}
+        # the tries are listed as the executor left them (before compaction)
+        chosen = (here, meta["clearing_order"], kind, plan.n_robots,
+                  comp["mission_before"] if comp.get("kept") else plan.report["mission_time"])
         others = [t for t in meta.get("teams") or [] if t.get("order")
                   and (t.get("direction", here), t["order"], t.get("assignment"), t["robots"],
                        t["mission_time"]) != chosen]
@@ -131,6 +134,13 @@ def report_lines(plan, inst) -> list[str]:
                      + ((", stalled (after the area was clear: the checker finds it secure)" if secure else
                          ", stalled" + (f": {STALLS[ex['stall']]}" if ex.get("stall") in STALLS else ""))
                         if ex.get("stalled") else "") + (", hurried (time)" if ex.get("hurried") else ""))
+    comp = meta.get("compaction")
+    if comp:
+        lines.append("  compaction: " + (
+            f"{comp['passes']} passes, {comp['pulled']} moves pulled earlier: mission time "
+            f"{comp['mission_before']} -> {comp['mission_after']}, waiting {comp['waiting_before']} -> "
+            f"{comp['waiting_after']} ({comp['stopped']}, {_fmt(comp.get('seconds'))} s)" if comp.get("kept")
+            else "nothing pulled earlier" + (f" ({comp['stopped']})" if comp.get("stopped") not in (None, "converged") else "")))
     if "rounds" in meta:
         lines.append(f"  repair rounds: {len(meta['rounds'])}, sync lines: {meta.get('sync_lines')}")
     lines.append(f"  stopped: {meta.get('stopped')}")
@@ -188,7 +198,7 @@ def run(args: argparse.Namespace) -> int:
     meta = plan.meta
     # everything the text report shows (the tries of "also tried" are "teams"), as data
     keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "stops", "lanes", "chain", "links",
-            "relay_skipped", "directions_ranked", "paced", "executor",
+            "compaction", "relay_skipped", "directions_ranked", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),

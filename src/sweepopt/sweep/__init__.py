@@ -51,7 +51,7 @@ def sweep(instance: Instance, method: str = DEFAULT_METHOD, *, progress: Progres
     **options
         ``robots``, ``direction`` (one of the four or ``best``), ``time_limit`` (seconds) for every
         method, and a method's own options (``heuristic``: ``max_rounds``, ``spacing``, ``lines_at``,
-        ``batch``).  ``None`` values count as not given.
+        ``batch``; ``milp``: ``pacing``, ``compact``).  ``None`` values count as not given.
 
     Returns
     -------

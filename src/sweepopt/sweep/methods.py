@@ -81,13 +81,15 @@ def heuristic_method(instance: Instance, *, robots: int | None = None, direction
 
 
 def milp_method(instance: Instance, *, robots: int | None = None, direction: str | None = None,
-                time_limit: float | None = None, progress: Progress = no_progress, pacing: str = "auto") -> Plan:
+                time_limit: float | None = None, progress: Progress = no_progress, pacing: str = "auto",
+                compact: bool = True) -> Plan:
     """The solver layer; ``direction="best"`` takes the direction with the smallest assignment bound.
 
-    ``pacing``: ``auto`` (default), ``relay``, ``stages`` or ``ahead`` (:data:`.solver.PACINGS`).
+    ``pacing``: ``auto`` (default), ``relay``, ``stages`` or ``ahead`` (:data:`.solver.PACINGS`);
+    ``compact``: pull the secure plan's moves as early as the line allows (:mod:`.compact`).
     """
     plan = sweep_milp(instance, robots=robots, direction=direction, time_limit=time_limit, progress=progress,
-                      pacing=pacing)
+                      pacing=pacing, compact=compact)
     return _with_meta(plan, direction_chosen_by="assignment") if direction == "best" else plan
 
 

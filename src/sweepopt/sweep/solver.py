@@ -169,7 +169,7 @@ secure first, then the shorter mission)."""
 
 def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str | None = None,
                time_limit: float | None = None, progress: Progress | None = None, pacing: str = "auto",
-               **_ignored) -> Plan:
+               compact: bool = True, **_ignored) -> Plan:
     """Plan a security sweep with the solver layer (see the module docstring).
 
     Parameters
@@ -186,6 +186,12 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         (``meta["stopped"] = "time"``).  Without ``robots``, a team that is not secure is followed,
         while time is left, by larger ones up to 1.25 times the row-scan count, and with
         ``direction="best"`` by the other directions (``meta["teams"]`` lists every try).
+    compact : bool
+        Pull the secure plan's moves as early as the line allows (:mod:`.compact`), within the time
+        limit (without one, within a quarter of the time the plan took, at least 5 s): the mission
+        time and the waiting never grow, the distance stays; ``meta["compaction"]`` says what it did
+        (``mission_before``, ``waiting_before``: the executor's plan, as the tries in ``meta["paced"]``
+        and ``meta["teams"]`` give them).
 
     Raises
     ------
@@ -196,6 +202,8 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     """
     t0 = time.perf_counter()
     _check_request(instance, robots, time_limit, pacing)
+    if not isinstance(compact, (bool, np.bool_)):
+        raise InstanceError(f"compact must be True or False, got {compact!r}")
     ranked = (ranked_directions(instance, None if time_limit is None else t0 + RANK_SHARE * time_limit)
               if direction == "best" else None)
     if ranked is not None:
@@ -253,7 +261,17 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             break
         best = _better(best, orders(b))
     def done(plan: Plan) -> Plan:
-        """``plan`` with every try of this call, the directions ranked and the whole time in its meta."""
+        """``plan``, compacted when secure, with every try of this call, the directions ranked and the
+        whole time in its meta."""
+        if compact and plan.report["secure"]:
+            now = time.perf_counter()
+            if time_limit is None:
+                until = now + max(COMPACT_SECONDS, COMPACT_SHARE * (now - t0))
+            else:  # the compacted plan must still be checked within the limit
+                cells = instance.grid.height * instance.grid.width
+                check_s = plan.horizon * min(CHECK_SECONDS_PER_CELL_STEP * cells, CHECK_SECONDS_PER_STEP_MAX)
+                until = t0 + COMPACT_BY * time_limit - 2 * check_s
+            plan = _compacted(plan, instance, until)
         if ranked is not None:
             plan.meta["directions_ranked"] = [b.direction for b in ranked]
         plan.meta["teams"] = tried
@@ -280,6 +298,43 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
         if p.report["secure"]:
             break
     return done(best)
+
+
+COMPACT_BY = 0.95
+"""With a time limit, compaction (:mod:`.compact`) stops at this share of it, less twice the checker's
+estimated time for the plan (it is checked again)."""
+
+COMPACT_SHARE = 0.25
+COMPACT_SECONDS = 5.0
+"""Without a time limit, compaction may take this share of the time the plan took, and at least
+these seconds (den312d at R = 2: 21 passes, 9.5 s, to converge; maze-32-32-4 at R = 2: 14, 1.1 s)."""
+
+
+def _compacted(plan: Plan, instance: Instance, until: float) -> Plan:
+    """The secure ``plan`` with its moves pulled as early as the line allows (:func:`.compact.compact`),
+    checked again; the plan as it was when compaction found nothing, ran out of time at once, or (it
+    cannot happen, but the checker is the judge) the checker ranks the compacted plan lower."""
+    from dataclasses import replace
+
+    from .compact import compact
+
+    if time.perf_counter() >= until:
+        return replace(plan, meta={**plan.meta, "compaction": {"stopped": "no time", "passes": 0, "pulled": 0}})
+    t = time.perf_counter()
+    out = compact(instance.grid, plan.sensor, plan.paths, deadline=until)
+    summary = out.summary()
+    meta = {**plan.meta, "compaction": summary}
+    if not out.pulled:
+        return replace(plan, meta=meta)
+    new = replace(plan, paths=out.paths, meta=meta, report=None)
+    report = check(new, instance.grid)
+    summary["checked"] = round(time.perf_counter() - t - out.seconds, 3)
+    meta["timings"] = {**plan.meta.get("timings", {}), "compact": round(time.perf_counter() - t, 4)}
+    if not report.valid or _rank(report) > _rank(plan.report):
+        summary["kept"] = False
+        return replace(plan, meta=meta)
+    summary["kept"] = True
+    return replace(new, report=report)
 
 
 def _rank(report) -> tuple:
