@@ -62,6 +62,17 @@ def test_a_wait_the_line_needs_is_kept():
     assert rep["secure"] and (rep["mission_time"], rep["total_waiting"], rep["waiting"]) == (11, 3, [3, 0])
 
 
+def test_a_pull_that_uncovers_a_cell_the_plan_had_clear_is_refused():
+    """As above, but B first waits five steps at the top while A waits too.  Stepping aside sooner
+    would uncover column 3 at steps where the plan had it clear, so B's waits stay, and A's with them,
+    although the plan of the test above (B steps aside at once) is secure and five steps shorter."""
+    b = [[0, 4]] * 6 + [[0, 5], [0, 4], [0, 5], [0, 4]] + [[r, 4] for r in range(1, 8)]
+    a = [[0, 1]] * 10 + [[r, 1] for r in range(1, 8)]
+    out = compact(HALL, Sensor(1), plan_of(a, b).paths)
+    assert out.paths[1].tolist() == b and out.paths[0].tolist() == [[0, 1]] + [[1, 1]] * 9 + [[r, 1] for r in range(2, 8)]
+    assert (out.mission_after, out.waiting_before, out.waiting_after) == (16, 14, 13)
+
+
 def test_no_time_no_change():
     a = [[r, 1] for r in range(8) for _ in range(2)]
     b = [[r, 4] for r in range(8) for _ in range(2)]

@@ -46,7 +46,8 @@ __all__ = ["compact", "Compaction", "waits"]
 @dataclass
 class Compaction:
     """What a compaction did: ``paths`` (map cells, each ending at the robot's last move), the passes
-    made, the moves pulled earlier, and the mission and waiting before and after."""
+    made, the moves pulled earlier, the mission and waiting before and after, and why it stopped:
+    ``converged`` (a pass pulled nothing), ``slow`` (see :data:`SLOW_GAIN`), ``time`` or ``passes``."""
 
     paths: tuple[np.ndarray, ...]
     passes: int = 0
@@ -58,6 +59,7 @@ class Compaction:
     stopped: str = "converged"
     seconds: float = 0.0
     per_pass: list[int] = field(default_factory=list)
+    """The waiting after each pass."""
 
     def summary(self) -> dict:
         return {"passes": self.passes, "pulled": self.pulled, "mission_before": self.mission_before,
@@ -68,6 +70,14 @@ class Compaction:
 def waits(paths: Sequence[np.ndarray]) -> int:
     """The waits before each robot's last step, summed (the checker's ``total_waiting``)."""
     return int(sum((np.abs(np.diff(np.asarray(p), axis=0)).sum(axis=1) == 0).sum() for p in paths if len(p) > 1))
+
+
+def _waiting(ids: np.ndarray) -> int:
+    """:func:`waits` of the paths ``ids`` would give, each ended at its robot's last move."""
+    moved = ids[1:] != ids[:-1]
+    any_move = moved.any(axis=0)
+    last = len(moved) - 1 - np.argmax(moved[::-1], axis=0)
+    return int(((last + 1) * any_move - moved.sum(axis=0)).sum())
 
 
 def _trimmed(flat: np.ndarray, w: int) -> tuple[np.ndarray, ...]:
@@ -123,15 +133,19 @@ def compact(grid: GridMap, sensor: Sensor, paths: Sequence[np.ndarray], *, deadl
         pulled, finished = _pass(free, (h, w), table, ids, deadline)
         out.passes += 1
         out.pulled += pulled
-        out.per_pass.append(pulled)
         # the steps after the last move of every robot add nothing
         moving = (ids[1:] != ids[:-1]).any(axis=1)
         last = int(np.flatnonzero(moving)[-1]) + 1 if moving.any() else 0
         ids = ids[: last + 1]
+        out.per_pass.append(_waiting(ids))
         if not finished:
             out.stopped = "time"
             break
         if not pulled:
+            break
+        gains = -np.diff([out.waiting_before] + out.per_pass)[-SLOW_PASSES:]
+        if len(gains) == SLOW_PASSES and (gains < SLOW_GAIN * max(out.waiting_before, 1)).all():
+            out.stopped = "slow"
             break
     else:
         out.stopped = "passes"
@@ -164,6 +178,12 @@ class _Sensed:
         self.s[a] = self.count[a] > 0
         self.s[b] = True
 
+
+SLOW_PASSES = 3
+SLOW_GAIN = 0.002
+"""Compaction stops (``stopped = "slow"``) after this many passes in a row that each cut the waiting
+by less than this share of the waiting it started with: on lak303d at R = 4 194 passes took 445 s
+to cut 34692 to 34165 (1.5 %); most of the time went to passes of a few dozen steps each."""
 
 WINDOW = 8
 """Steps a move may be pulled back at once: a wait of up to this many steps travels past a move in one
