@@ -307,7 +307,8 @@ estimated time for the plan (it is checked again)."""
 COMPACT_SHARE = 0.25
 COMPACT_SECONDS = 5.0
 """Without a time limit, compaction may take this share of the time the plan took, and at least
-these seconds (den312d at R = 2: 21 passes, 9.5 s, to converge; maze-32-32-4 at R = 2: 14, 1.1 s)."""
+these seconds (den312d at R = 2: 7 passes, 4.3 s, until the passes gained little; maze-32-32-4 at
+R = 2: 14 passes, 1.0 s, until none pulled a move)."""
 
 
 def _compacted(plan: Plan, instance: Instance, until: float) -> Plan:
