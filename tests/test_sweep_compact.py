@@ -73,6 +73,13 @@ def test_a_pull_that_uncovers_a_cell_the_plan_had_clear_is_refused():
     assert (out.mission_after, out.waiting_before, out.waiting_after) == (16, 14, 13)
 
 
+def test_plans_too_short_to_pull_anything_come_back_as_they_were():
+    for paths in ([np.array([[0, 0]])], [np.array([[0, 0], [1, 0]]), np.array([[0, 4]])]):
+        out = compact(HALL, Sensor(1), paths)
+        assert out.passes == out.pulled == 0 and [p.tolist() for p in out.paths] == [p.tolist() for p in paths]
+        assert out.mission_after == out.mission_before == max(len(p) for p in paths) - 1
+
+
 def test_no_time_no_change():
     a = [[r, 1] for r in range(8) for _ in range(2)]
     b = [[r, 4] for r in range(8) for _ in range(2)]

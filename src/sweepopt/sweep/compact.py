@@ -75,6 +75,8 @@ def waits(paths: Sequence[np.ndarray]) -> int:
 def _waiting(ids: np.ndarray) -> int:
     """:func:`waits` of the paths ``ids`` would give, each ended at its robot's last move."""
     moved = ids[1:] != ids[:-1]
+    if not len(moved):
+        return 0
     any_move = moved.any(axis=0)
     last = len(moved) - 1 - np.argmax(moved[::-1], axis=0)
     return int(((last + 1) * any_move - moved.sum(axis=0)).sum())
@@ -126,6 +128,8 @@ def compact(grid: GridMap, sensor: Sensor, paths: Sequence[np.ndarray], *, deadl
                      mission_before=horizon, mission_after=horizon, waiting_before=waits(paths))
     out.waiting_after = out.waiting_before
     free = grid.free.ravel()
+    if horizon < 2:
+        return out  # a wait needs a move after it and a step before: nothing to pull
     while max_passes is None or out.passes < max_passes:
         if deadline is not None and time.perf_counter() >= deadline:
             out.stopped = "time"
