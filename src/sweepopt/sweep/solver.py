@@ -20,7 +20,8 @@
    back.  At a stall a solo detour of sure steps or a relief by a free robot (:mod:`.detour`) comes
    before any forced move.  A plan is secure by construction unless a move had to be forced
    (recorded, and the checker then says where the line gave way).
-7. The checker judges the whole plan.
+7. The checker judges the whole plan; the best secure plan's moves are then pulled as early as the
+   line allows (:mod:`.compact`, the checker's rule again) and the checker judges it once more.
 """
 
 from __future__ import annotations
