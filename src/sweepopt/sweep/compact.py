@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..check.contamination import FootprintTable, spread_lost
+from ..check.contamination import FootprintTable, iter_contamination, spread_lost
 from ..grid import GridMap
 from ..sensor import Sensor
 
@@ -127,14 +127,13 @@ def compact(grid: GridMap, sensor: Sensor, paths: Sequence[np.ndarray], *, deadl
     out = Compaction(paths=tuple(np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in paths),
                      mission_before=horizon, mission_after=horizon, waiting_before=waits(paths))
     out.waiting_after = out.waiting_before
-    free = grid.free.ravel()
     if horizon < 2:
         return out  # a wait needs a move after it and a step before: nothing to pull
     while max_passes is None or out.passes < max_passes:
         if deadline is not None and time.perf_counter() >= deadline:
             out.stopped = "time"
             break
-        pulled, finished = _pass(free, (h, w), table, ids, deadline)
+        pulled, finished = _pass(grid, sensor, table, ids, deadline)
         out.passes += 1
         out.pulled += pulled
         # the steps after the last move of every robot add nothing
@@ -194,7 +193,7 @@ WINDOW = 8
 pass (one step at a time, den312d at R = 2 took 160 passes and 30 s)."""
 
 
-def _pass(free: np.ndarray, shape: tuple[int, int], table: FootprintTable, ids: np.ndarray,
+def _pass(grid: GridMap, sensor: Sensor, table: FootprintTable, ids: np.ndarray,
           deadline: float | None, window: int = WINDOW) -> tuple[int, bool]:
     """One forward pass over ``ids`` (modified in place); returns the moves pulled and whether it
     reached the end (False: the deadline cut it, the plan is valid all the same).
@@ -205,10 +204,13 @@ def _pass(free: np.ndarray, shape: tuple[int, int], table: FootprintTable, ids: 
     pass up to ``t + 1``.  ``j`` is tried at its largest, then 1.
     """
     t_end = len(ids) - 1
+    free, shape = grid.free.ravel(), grid.shape
     size = free.size
     if t_end < 2:
         return 0, True
-    before = _contamination(free, shape, table, ids.copy())  # the plan before the pass, step by step
+    # the plan before the pass, replayed by the checker step by step beside the new one
+    cells = table.cells[ids]
+    before = (c.ravel() for _, c, _ in iter_contamination(grid, sensor, np.stack([cells // shape[1], cells % shape[1]], -1)))
     old = {0: next(before), 1: next(before)}
     sensed = {0: _Sensed(table, ids[0], size)}              # S_u of the new plan (last window + 2 steps)
     cont = {0: free & ~sensed[0].s}                         # C_u of the new plan
@@ -283,19 +285,3 @@ def _step(free: np.ndarray, shape: tuple[int, int], table: FootprintTable, c: np
     if not len(moved) or not c.any():
         return c.copy()
     return spread_lost(free, shape, c, s_prev, s_next, table.gather(row_prev[moved]))
-
-
-def _contamination(free: np.ndarray, shape: tuple[int, int], table: FootprintTable, ids: np.ndarray):
-    """Yield C_0, C_1, ... of the plan ``ids`` (fresh flat arrays)."""
-    size = free.size
-    prev = _Sensed(table, ids[0], size)
-    c = free & ~prev.s
-    yield c.copy()
-    for t in range(1, len(ids)):
-        moved = np.flatnonzero(ids[t - 1] != ids[t])
-        if len(moved):
-            cur = prev.copy()
-            cur.move(ids[t - 1, moved], ids[t, moved])
-            c = _step(free, shape, table, c, prev.s, cur.s, ids[t - 1], ids[t])
-            prev = cur
-        yield c.copy()

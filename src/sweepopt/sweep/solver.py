@@ -269,8 +269,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
             if time_limit is None:
                 until = now + max(COMPACT_SECONDS, COMPACT_SHARE * (now - t0))
             else:  # the compacted plan must still be checked within the limit
-                cells = instance.grid.height * instance.grid.width
-                check_s = plan.horizon * min(CHECK_SECONDS_PER_CELL_STEP * cells, CHECK_SECONDS_PER_STEP_MAX)
+                check_s = plan.horizon * _check_per_step(instance.grid.height * instance.grid.width)
                 until = t0 + COMPACT_BY * time_limit - 2 * check_s
             plan = _compacted(plan, instance, until)
         if ranked is not None:
@@ -387,6 +386,11 @@ CHECK_SECONDS_PER_STEP_MAX = 1e-3
 """... and at most this per step whatever the map's size: the checker's replay grew faster since the
 figure above (orz900d at R = 4: 33 362 steps of the stage pacing checked in 4.35 s, 0.13 ms a step,
 where 2.9 ms a step were kept back and the executor stopped at 76 s of a 170 s budget)."""
+
+def _check_per_step(cells: int) -> float:
+    """Seconds the checker is allowed per step of a plan on a map of ``cells`` cells."""
+    return min(CHECK_SECONDS_PER_CELL_STEP * cells, CHECK_SECONDS_PER_STEP_MAX)
+
 
 RELAY_SHARE = 0.4
 """Share of a plan's time the relay pacing may use under ``auto``: the stage pacing, slower but surer
@@ -594,7 +598,7 @@ def _sweep_once(instance: Instance, *, robots: int | None, direction: str | None
         return nothing if q < 0 else stops.cleared[min(q, len(stops) - 1)]
     sealed = sealed_cells(fgrid, sensor, starts).ravel()
     stop_at = None if time_limit is None else t0 + 0.85 * time_limit
-    per_step = min(CHECK_SECONDS_PER_CELL_STEP * fgrid.height * fgrid.width, CHECK_SECONDS_PER_STEP_MAX)
+    per_step = _check_per_step(fgrid.height * fgrid.width)
 
     def deadline_at(stop: float | None):
         """A deadline, called once a step: time is up when the checker could not judge the plan so far
