@@ -52,14 +52,20 @@ def test_nook_behind_a_wall_gets_the_one_viewpoint_that_sees_it_and_the_route_wa
     # (8, 9) is the only cell whose 3 x 3 footprint holds (7, 9) and (9, 9): one viewpoint, that one
     assert c["missed"] == 3 and c["viewpoints"] == [[8, 9]] and c["robot_of_viewpoint"] == [0]
     assert c["set_cover"]["status"] == "optimal" and round(c["set_cover"]["objective"]) == 1
+    # the detour leaves the tour at (5, 9) and walks down to (8, 9) and back; the patrol cycle keeps it
+    cyc = plan.meta["patrol"]["cycles"][0]
+    i = cyc.index([5, 9])
+    assert cyc[i:i + 9] == [[5, 9], [6, 9], [7, 9], [8, 9], [7, 9], [6, 9], [5, 9], [5, 8], [5, 7]]
+    assert len(cyc) == len(improved.meta["patrol"]["cycles"][0]) + 6
+    # but the robot need not walk the cycle's way back up: it starts in the nook and walks the tour on,
+    # leaving out the corridor below the tour's top row (its cells are sensed from (1, 9) and (1, 10))
     path = plan.paths[0].tolist()
-    i = path.index([5, 9])
-    # the detour leaves the tour at (5, 9), walks down to (8, 9) and back, then the tour goes on
-    assert path[i:i + 9] == [[5, 9], [6, 9], [7, 9], [8, 9], [7, 9], [6, 9], [5, 9], [5, 8], [5, 7]]
-    assert path[:i] + path[i + 6:] == improved.paths[0].tolist()
+    assert path[:5] == [[8, 9], [7, 9], [6, 9], [5, 9], [5, 8]] and path[-1] == [4, 10]
+    assert c["retour"][0]["open_parts"]
     assert plan.report.valid and plan.report["complete"] and plan.report["complete_visible"]
-    assert plan.report["makespan"] == improved.report["makespan"] + 6 == c["makespan_after"]
+    assert plan.report["makespan"] == improved.report["makespan"] + 2 == c["makespan_after"] == 27
     assert plan.meta["variant"] == "complete"
+    _assert_paths_follow_their_patrol(plan)
 
 
 def test_nook_with_a_shared_tour_the_detour_is_shared_out_by_cutting_the_longer_tour_again():
@@ -68,8 +74,10 @@ def test_nook_with_a_shared_tour_the_detour_is_shared_out_by_cutting_the_longer_
     plan = sweepopt.cover(inst, variant="complete")
     assert plan.meta["complete"]["viewpoints"] == [[8, 9]]
     assert plan.report["complete"] and plan.report.valid
-    # 6 more cells on a tour of 26, cut in two: each part grows by 3, not one by 6
-    assert plan.report["makespan"] == improved.report["makespan"] + 3
+    # 6 more cells on a tour of 26, cut in two parts that leave out what the other part senses: one
+    # robot starts in the nook, and the makespan is the improved one's (equal cuts gave each part 3 more)
+    assert plan.report["makespan"] == improved.report["makespan"] == 12
+    assert [8, 9] in [p[0].tolist() for p in plan.paths]
     cyc = plan.meta["patrol"]["cycles"][0]
     assert len(cyc) == len(improved.meta["patrol"]["cycles"][0]) + 6 and [8, 9] in cyc
     assert plan.report["worst_revisit"] is not None
@@ -110,10 +118,12 @@ def test_shelves_the_retour_walks_the_aisles_and_beats_the_out_and_back_detours(
     plan = sweepopt.cover(inst, variant="complete")
     c = plan.meta["complete"]
     inserted = min(r["makespan"] for r in c["covers"] if "makespan" in r)
-    # measured: the insertion gives 36 steps (improved: 27); the re-tour's walk of 50 moves cut in two, 24
-    assert (improved.report["makespan"], inserted, plan.report["makespan"]) == (27, 36, 24)
+    # measured: the insertion gives 36 steps (improved: 27); the re-tour's walk of 50 moves cut in two
+    # gave 24, and two parts that leave out what the other part senses 20
+    assert (improved.report["makespan"], inserted, plan.report["makespan"]) == (27, 36, 20)
     assert c["retour"][0]["moves_after"] == len(plan.meta["patrol"]["cycles"][0]) == 50
-    assert plan.report.valid and plan.report["complete"] and c["makespan_after"] == 24
+    assert c["retour"][0]["open_parts"] and sum(len(p) for p in plan.paths) < 50
+    assert plan.report.valid and plan.report["complete"] and c["makespan_after"] == 20
     _assert_paths_follow_their_patrol(plan)
     for v, r in zip(c["viewpoints"], c["robot_of_viewpoint"]):
         assert v in plan.paths[r].tolist()
@@ -245,7 +255,7 @@ def test_cli_complete_writes_plan_and_figure_and_names_what_was_added(tmp_path, 
     code = main(["cover", str(inst), "--variant", "complete", "--out", str(out), "--plot", str(fig)])
     text = capsys.readouterr().out
     assert code == 0 and out.exists() and fig.stat().st_size > 0
-    assert "3 cells missed by the routes, 1 viewpoints added" in text and "makespan 25 -> 31" in text
+    assert "3 cells missed by the routes, 1 viewpoints added" in text and "makespan 25 -> 27" in text
     plan = sweepopt.read_plan(out)
     assert plan.meta["complete"]["viewpoints"] == [[8, 9]] and plan.report["complete"]
 

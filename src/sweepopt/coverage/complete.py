@@ -40,7 +40,7 @@ from ..sensor import Sensor, footprints
 from ..solve import LinearModel, SolveResult, solve
 from .insertion import _patrol_robots, _travel_length, insert_viewpoints
 from .retour import RETOUR_MAX_POINTS, retour
-from .split import equal_cuts, parts_of
+from .split import equal_cuts, open_part_cells, open_parts, parts_of
 
 __all__ = ["complete_plan", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
            "COMPLETE_TIME", "OBJECTIVES"]
@@ -225,7 +225,8 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
         p = np.asarray(out["paths"][r])
         on_path.update((int(c), r) for c in p[:, 0] * w + p[:, 1])
     out["robot_of"] = [on_path.get(int(v), -1) for v in vps]
-    if any("moves_after" in f and "kept" not in f for f in retoured):  # a new walk: the viewpoints it passes
+    if any(("moves_after" in f and "kept" not in f) or f.get("open_parts") for f in retoured):
+        # a new walk, or parts that leave stretches out: the viewpoints they pass
         vps = np.asarray([v for v, r in zip(vps, out["robot_of"]) if r >= 0], dtype=np.int64)
         out["robot_of"] = [r for r in out["robot_of"] if r >= 0]
     figures = {
@@ -250,6 +251,15 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     timings["complete"] = time.perf_counter() - t0
     meta.update(timings=timings, variant="complete", complete=figures)
     return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)
+
+
+def _open(fp, walk: np.ndarray, n: int, counts: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]] | None:
+    """Starts and cells of ``n`` parts of ``walk`` with the stretches that only pass cells sensed
+    elsewhere left out (:func:`~sweepopt.coverage.split.open_parts`), or None."""
+    pos, tgt = fp.pairs(walk)
+    sensed = np.split(tgt[np.argsort(pos, kind="stable")], np.cumsum(np.bincount(pos, minlength=len(walk)))[:-1])
+    got = open_parts(walk, n, sensed, counts)
+    return None if got is None else (got[0], open_part_cells(walk, *got))
 
 
 def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit: float, seed: int
@@ -280,18 +290,28 @@ def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit
         new, info = retour(grid, sensor, cyc, np.flatnonzero(need), time_limit=left / (len(cycles) - ci), seed=seed)
         info["cycle"] = ci
         figures.append(info)
-        if new is None:
+        longest = max(len(paths[r]) for r in mine)
+        best = None  # (longest part, walk, part starts, parts)
+        for walk in ([cyc] if new is None else [new, cyc]):
+            if walk is new:
+                cuts = equal_cuts(grid, new, len(mine))
+                best = (max(len(p) for p in parts_of(new, cuts)), new, cuts, parts_of(new, cuts))
+            opened = None if grid.weighted else _open(fp, walk, len(mine), total - own + fp.counts(walk).ravel())
+            if opened is not None and (best is None or max(len(p) for p in opened[1]) < best[0]):
+                best = (max(len(p) for p in opened[1]), walk, opened[0], opened[1])
+        if best is None or best[0] >= longest:
+            if new is not None:
+                info["kept"] = "old (no shorter part)"
             continue
-        cuts = equal_cuts(grid, new, len(mine))
-        if max(len(p) for p in parts_of(new, cuts)) >= max(len(paths[r]) for r in mine):
-            info["kept"] = "old (no shorter part)"
-            continue
-        for r, part, c in zip(mine, parts_of(new, cuts), cuts):
+        _, walk, cuts, parts = best
+        info["open_parts"] = bool(sum(len(p) for p in parts) < len(walk))
+        for r, part, c in zip(mine, parts, cuts):
             paths[r] = part
             on[r] = (ci, int(c))
-        cycles[ci] = new
-        total += fp.counts(new).ravel() - own  # a later cycle must see what this one no longer does
-    if not any("moves_after" in f and "kept" not in f for f in figures):
+        cycles[ci] = walk
+        # a later cycle must see what this one no longer does
+        total += fp.counts(np.concatenate(parts)).ravel() - own
+    if not any(("moves_after" in f and "kept" not in f) or f.get("open_parts") for f in figures):
         return out, figures
     robots = [[int(on[r][0]), int(on[r][1])] for r in on]
     patrol = {**patrol, "cycles": [c.tolist() for c in cycles], "robots": robots}

@@ -9,7 +9,8 @@ from ..grid import GridMap
 from ..paths.astar import astar, bfs_distances
 from ..types import Cell
 
-__all__ = ["equal_cuts", "assign_parts", "build_paths", "step_costs", "parts_of", "part_costs", "split_makespan"]
+__all__ = ["equal_cuts", "assign_parts", "build_paths", "step_costs", "parts_of", "part_costs", "split_makespan",
+           "open_parts", "open_part_cells"]
 
 
 def step_costs(grid: GridMap, cycle: np.ndarray) -> np.ndarray:
@@ -111,3 +112,78 @@ def build_paths(grid: GridMap, parts: list[np.ndarray], starts: list[Cell] | Non
         travel = astar(grid, start, first, weighted=weighted)
         paths.append(np.vstack([np.asarray(travel[:-1], dtype=np.int64).reshape(-1, 2), part]))
     return paths
+
+
+def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.ndarray,
+               starts: int = 24) -> tuple[np.ndarray, np.ndarray] | None:
+    """``n`` parts of the closed walk ``cycle`` with the stretches between them left out where no cell
+    loses its last sensing: ``(first, cells)``, part ``i`` is ``cells[i]`` cells from position
+    ``first[i]`` (round the end of the walk), sorted by ``first``; None when no such parts are shorter
+    than the equal cut's (unweighted moves).
+
+    ``sensed[k]``: the flat cells that position ``k`` senses; ``counts``: how many positions of every
+    robot's path (this walk's included, with repetition) sense each flat cell.  The robots that cover
+    a walk need not walk all of it: a stretch that only passes cells other stretches see (the way back
+    along an aisle, a corridor walked twice) is where one part can end and the next begin.  For a
+    longest part of ``M`` moves, parts are laid greedily from a start: a part takes ``M + 1`` cells and
+    the positions after it are left out while every cell they sense is still sensed elsewhere (the
+    counts are updated as they go); ``M`` is the least for which some of ``starts`` evenly spaced
+    starts needs at most ``n`` parts (bisection).  Leftover robots split the longest parts.
+
+    >>> c = np.array([[0, x] for x in range(6)] + [[0, x] for x in range(4, 0, -1)])   # out and back
+    >>> fp = [np.array([x]) for x in c[:, 1]]                    # each cell senses itself only
+    >>> cnt = np.bincount(np.concatenate(fp), minlength=6)
+    >>> first, cells = open_parts(c, 2, fp, cnt)   # 0-1-2 and 5-4-3: the rest is sensed twice
+    >>> cells.tolist(), sorted(int(c[f, 1]) for f in first)
+    ([3, 3], [0, 5])
+    """
+    K = len(cycle)
+    n = min(n, K)
+    if n < 1 or K < 2:
+        return None
+    equal = -(-K // n) - 1  # moves of the equal cut's longest part
+
+    def lay(M: int, s: int) -> list[tuple[int, int]] | None:
+        cnt = counts.copy()
+        parts: list[tuple[int, int]] = []
+        i, end = s, s + K
+        while i < end:
+            if len(parts) == n:
+                return None
+            e = min(i + M, end - 1)
+            parts.append((i % K, e - i + 1))
+            i = e + 1
+            while i < end:  # leave positions out while what they sense is sensed elsewhere
+                seen = sensed[i % K]
+                if len(seen) and cnt[seen].min() <= 1:
+                    break
+                cnt[seen] -= 1
+                i += 1
+        return parts
+
+    best = None
+    lo, hi = 0, equal - 1
+    cand = sorted({int(x) for x in np.linspace(0, K, starts, endpoint=False)})
+    while lo <= hi:
+        M = (lo + hi) // 2
+        found = next((p for p in (lay(M, s) for s in cand) if p is not None), None)
+        if found is None:
+            lo = M + 1
+        else:
+            best, hi = found, M - 1
+    if best is None:
+        return None
+    while len(best) < n:  # the robots left over halve the longest parts
+        j = max(range(len(best)), key=lambda x: best[x][1])
+        f, c = best[j]
+        if c < 2:
+            break
+        best[j: j + 1] = [(f, c // 2), ((f + c // 2) % K, c - c // 2)]
+    best.sort()
+    return np.asarray([f for f, _ in best], dtype=np.int64), np.asarray([c for _, c in best], dtype=np.int64)
+
+
+def open_part_cells(cycle: np.ndarray, first: np.ndarray, cells: np.ndarray) -> list[np.ndarray]:
+    """The cells of each part of :func:`open_parts` (round the end of the walk)."""
+    K = len(cycle)
+    return [cycle[(int(f) + np.arange(int(c))) % K] for f, c in zip(first, cells)]
