@@ -7,7 +7,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sweepopt import GridMap
-from sweepopt.coverage.split import assign_parts, build_paths, equal_cuts, parts_of, step_costs
+from sweepopt.coverage.split import (assign_parts, build_paths, equal_cuts, open_part_cells, open_parts,
+                                     parts_of, step_costs)
 from sweepopt.coverage.stc import allocate
 
 RING = np.array([[0, 0], [0, 1], [0, 2], [0, 3], [1, 3], [1, 2], [1, 1], [1, 0]])  # closed 8-cycle on 2 x 4
@@ -24,6 +25,30 @@ def test_equal_cuts_of_a_ring():
     parts = parts_of(RING, equal_cuts(G24, RING, 3))
     assert [len(p) for p in parts] == [3, 3, 2]
     np.testing.assert_array_equal(np.vstack(parts), RING)
+
+
+def test_open_parts_of_a_ring_seen_twice_leave_the_second_round_out():
+    ring2 = np.vstack([RING, RING])  # a walk that goes round twice: the second round senses nothing new
+    sensed = [np.array([r * 4 + c]) for r, c in ring2]
+    counts = np.bincount(np.concatenate(sensed), minlength=8)
+    first, cells = open_parts(ring2, 2, sensed, counts)
+    assert cells.tolist() == [4, 4]  # 3 moves each, where the equal cut's longest part has 7
+    got = np.concatenate(open_part_cells(ring2, first, cells))
+    assert sorted(map(tuple, got.tolist())) == sorted(map(tuple, RING.tolist()))
+
+
+def test_open_parts_need_a_stretch_sensed_elsewhere():
+    sensed = [np.array([r * 4 + c]) for r, c in RING]  # every cell sensed once: nothing can be left out
+    assert open_parts(RING, 2, sensed, np.ones(8, dtype=np.int64)) is None
+    assert open_parts(RING, 9, sensed, np.ones(8, dtype=np.int64)) is None  # more robots than cells
+
+
+def test_robots_left_over_by_one_cell_parts_stand_on_cells_left_out():
+    ring2 = np.vstack([RING, RING])
+    sensed = [np.arange(8)] + [np.array([], dtype=np.int64)] * 15  # the first cell sees the whole ring
+    counts = np.bincount(np.concatenate(sensed), minlength=8)
+    first, cells = open_parts(ring2, 3, sensed, counts)
+    assert cells.tolist() == [1, 1, 1] and 0 in first.tolist() and len(set(first.tolist())) == 3
 
 
 def test_weighted_cuts_balance_cost_not_cells():
@@ -94,3 +119,20 @@ def test_allocate_invariants(extra, sizes):
     assert all(1 <= o for o in out)
     assert all(o <= c for o, c in zip(out, caps)) or sum(caps) < len(sizes)
     assert sum(out) == min(n, sum(caps))
+
+
+@given(st.lists(st.integers(0, 5), min_size=4, max_size=40), st.integers(1, 6))
+def test_open_parts_sense_what_the_walk_senses_and_beat_the_equal_cut(labels, n):
+    # a walk of len(labels) positions; position k senses its label and the next one (cells 0..6)
+    walk = np.column_stack([np.zeros(len(labels), int), np.arange(len(labels))])
+    sensed = [np.array(sorted({x, x + 1})) for x in labels]
+    counts = np.bincount(np.concatenate(sensed), minlength=7)
+    got = open_parts(walk, n, sensed, counts)
+    if got is None:  # no open cut beats the equal one (or the walk has fewer cells than robots)
+        return
+    first, cells = got
+    assert len(first) == n and (cells >= 1).all()  # one part per robot
+    assert cells.max() - 1 < -(-len(walk) // min(n, len(walk))) - 1  # shorter than the equal cut's longest
+    kept = np.concatenate([(f + np.arange(c)) % len(walk) for f, c in zip(first, cells)])
+    assert len(set(kept.tolist())) == len(kept)  # the parts do not overlap
+    assert set(np.concatenate([sensed[k] for k in kept]).tolist()) == set(np.concatenate(sensed).tolist())

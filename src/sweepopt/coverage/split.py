@@ -128,7 +128,9 @@ def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.n
     longest part of ``M`` moves, parts are laid greedily from a start: a part takes ``M + 1`` cells and
     the positions after it are left out while every cell they sense is still sensed elsewhere (the
     counts are updated as they go); ``M`` is the least for which some of ``starts`` evenly spaced
-    starts needs at most ``n`` parts (bisection).  Leftover robots split the longest parts.
+    starts needs at most ``n`` parts (bisection).  Leftover robots split the longest parts, or stand on
+    cells left out when every part is one cell; there are always ``n`` parts (None if the walk has fewer
+    than ``n`` cells).
 
     >>> c = np.array([[0, x] for x in range(6)] + [[0, x] for x in range(4, 0, -1)])   # out and back
     >>> fp = [np.array([x]) for x in c[:, 1]]                    # each cell senses itself only
@@ -138,8 +140,7 @@ def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.n
     ([3, 3], [0, 5])
     """
     K = len(cycle)
-    n = min(n, K)
-    if n < 1 or K < 2:
+    if n < 1 or K < max(n, 2):
         return None
     equal = -(-K // n) - 1  # moves of the equal cut's longest part
 
@@ -179,6 +180,9 @@ def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.n
         if c < 2:
             break
         best[j: j + 1] = [(f, c // 2), ((f + c // 2) % K, c - c // 2)]
+    if len(best) < n:  # every part is one cell: the others stand on cells left out (K >= n, so there are some)
+        used = {f for f, _ in best}
+        best += [(k, 1) for k in range(K) if k not in used][: n - len(best)]
     best.sort()
     return np.asarray([f for f, _ in best], dtype=np.int64), np.asarray([c for _, c in best], dtype=np.int64)
 
