@@ -256,6 +256,8 @@ def test_cli_complete_writes_plan_and_figure_and_names_what_was_added(tmp_path, 
     text = capsys.readouterr().out
     assert code == 0 and out.exists() and fig.stat().st_size > 0
     assert "3 cells missed by the routes, 1 viewpoints added" in text and "makespan 25 -> 27" in text
+    # the cycle of 32 cells (26 and the nook's 6) is walked only as far as the parts need
+    assert "cycle 0 (32 cells); its robots walk 28 of them" in text
     plan = sweepopt.read_plan(out)
     assert plan.meta["complete"]["viewpoints"] == [[8, 9]] and plan.report["complete"]
 

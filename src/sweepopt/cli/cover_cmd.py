@@ -44,6 +44,17 @@ def _complete_lines(c: dict | None) -> list[str]:
               f"gap {100 * (sc.get('gap') or 0):.2f} %" if sc.get("objective") is not None and sc.get("bound") is not None
               else "")
            + f"), makespan {c['makespan_before']} -> {c['makespan_after']}"]
+    for f in c.get("retour") or []:
+        if "moves_after" in f and "kept" not in f:
+            line = f"complete: cycle {f['cycle']} re-toured, {f['moves_before']} -> {f['moves_after']} cells"
+        elif f.get("open_parts"):
+            line = f"complete: cycle {f['cycle']} ({f['walk']} cells)"
+        else:
+            continue
+        if f.get("open_parts"):
+            line += (f"; its robots walk {f['walked']} of them, leaving out stretches whose cells other "
+                     "stretches sense")
+        out.append(line)
     bad = c.get("unseeable") or []
     if bad:
         shown = ", ".join(str(v) for v in bad[:10]) + (f" and {len(bad) - 10} more" if len(bad) > 10 else "")

@@ -304,7 +304,10 @@ def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit
                 info["kept"] = "old (no shorter part)"
             continue
         _, walk, cuts, parts = best
+        if walk is not new and new is not None:
+            info["kept"] = "old walk, in open parts"
         info["open_parts"] = bool(sum(len(p) for p in parts) < len(walk))
+        info["walk"], info["walked"] = int(len(walk)), int(sum(len(p) for p in parts))  # cells of the cycle, of its parts
         for r, part, c in zip(mine, parts, cuts):
             paths[r] = part
             on[r] = (ci, int(c))
