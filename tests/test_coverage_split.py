@@ -35,6 +35,7 @@ def test_open_parts_of_a_ring_seen_twice_leave_the_second_round_out():
     assert cells.tolist() == [4, 4]  # 3 moves each, where the equal cut's longest part has 7
     got = np.concatenate(open_part_cells(ring2, first, cells))
     assert sorted(map(tuple, got.tolist())) == sorted(map(tuple, RING.tolist()))
+    assert open_parts(ring2, 2, sensed, counts, deadline=0.0) is None  # no time: the equal cut stays
 
 
 def test_open_parts_need_a_stretch_sensed_elsewhere():

@@ -253,12 +253,17 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)
 
 
+OPEN_SECONDS = 3.0
+"""Seconds the open parts of one cycle may take (:func:`~sweepopt.coverage.split.open_parts`), besides
+the re-tour's time: a walk of 9000 cells took about 2 s (lak303d, ost003d at R = 3)."""
+
+
 def _open(fp, walk: np.ndarray, n: int, counts: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Starts and cells of ``n`` parts of ``walk`` with the stretches that only pass cells sensed
     elsewhere left out (:func:`~sweepopt.coverage.split.open_parts`), or None."""
     pos, tgt = fp.pairs(walk)
     sensed = np.split(tgt[np.argsort(pos, kind="stable")], np.cumsum(np.bincount(pos, minlength=len(walk)))[:-1])
-    got = open_parts(walk, n, sensed, counts)
+    got = open_parts(walk, n, sensed, counts, deadline=time.perf_counter() + OPEN_SECONDS)
     return None if got is None else (got[0], open_part_cells(walk, *got))
 
 

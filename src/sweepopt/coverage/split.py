@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
@@ -115,7 +117,7 @@ def build_paths(grid: GridMap, parts: list[np.ndarray], starts: list[Cell] | Non
 
 
 def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.ndarray,
-               starts: int = 24) -> tuple[np.ndarray, np.ndarray] | None:
+               starts: int = 24, deadline: float | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """``n`` parts of the closed walk ``cycle`` with the stretches between them left out where no cell
     loses its last sensing: ``(first, cells)``, part ``i`` is ``cells[i]`` cells from position
     ``first[i]`` (round the end of the walk), sorted by ``first``; None when no such parts are shorter
@@ -130,7 +132,8 @@ def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.n
     counts are updated as they go); ``M`` is the least for which some of ``starts`` evenly spaced
     starts needs at most ``n`` parts (bisection).  Leftover robots split the longest parts, or stand on
     cells left out when every part is one cell; there are always ``n`` parts (None if the walk has fewer
-    than ``n`` cells).
+    than ``n`` cells).  At ``deadline`` (``time.perf_counter()``) the bisection stops with the shortest
+    parts found so far (a walk of 9000 cells takes about 2 s).
 
     >>> c = np.array([[0, x] for x in range(6)] + [[0, x] for x in range(4, 0, -1)])   # out and back
     >>> fp = [np.array([x]) for x in c[:, 1]]                    # each cell senses itself only
@@ -165,7 +168,7 @@ def open_parts(cycle: np.ndarray, n: int, sensed: list[np.ndarray], counts: np.n
     best = None
     lo, hi = 0, equal - 1
     cand = sorted({int(x) for x in np.linspace(0, K, starts, endpoint=False)})
-    while lo <= hi:
+    while lo <= hi and (deadline is None or time.perf_counter() < deadline):
         M = (lo + hi) // 2
         found = next((p for p in (lay(M, s) for s in cand) if p is not None), None)
         if found is None:
