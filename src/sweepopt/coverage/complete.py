@@ -254,16 +254,18 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
 
 
 OPEN_SECONDS = 3.0
-"""Seconds the open parts of one cycle may take (:func:`~sweepopt.coverage.split.open_parts`), besides
-the re-tour's time: a walk of 9000 cells took about 2 s (lak303d, ost003d at R = 3)."""
+"""Seconds the open parts of one walk may take (:func:`~sweepopt.coverage.split.open_parts`), besides
+the re-tour's time, and at most a quarter of it (the re-tour has half the complete variant's budget,
+so the plan stays within it): a walk of 9000 cells took about 2 s (lak303d, ost003d at R = 3)."""
 
 
-def _open(fp, walk: np.ndarray, n: int, counts: np.ndarray) -> tuple[np.ndarray, list[np.ndarray]] | None:
+def _open(fp, walk: np.ndarray, n: int, counts: np.ndarray, seconds: float
+          ) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Starts and cells of ``n`` parts of ``walk`` with the stretches that only pass cells sensed
     elsewhere left out (:func:`~sweepopt.coverage.split.open_parts`), or None."""
     pos, tgt = fp.pairs(walk)
     sensed = np.split(tgt[np.argsort(pos, kind="stable")], np.cumsum(np.bincount(pos, minlength=len(walk)))[:-1])
-    got = open_parts(walk, n, sensed, counts, deadline=time.perf_counter() + OPEN_SECONDS)
+    got = open_parts(walk, n, sensed, counts, deadline=time.perf_counter() + seconds)
     return None if got is None else (got[0], open_part_cells(walk, *got))
 
 
@@ -301,7 +303,8 @@ def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit
             if walk is new:
                 cuts = equal_cuts(grid, new, len(mine))
                 best = (max(len(p) for p in parts_of(new, cuts)), new, cuts, parts_of(new, cuts))
-            opened = None if grid.weighted else _open(fp, walk, len(mine), total - own + fp.counts(walk).ravel())
+            opened = None if grid.weighted else _open(fp, walk, len(mine), total - own + fp.counts(walk).ravel(),
+                                                      min(OPEN_SECONDS, 0.25 * time_limit))
             if opened is not None and (best is None or max(len(p) for p in opened[1]) < best[0]):
                 best = (max(len(p) for p in opened[1]), walk, opened[0], opened[1])
         if best is None or best[0] >= longest:
