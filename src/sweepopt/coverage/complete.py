@@ -273,7 +273,10 @@ def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit
                    ) -> tuple[dict, list[dict]]:
     """``out`` with each patrol cycle that robots share without travel replaced by a shorter walk that
     senses every free cell no other robot senses (:func:`~sweepopt.coverage.retour.retour`), cut again
-    into near-equal parts; and per cycle the figures.  A cycle is kept when no shorter walk is found."""
+    into near-equal parts, or into parts that leave out the stretches whose cells other stretches
+    sense (:func:`~sweepopt.coverage.split.open_parts`, of the new walk or the old one), whichever has
+    the shorter longest part; and per cycle the figures.  A cycle is kept as it was when neither
+    shortens its longest part."""
     paths = [np.asarray(p, dtype=np.int64).reshape(-1, 2) for p in out["paths"]]
     patrol = out["patrol"]
     cycles = [np.asarray(c, dtype=np.int64).reshape(-1, 2) for c in patrol.get("cycles", [])]
