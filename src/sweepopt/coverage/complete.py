@@ -225,8 +225,7 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
         p = np.asarray(out["paths"][r])
         on_path.update((int(c), r) for c in p[:, 0] * w + p[:, 1])
     out["robot_of"] = [on_path.get(int(v), -1) for v in vps]
-    if any(("moves_after" in f and "kept" not in f) or f.get("open_parts") for f in retoured):
-        # a new walk, or parts that leave stretches out: the viewpoints they pass
+    if any(map(_walk_changed, retoured)):  # a new walk, or parts that leave stretches out: the viewpoints they pass
         vps = np.asarray([v for v, r in zip(vps, out["robot_of"]) if r >= 0], dtype=np.int64)
         out["robot_of"] = [r for r in out["robot_of"] if r >= 0]
     figures = {
@@ -253,18 +252,26 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)
 
 
+def _walk_changed(f: dict) -> bool:
+    """Whether a cycle's figures (:func:`_retour_cycles`) say its robots walk something new: a
+    re-toured walk, or parts that leave stretches out."""
+    return ("moves_after" in f and "kept" not in f) or bool(f.get("open_parts"))
+
+
 OPEN_SECONDS = 3.0
 """Seconds the open parts of one walk may take (:func:`~sweepopt.coverage.split.open_parts`), besides
 the re-tour's time, and at most a quarter of it (the re-tour has half the complete variant's budget,
 so the plan stays within it): a walk of 9000 cells took about 2 s (lak303d, ost003d at R = 3)."""
 
 
-def _open(fp, walk: np.ndarray, n: int, counts: np.ndarray, seconds: float
+def _open(fp, walk: np.ndarray, n: int, others: np.ndarray, seconds: float
           ) -> tuple[np.ndarray, list[np.ndarray]] | None:
     """Starts and cells of ``n`` parts of ``walk`` with the stretches that only pass cells sensed
-    elsewhere left out (:func:`~sweepopt.coverage.split.open_parts`), or None."""
+    elsewhere left out (:func:`~sweepopt.coverage.split.open_parts`), or None; ``others``: the sensing
+    counts of every other robot's path (flat)."""
     pos, tgt = fp.pairs(walk)
     sensed = np.split(tgt[np.argsort(pos, kind="stable")], np.cumsum(np.bincount(pos, minlength=len(walk)))[:-1])
+    counts = others + np.bincount(tgt, minlength=len(others))
     got = open_parts(walk, n, sensed, counts, deadline=time.perf_counter() + seconds)
     return None if got is None else (got[0], open_part_cells(walk, *got))
 
@@ -300,32 +307,33 @@ def _retour_cycles(grid: GridMap, sensor: Sensor, out: dict, idle, *, time_limit
         new, info = retour(grid, sensor, cyc, np.flatnonzero(need), time_limit=left / (len(cycles) - ci), seed=seed)
         info["cycle"] = ci
         figures.append(info)
-        longest = max(len(paths[r]) for r in mine)
-        best = None  # (longest part, walk, part starts, parts)
-        for walk in ([cyc] if new is None else [new, cyc]):
-            if walk is new:
-                cuts = equal_cuts(grid, new, len(mine))
-                best = (max(len(p) for p in parts_of(new, cuts)), new, cuts, parts_of(new, cuts))
-            opened = None if grid.weighted else _open(fp, walk, len(mine), total - own + fp.counts(walk).ravel(),
-                                                      min(OPEN_SECONDS, 0.25 * time_limit))
-            if opened is not None and (best is None or max(len(p) for p in opened[1]) < best[0]):
-                best = (max(len(p) for p in opened[1]), walk, opened[0], opened[1])
-        if best is None or best[0] >= longest:
+        # the ways to cut: the new walk in equal parts, then either walk in open parts (ties: the earlier)
+        tries = []
+        if new is not None:
+            cuts = equal_cuts(grid, new, len(mine))
+            tries.append((new, cuts, parts_of(new, cuts)))
+        if not grid.weighted:
+            for walk in ([] if new is None else [new]) + [cyc]:
+                opened = _open(fp, walk, len(mine), total - own, min(OPEN_SECONDS, 0.25 * time_limit))
+                if opened is not None:
+                    tries.append((walk, *opened))
+        best = min(tries, key=lambda x: max(len(p) for p in x[2]), default=None)
+        if best is None or max(len(p) for p in best[2]) >= max(len(paths[r]) for r in mine):
             if new is not None:
                 info["kept"] = "old (no shorter part)"
             continue
-        _, walk, cuts, parts = best
+        walk, cuts, parts = best
         if walk is not new and new is not None:
             info["kept"] = "old walk, in open parts"
-        info["open_parts"] = bool(sum(len(p) for p in parts) < len(walk))
-        info["walk"], info["walked"] = int(len(walk)), int(sum(len(p) for p in parts))  # cells of the cycle, of its parts
+        walked = int(sum(len(p) for p in parts))
+        info.update(open_parts=walked < len(walk), walk=int(len(walk)), walked=walked)  # cells of the cycle, of its parts
         for r, part, c in zip(mine, parts, cuts):
             paths[r] = part
             on[r] = (ci, int(c))
         cycles[ci] = walk
         # a later cycle must see what this one no longer does
         total += fp.counts(np.concatenate(parts)).ravel() - own
-    if not any(("moves_after" in f and "kept" not in f) or f.get("open_parts") for f in figures):
+    if not any(map(_walk_changed, figures)):
         return out, figures
     robots = [[int(on[r][0]), int(on[r][1])] for r in on]
     patrol = {**patrol, "cycles": [c.tolist() for c in cycles], "robots": robots}
