@@ -28,6 +28,8 @@ def main() -> None:
     os.dup2(devnull, 1)  # a solver's banner or any print goes nowhere, not into the messages
     sys.stdout = open(os.devnull, "w")
     threading.Thread(target=_watch_parent, args=(os.getppid(),), daemon=True).start()
+    # a batch runs a case per core: the tree cover's bound probe would take a core from another case
+    os.environ.setdefault("SWEEPOPT_PROBE", "0")
 
     from ..results import json_default  # importing the package filled its registries
     from .case_run import run_case

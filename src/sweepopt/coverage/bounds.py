@@ -7,7 +7,7 @@ import math
 import networkx as nx
 import numpy as np
 
-__all__ = ["trivial_bound", "cover_lower_bound", "all_whole", "whole_bound", "WHOLE_TOL"]
+__all__ = ["trivial_bound", "cover_lower_bound", "bottleneck_bound", "Bottleneck", "all_whole", "whole_bound", "WHOLE_TOL"]
 
 WHOLE_TOL = 1e-6
 """How far below a whole number a solver's bound on a whole-valued objective may fall and still prove it
@@ -63,3 +63,225 @@ def cover_lower_bound(graph: nx.Graph, k: int, offsets=None) -> float:
         m = min((float(e.get("extra", 0.0)) for *_, e in graph.edges(v, data=True)), default=0.0)
         total += float(d.get("weight", 1.0)) + min(0.0, m)
     return total / k + (min(offsets) if offsets is not None and len(offsets) else 0.0)
+
+
+def _lower_weights(graph: nx.Graph, nodes: list) -> np.ndarray:
+    """Per vertex ``w_v + min(0, the most negative edge term at v)`` (see :func:`cover_lower_bound`)."""
+    out = np.empty(len(nodes))
+    for j, v in enumerate(nodes):
+        m = min((float(e.get("extra", 0.0)) for *_, e in graph.edges(v, data=True)), default=0.0)
+        out[j] = float(graph.nodes[v].get("weight", 1.0)) + min(0.0, m)
+    return out
+
+
+def _branches(graph: nx.Graph, idx: dict, w: np.ndarray, root_ids: set) -> list[tuple[int, float]]:
+    """``(a, weight)`` for every component of ``graph - a`` (``a`` a cut vertex) that holds no root, from the
+    block-cut tree: subtree sums of vertex weights and of root counts."""
+    bc = nx.Graph()
+    cuts = {idx[a] for a in nx.articulation_points(graph)}
+    if not cuts:
+        return []
+    own: dict = {}
+    nroot: dict = {}
+    for b, block in enumerate(nx.biconnected_components(graph)):
+        members = [idx[v] for v in block]
+        inner = [j for j in members if j not in cuts]
+        own[("b", b)] = float(w[inner].sum())
+        nroot[("b", b)] = sum(j in root_ids for j in inner)
+        for j in members:
+            if j in cuts:
+                bc.add_edge(("b", b), ("c", j))
+        bc.add_node(("b", b))
+    for j in cuts:
+        own[("c", j)] = float(w[j])
+        nroot[("c", j)] = int(j in root_ids)
+    total_w, total_r = float(w.sum()), len(root_ids)
+    out = []
+    for comp in nx.connected_components(bc):  # one per component of the graph
+        start = next(iter(comp))
+        order = list(nx.dfs_preorder_nodes(bc, start))
+        parent = {start: None, **{c: p for p, c in nx.dfs_edges(bc, start)}}
+        sub_w, sub_r = dict(own), dict(nroot)
+        for x in reversed(order):
+            p = parent[x]
+            if p is not None:
+                sub_w[p] += sub_w[x]
+                sub_r[p] += sub_r[x]
+        comp_w, comp_r = sub_w[start], sub_r[start]
+        for x in order:
+            if x[0] != "c":
+                continue
+            a = x[1]
+            for nb in bc.neighbors(x):
+                if parent.get(nb) == x:  # a child block: its subtree, less nothing (a is not in it)
+                    bw, br = sub_w[nb], sub_r[nb]
+                else:  # the parent side: the rest of the component
+                    bw, br = comp_w - sub_w[x], comp_r - sub_r[x]
+                if br == 0 and bw > 0:
+                    out.append((a, bw))
+    del total_w, total_r
+    return out
+
+
+class Bottleneck:
+    """The rootless branches behind cut vertices of a rooted cover problem and what they force at a given
+    ``T`` (see :func:`bottleneck_bound`): built once, evaluated at many ``T``.
+
+    ``usable`` is false for unrooted covers and negative lower weights (then nothing is forced).
+    """
+
+    def __init__(self, graph: nx.Graph, roots, offsets=None):
+        self.k = k = len(roots)
+        self.nodes = nodes = list(graph.nodes)
+        self.idx = idx = {v: j for j, v in enumerate(nodes)}
+        n = len(nodes)
+        self.w = w = _lower_weights(graph, nodes)
+        self.off = np.zeros(k) if offsets is None else np.asarray(offsets, dtype=float)
+        self.usable = bool(k and roots[0] is not None and not np.any(w < 0))
+        self.branches: list[tuple[int, float]] = []
+        if not self.usable:
+            return
+        rids = [idx[r] for r in roots]
+        self.branches = _branches(graph, idx, w, set(rids))
+        if not self.branches:
+            return
+        dg = nx.DiGraph()
+        dg.add_nodes_from(range(n))
+        for u, v in graph.edges:
+            a, b = idx[u], idx[v]
+            dg.add_edge(a, b, c=w[b])
+            dg.add_edge(b, a, c=w[a])
+        per_root: dict = {}
+        for r in dict.fromkeys(rids):
+            d = nx.single_source_dijkstra_path_length(dg, r, weight="c")
+            # dominator tree: v dominates a from r exactly when v is an ancestor of a (Euler-tour intervals)
+            idom = nx.immediate_dominators(dg, r)
+            tree = nx.DiGraph((p, c) for c, p in idom.items() if c != p)
+            tree.add_node(r)
+            enter, leave, clock = np.full(n, -1), np.full(n, -1), 0
+            for _x, y, kind in nx.dfs_labeled_edges(tree, r):
+                if kind == "forward":
+                    enter[y] = clock
+                    clock += 1
+                elif kind == "reverse":
+                    leave[y] = clock
+                    clock += 1
+            per_root[r] = (np.array([w[r] + d.get(j, math.inf) for j in range(n)]), enter, leave, idom)
+        self._D = np.array([per_root[r][0] for r in rids]) + self.off[:, None]
+        self._E = np.array([per_root[r][1] for r in rids])
+        self._L = np.array([per_root[r][2] for r in rids])
+        self._idom0 = per_root[rids[0]][3]
+        self._shared: dict[int, np.ndarray] = {}
+
+    def common(self, a: int) -> np.ndarray:
+        """Vertices on every root-``a`` path of every robot: dominators of ``a`` in every dominator tree."""
+        if a not in self._shared:
+            chain, x, first = [a], a, self._idom0
+            while first.get(x, x) != x:  # the first root's dominators of a, then those all others share
+                x = first[x]
+                chain.append(x)
+            c = np.array(chain)
+            E, L = self._E, self._L
+            keep = ((E[:, c] <= E[:, [a]]) & (L[:, c] >= L[:, [a]]) & (E[:, c] >= 0)).all(axis=0)
+            self._shared[a] = c[keep]
+        return self._shared[a]
+
+    def forced(self, T: float) -> tuple[np.ndarray | None, list[tuple[int, int]]]:
+        """At ``T``: how many trees hold each vertex at least (``None``: no cover is that light), and
+        ``(a, m)`` for every branch behind ``a`` that needs ``m >= 2`` trees."""
+        mult = np.ones(len(self.nodes))
+        need = []
+        for a, ws in self.branches:
+            room = np.cumsum(np.sort(np.maximum(0.0, T - self._D[:, a]))[::-1])
+            m = int(np.searchsorted(room, ws - 1e-9)) + 1
+            if m > self.k:
+                return None, need
+            if m >= 2:
+                need.append((a, m))
+                P = self.common(a)
+                mult[P] = np.maximum(mult[P], m)
+        return mult, need
+
+    def weight_needed(self, T: float) -> float:
+        """The least total weight of ``k`` trees no heavier than ``T`` (offsets included)."""
+        mult, _ = self.forced(T)
+        return math.inf if mult is None else float(self.off.sum() + self.w @ mult)
+
+    def holds(self, T: float) -> bool:
+        return self.k * T >= self.weight_needed(T) - 1e-9
+
+
+def bottleneck_bound(graph: nx.Graph, roots, offsets=None, *, whole: bool | None = None,
+                     bottleneck: Bottleneck | None = None) -> tuple[float, dict]:
+    """A lower bound on the heaviest of ``k`` rooted trees that cover ``graph``, from what the trees must share.
+
+    Let ``S`` be a component of ``graph - a`` (``a`` a cut vertex) without a root.  A tree that reaches
+    into ``S`` holds a path from its root to ``a``, so at most ``T - o_i - D_i(a)`` of its weight lies in
+    ``S`` (``D_i(a)``: the lightest root-``a`` path, both ends counted; ``o_i``: the robot's offset), and
+    at least ``m_S(T)`` trees reach into ``S`` (the fewest whose room adds up to ``S``'s weight).  Each of
+    them holds every vertex that lies on all root-``a`` paths of every robot (``a`` and the cut vertices
+    before it that all robots share), so such a vertex ``v`` is in ``mult_v(T) = max_S m_S(T)`` trees.
+    The trees together weigh at most ``k T`` and at least ``sum_i o_i + sum_v w_v mult_v(T)``; the bound
+    is the smallest ``T`` that satisfies this (whole when every weight is: ``whole=None`` decides from the
+    weights).  Vertex weights are the lower weights of :func:`cover_lower_bound` (edge terms), so the
+    bound holds for route costs; it is ``W / k``-like (``trivial``) when no branch needs two trees, and it
+    is not computed (``-inf``) for unrooted covers or negative lower weights.
+
+    ``bottleneck``: a :class:`Bottleneck` of the same arguments, built already.
+
+    Returns ``(bound, info)``: ``info`` has ``branches`` (rootless components behind a cut vertex),
+    ``shared`` (the weight counted more than once at the bound) and ``seconds``.
+
+    Two robots at 1 and 2 beside a hub 0, behind it a junction 3 with six leaves: ten vertices, so
+    ``W / k = 5``; but a tree has room for ``T - 2`` of the 7 vertices behind 0, so two trees need
+    ``T >= 5.5`` (and both hold 0):
+
+    >>> g = nx.Graph([(1, 0), (2, 0), (0, 3)] + [(3, leaf) for leaf in range(4, 10)])
+    >>> bottleneck_bound(g, [1, 2])[0]
+    6.0
+    """
+    import time
+
+    t0 = time.perf_counter()
+    info: dict = {"branches": 0, "shared": 0.0, "seconds": 0.0}
+    bn = Bottleneck(graph, roots, offsets) if bottleneck is None else bottleneck
+    if not bn.usable:
+        return -math.inf, info
+    w, off, k = bn.w, bn.off, bn.k
+    if whole is None:
+        whole = all_whole(w, off) and all(float(d.get("extra", 0.0)).is_integer() for *_, d in graph.edges(data=True))
+    info["branches"] = len(bn.branches)
+    base = (float(off.sum()) + float(w.sum())) / k
+    if not bn.branches:
+        info["seconds"] = time.perf_counter() - t0
+        return (float(math.ceil(base - 1e-9)) if whole else base), info
+    if whole:
+        T = float(math.ceil(base - 1e-9))
+        lo_fail = None
+        step = 1.0
+        while not bn.holds(T):  # grow the step, then bisect on whole numbers
+            lo_fail = T
+            T += step
+            step *= 2
+        if lo_fail is not None:
+            lo, hi_ok = lo_fail, T
+            while hi_ok - lo > 1:
+                mid = math.floor((lo + hi_ok) / 2)
+                lo, hi_ok = (lo, mid) if bn.holds(mid) else (mid, hi_ok)
+            T = hi_ok
+        bound = T
+    else:
+        lo, hi_ok = base, base + 1.0
+        while not bn.holds(hi_ok):
+            lo, hi_ok = hi_ok, base + 2 * (hi_ok - base)
+        if bn.holds(lo):
+            bound = lo
+        else:
+            for _ in range(60):
+                mid = 0.5 * (lo + hi_ok)
+                lo, hi_ok = (lo, mid) if bn.holds(mid) else (mid, hi_ok)
+            bound = lo  # every T below it fails (and lo itself was shown to fail)
+    needed = bn.weight_needed(bound)
+    info["shared"] = float(needed - off.sum() - w.sum()) if math.isfinite(needed) else math.inf
+    info["seconds"] = time.perf_counter() - t0
+    return float(bound), info

@@ -19,6 +19,7 @@ The unrooted variant lets each tree choose its root.  The full model is document
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -30,8 +31,9 @@ from ..errors import InfeasibleError, InstanceError, NoPathError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
+from ..results import relative_gap
 from ..solve import LinearModel, SolveResult, solve
-from .bounds import all_whole, cover_lower_bound, trivial_bound
+from .bounds import Bottleneck, all_whole, bottleneck_bound, cover_lower_bound, trivial_bound
 from .keep import keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
@@ -339,11 +341,41 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         M.add_row(([c for y in ys for c in y], np.tile(w, k)), lb=float(w.sum()), name="total_weight")
     if not unrooted and np.all(np.isfinite(nearest)):
         lower = max(lower, float(nearest.max()))
+    if not unrooted and objective == "makespan":
+        # what the trees must share to reach rootless branches behind cut vertices (coverage.bounds)
+        t_bn = time.perf_counter()
+        bn = Bottleneck(graph, list(roots), off)
+        bneck, binfo = bottleneck_bound(graph, list(roots), off, whole=weights_int, bottleneck=bn)
+        info["bottleneck"] = {"bound": bneck, **binfo, "cuts": 0, "seconds": time.perf_counter() - t_bn}
+        lower = max(lower, bneck)
+        if upper is not None and bn.usable:
+            _bottleneck_rows(M, bn, ys, idx, upper, info["bottleneck"])
+    if upper is not None:
+        lower = min(lower, math.floor(upper + _TOL) if weights_int else upper + _TOL)
     M.set_bounds([T], lb=lower)
-    info.update(columns=M.num_cols, rows=M.num_rows, n=n, edges=E, k=k)
+    info.update(columns=M.num_cols, rows=M.num_rows, n=n, edges=E, k=k, lower=float(lower), whole=bool(weights_int))
     return TreeCoverModel(model=M, nodes=nodes, tail=tail, head=head, roots=tuple(roots), objective=objective,
                           y=ys, z=zs, f=fs, T=T, q=qs, s=ss, Q=Qs, weights=w, costs=cost, upper=upper, info=info,
                           extra=extra, offsets=off)
+
+
+def _bottleneck_rows(M: LinearModel, bn: Bottleneck, ys: list, idx: dict, upper: float, info: dict) -> None:
+    """Rows valid for every cover no heavier than ``upper``: a branch that needs ``m`` trees at ``upper``
+    has its cut vertex in ``m`` trees, and the trees together weigh what the shared vertices force
+    (``models/treecover.md``, "Bottleneck bound and cuts")."""
+    mult, need = bn.forced(upper)
+    if mult is None:  # the incumbent itself would be too light: nothing sound to add
+        return
+    k = len(ys)
+    col = np.array([idx[v] for v in bn.nodes])  # bn's vertex order -> the model's
+    for a, m in need:
+        M.add_row((np.array([ys[i][col[a]] for i in range(k)]), np.ones(k)), lb=float(m), name=f"branch_{a}")
+    shared = float(bn.w @ (mult - 1.0))
+    if shared > 1e-9:
+        wl = np.zeros(len(col))
+        wl[col] = bn.w
+        M.add_row((np.concatenate(ys), np.tile(wl, k)), lb=float(bn.w @ mult), name="total_shared")
+    info.update(cuts=len(need), shared_at_upper=shared)
 
 
 @dataclass(frozen=True, eq=False)
@@ -388,7 +420,8 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                     time_limit: float | None = 60.0, gap: float | None = 1e-4, seed: int | None = 0,
                     ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
                     lp_bound: bool = True, threads: int | None = None, offsets: Sequence[float] | None = None,
-                    max_columns: int | None = None, progress: Progress = no_progress) -> TreeCoverResult:
+                    max_columns: int | None = None, probe: bool | None = None,
+                    progress: Progress = no_progress) -> TreeCoverResult:
     """Local search, then the MILP warm-started from it; never raises for an infeasible request.
 
     ``max_columns``: when the model would have more columns, it is not built and the local search's cover
@@ -398,6 +431,12 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
 
     An infeasible request (a component of the graph with no root) gives ``solver.status ==
     "infeasible"`` and ``cover=None``, with the reason in ``solver.message``.
+
+    ``probe`` runs bound probes on a second core beside the MIP (:mod:`~sweepopt.coverage.probe`):
+    ``None`` (default) when the cover is rooted, its weights whole, the budget at least
+    ``probe.MIN_PROBE_SECONDS``, two cores are free to this process and the environment variable
+    ``SWEEPOPT_PROBE`` is not ``0`` (bench workers set it: they run a case per core).  What they prove is in
+    ``bounds["probe"]`` and in the solver's bound and gap; a cover they find is used when it is lighter.
 
     >>> g = nx.grid_2d_graph(2, 3)
     >>> res = solve_treecover(g, [(0, 0), (1, 2)], time_limit=10)
@@ -438,6 +477,10 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     timings["build"] = time.perf_counter() - t
     bounds = {"trivial": trivial_bound(graph, k, objective) if objective == "tau"
               else cover_lower_bound(graph, k, offsets if not tcm.unrooted else None), "lp": None}
+    bneck = tcm.info.get("bottleneck", {}).get("bound")
+    if bneck is not None and math.isfinite(bneck):
+        bounds["bottleneck"] = bneck
+    prober = _start_probe(graph, roots, offsets, tcm, upper, probe, time_limit, t_start)
     if lp_bound:
         t = time.perf_counter()
         bounds["lp"], tcm.info["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
@@ -446,6 +489,10 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     t = time.perf_counter()
     # the MIP gets what is left of the budget (local search, build and LP count against it)
     left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t_start))
+    if prober is not None and threads is None:  # leave the probe its core
+        from .probe import usable_cores
+
+        threads = max(1, usable_cores() - 1)
     res = solve(tcm.model, time_limit=left, gap=gap, threads=threads, seed=seed, initial=x0)
     timings["milp"] = time.perf_counter() - t
     progress("milp", 1, 1)
@@ -464,8 +511,59 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             if cand.makespan <= heur.makespan + _TOL or not warm_start:
                 best = cand
                 source = "milp"
+    if prober is not None:
+        best, source, res = _use_probe(prober.collect(wait=0.5), graph, roots, offsets, tcm, best, source, res,
+                                       bounds, gap)
     res = replace(res, bounds={**res.bounds, **{k: v for k, v in bounds.items() if v is not None}})
     return TreeCoverResult(best, res, bounds, source, heur, timings, tcm.info)
+
+
+def _start_probe(graph, roots, offsets, tcm: TreeCoverModel, upper, probe, time_limit, t_start):
+    """A :class:`~sweepopt.coverage.probe.BoundProbe` over the whole levels between the model's lower
+    bound on ``T`` and the incumbent, or ``None`` when no probe is asked for or worth running."""
+    from .probe import MIN_PROBE_SECONDS, BoundProbe, probe_levels, usable_cores
+
+    if probe is None:
+        probe = (time_limit is not None and time_limit >= MIN_PROBE_SECONDS and usable_cores() >= 2
+                 and os.environ.get("SWEEPOPT_PROBE", "1") != "0")
+    if not probe or upper is None or tcm.unrooted or tcm.objective != "makespan" or not tcm.info.get("whole"):
+        tcm.info["probe"] = {"run": False}
+        return None
+    levels = probe_levels(tcm.info["lower"], upper)
+    left = math.inf if time_limit is None else time_limit - (time.perf_counter() - t_start)
+    if not levels or left < 1.0:
+        tcm.info["probe"] = {"run": False}
+        return None
+    try:
+        prober = BoundProbe(graph, roots, offsets, levels, seconds=left if math.isfinite(left) else 1e9).start()
+    except OSError as e:  # no process to spare (a sandbox, a process limit)
+        tcm.info["probe"] = {"run": False, "reason": f"{type(e).__name__}: {e}"}
+        return None
+    tcm.info["probe"] = {"run": True, "levels": [levels[0], levels[-1]]}
+    return prober
+
+
+def _use_probe(pr, graph, roots, offsets, tcm, best, source, res: SolveResult, bounds: dict, gap):
+    """Fold a probe's result into the cover, its source and the solver's result."""
+    tcm.info["probe"] = {**tcm.info.get("probe", {}), **pr.to_dict()}
+    objective = best.makespan if res.objective is None else res.objective
+    if pr.cover_sets is not None and all(pr.cover_sets):
+        cand = _with_model_weights(graph, cover_from_sets(graph, list(roots), prune_sets(graph, roots, pr.cover_sets),
+                                                          method="milp"), offsets)
+        if cand.makespan < best.makespan - _TOL:
+            best, source = cand, "probe"
+            objective = min(objective, cand.makespan)
+    if pr.bound is None:
+        return best, source, replace(res, objective=objective) if source == "probe" else res
+    bounds["probe"] = pr.bound
+    bound = max(pr.bound, res.bound if res.bound is not None else -math.inf)
+    g = relative_gap(objective, bound)
+    status, limit, message = res.status, res.limit, res.message
+    if g <= (gap if gap is not None else 1e-4) + 1e-12 and res.status in ("feasible", "no-solution"):
+        status, limit = "optimal", None
+        message = (message + "; " if message else "") + "optimality proven with the bound probe's bound"
+    return best, source, replace(res, status=status, limit=limit, objective=objective, bound=bound, gap=g,
+                                 message=message)
 
 
 def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[float] | None) -> TreeCover:
@@ -482,7 +580,8 @@ def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[flo
 def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
                objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
                warm_start: bool = True, threads: int | None = None, costs: str = "route",
-               keep_better: bool = True, max_columns: int | None = 150_000, regions: str = "all") -> Plan:
+               keep_better: bool = True, max_columns: int | None = 150_000, regions: str = "all",
+               probe: bool | None = None) -> Plan:
     """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
@@ -501,6 +600,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     used (status ``no-solution``; the published instances need at most about 40 000 columns).
     ``regions="largest"`` (unrooted) covers only as many of the mega-cell graph's largest components as
     there are robots, for maps with more separate regions than robots (the heuristic's policy).
+    ``probe`` (default: when it can help, see :func:`solve_treecover`) proves lower bounds on a second core.
 
     Raises
     ------
@@ -511,6 +611,8 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
         raise InstanceError(f"costs must be one of {', '.join(COSTS)}, got {costs!r}")
     if costs == "route" and objective != "makespan":
         raise InstanceError("costs 'route' needs objective 'makespan' (tau counts tree edges, not steps)")
+    if probe is not None and not isinstance(probe, bool):
+        raise InstanceError(f"probe must be true, false or None (automatic), got {probe!r}")
     if regions not in REGION_POLICIES:
         raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
     t_begin = time.perf_counter()
@@ -541,7 +643,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     t = time.perf_counter()
     res = solve_treecover(graph, roots, objective=objective, time_limit=limit, gap=instance.gap,
                           seed=instance.seed, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
-                          threads=threads, offsets=offsets, max_columns=max_columns, progress=progress)
+                          threads=threads, offsets=offsets, max_columns=max_columns, probe=probe, progress=progress)
     if res.cover is None:
         raise InfeasibleError(res.solver.message)
     timings["trees"] = time.perf_counter() - t

@@ -1,0 +1,190 @@
+"""Bound probes for the tree-cover MILP: prove ``T <= L`` infeasible on the second core while the main MIP searches.
+
+The main model is built for covers no heavier than the incumbent ``U``: its reach fixings (vertices too
+far from a root) and flow capacities come from ``U``.  A *probe* builds the same model for ``T <= L``
+with ``L`` the smallest whole value not yet excluded, so its fixings and capacities come from ``L``:
+a much tighter model, which HiGHS often proves infeasible faster than the main search raises its bound
+(maze_medium k = 4: ``T <= 62`` infeasible in about 100 s, while the main MIP's bound stays at 62 for
+the whole 120 s).  Every infeasible probe is a global lower bound ``L + 1``; a feasible one is a cover of
+weight at most ``L``, optimal because every lighter value was excluded first.
+
+The probe runs in a separate process (HiGHS keeps one thread pool per process):
+``python -m sweepopt.coverage.probe``, which reads its problem (pickled) on stdin and writes a line per
+settled level on stdout.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the
+same from a script without a ``__main__`` guard, a notebook or standard input, and copies nothing of
+the parent's solver state.  :meth:`BoundProbe.collect` reads what has arrived and stops the process.
+See ``models/treecover.md`` ("Bound probes").
+"""
+
+from __future__ import annotations
+
+import base64
+import math
+import os
+import pickle
+import queue
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Sequence
+
+import networkx as nx
+
+__all__ = ["BoundProbe", "ProbeResult", "usable_cores", "probe_levels"]
+
+#: Shortest budget worth a probe: the child process needs about a second to start and build its model.
+MIN_PROBE_SECONDS = 20.0
+
+
+def usable_cores() -> int:
+    """CPU cores this process may run on (the affinity mask where the platform has one)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - macOS, Windows
+        return os.cpu_count() or 1
+
+
+@dataclass
+class ProbeResult:
+    """What the probe settled: ``bound`` (every cover weighs at least this; ``None`` if nothing was
+    proven), the levels proven infeasible, and a cover of weight at most ``cover_level`` if one was found."""
+
+    bound: float | None = None
+    infeasible: list = field(default_factory=list)  # (level, seconds)
+    cover_sets: list | None = None
+    cover_level: float | None = None
+    stopped: str = ""
+    seconds: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"bound": self.bound, "infeasible": [[lv, round(s, 3)] for lv, s in self.infeasible],
+                "cover_level": self.cover_level, "stopped": self.stopped, "seconds": round(self.seconds, 3)}
+
+
+def probe_levels(start: float, stop: float) -> list[float]:
+    """The whole levels a probe tries, lightest first: ``ceil(start) .. stop - 1`` (``stop`` is the
+    incumbent, which needs no proof)."""
+    lo = math.ceil(start - 1e-6)
+    return [float(v) for v in range(lo, int(math.floor(stop + 1e-6)))]
+
+
+def _send(out, *msg) -> None:
+    out.write(base64.b64encode(pickle.dumps(msg)).decode() + "\n")
+    out.flush()
+
+
+def _worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds: float, out) -> None:
+    """The probe process: for each level, build the model for ``T <= level`` and solve it (one thread)."""
+    from ..solve import solve
+    from .treecover import build_treecover
+
+    t0 = time.perf_counter()
+    for level in levels:
+        left = seconds - (time.perf_counter() - t0)
+        if left <= 0.5:
+            _send(out, "stopped", level, "time", time.perf_counter() - t0)
+            return
+        tcm = build_treecover(graph, roots, upper=level, offsets=offsets)
+        # any cover of weight at most `level` will do: stop at the first
+        res = solve(tcm.model, time_limit=left, threads=1, options={"mip_max_improving_sols": 1})
+        if res.status == "infeasible":
+            _send(out, "infeasible", level, None, time.perf_counter() - t0)
+            continue
+        if res.values is not None:
+            _send(out, "feasible", level, tcm.decode(res.values), time.perf_counter() - t0)
+        else:
+            _send(out, "stopped", level, res.limit or res.status, time.perf_counter() - t0)
+        return
+    _send(out, "stopped", None, "levels", time.perf_counter() - t0)
+
+
+class BoundProbe:
+    """A probe process over ``levels``; start it, let the main MIP run, then :meth:`collect`.
+
+    >>> g = nx.path_graph([(0, j) for j in range(6)])
+    >>> p = BoundProbe(g, [(0, 0), (0, 5)], None, probe_levels(2, 4), seconds=30).start()
+    >>> r = p.collect(wait=30)
+    >>> r.bound, r.cover_level, [level for level, _ in r.infeasible]
+    (3.0, 3.0, [2.0])
+    """
+
+    def __init__(self, graph: nx.Graph, roots: Sequence, offsets, levels: list[float], seconds: float):
+        self.levels = list(levels)
+        self.seconds = float(seconds)
+        self._payload = pickle.dumps((graph, list(roots), None if offsets is None else list(offsets),
+                                      self.levels, self.seconds))
+        self._lines: queue.Queue = queue.Queue()
+        self._proc: subprocess.Popen | None = None
+        self._t0 = 0.0
+
+    def start(self) -> "BoundProbe":
+        self._t0 = time.perf_counter()
+        env = {**os.environ, "SWEEPOPT_PROBE": "0"}  # the probe's own models never probe
+        self._proc = subprocess.Popen([sys.executable, "-m", "sweepopt.coverage.probe"], stdin=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
+        assert self._proc.stdin is not None and self._proc.stdout is not None
+        self._proc.stdin.write(self._payload)
+        self._proc.stdin.close()
+        stdout = self._proc.stdout
+
+        def read() -> None:
+            for line in stdout:
+                self._lines.put(pickle.loads(base64.b64decode(line)))
+            self._lines.put(("stopped", None, "exited", 0.0))
+
+        threading.Thread(target=read, daemon=True).start()
+        return self
+
+    def collect(self, wait: float = 0.0) -> ProbeResult:
+        """What the probe has settled; ``wait`` seconds at most for its final message, then it is stopped."""
+        res = ProbeResult()
+        deadline = time.perf_counter() + wait
+        done = False
+        while not done:
+            try:
+                kind, level, data, secs = self._lines.get(timeout=max(0.01, deadline - time.perf_counter()))
+            except queue.Empty:
+                res.stopped = "not finished"
+                break
+            if kind == "infeasible":
+                res.infeasible.append((level, secs))
+                res.bound = level + 1.0
+            elif kind == "feasible":
+                res.cover_sets, res.cover_level = [set(s) for s in data], level
+                res.stopped, done = "cover found", True
+            else:
+                res.stopped, done = str(data), True
+        self.stop()
+        res.seconds = time.perf_counter() - self._t0
+        return res
+
+    def stop(self) -> None:
+        if self._proc is not None:
+            if self._proc.poll() is None:
+                self._proc.terminate()
+            try:
+                self._proc.wait(5)
+            except subprocess.TimeoutExpired:  # pragma: no cover - a solver that ignores SIGTERM
+                self._proc.kill()
+                self._proc.wait()
+        self._proc = None
+
+    def __del__(self) -> None:  # a probe never outlives its owner
+        try:
+            self.stop()
+        except Exception:  # pragma: no cover - interpreter shutdown
+            pass
+
+
+def main() -> None:
+    graph, roots, offsets, levels, seconds = pickle.load(sys.stdin.buffer)
+    out = os.fdopen(os.dup(1), "w")
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, 1)  # a solver's banner goes nowhere, not into the messages
+    _worker(graph, roots, offsets, levels, seconds, out)
+
+
+if __name__ == "__main__":
+    main()
