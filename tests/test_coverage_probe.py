@@ -103,3 +103,15 @@ def test_probe_option_must_be_a_bool():
     inst = sweepopt.load_instance(sweepopt.bundled_instance("open-4x4"))
     with pytest.raises(InstanceError, match="probe must be"):
         sweepopt.cover(inst, "milp", probe="yes")
+
+
+def test_cli_line_says_what_the_probe_settled():
+    from sweepopt.cli.cover_cmd import _probe_line
+
+    line = _probe_line({"run": True, "levels": [62.0, 64.0], "infeasible": [[62.0, 72.54]], "cover_level": None,
+                        "stopped": "not finished", "seconds": 112.4})
+    assert line == ("bound probe (second core): levels 62 to 64; T <= 62 infeasible at 72.5 s "
+                    "(not finished, 112.4 s)")
+    none = _probe_line({"run": True, "levels": [71.0, 78.0], "infeasible": [], "stopped": "not finished",
+                        "seconds": 110.0})
+    assert "none settled" in none

@@ -27,6 +27,20 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def _probe_line(probe: dict) -> str:
+    """What the tree cover's bound probe settled, on the second core (see sweepopt.coverage.probe)."""
+    lo, hi = probe.get("levels", [None, None])
+    done = probe.get("infeasible") or []
+    text = f"bound probe (second core): levels {lo:g} to {hi:g}; "
+    if done:
+        text += "; ".join(f"T <= {lv:g} infeasible at {secs:.1f} s" for lv, secs in done)
+    else:
+        text += "none settled"
+    if probe.get("cover_level") is not None:
+        text += f"; a cover of at most {probe['cover_level']:g} found"
+    return text + f" ({probe.get('stopped', '')}, {probe.get('seconds', 0.0):.1f} s)"
+
+
 def _plot(plan, path, grid):
     from ..plotting import plot_coverage, save_figure
 
@@ -111,6 +125,9 @@ def run(args: argparse.Namespace) -> int:
     for k, v in (solver.bounds if solver is not None else {}).items():
         if k != "solver":
             lines.append(f"bound ({k}): {v}")
+    probe = (plan.meta.get("model") or {}).get("probe") or {}
+    if probe.get("run"):
+        lines.append(_probe_line(probe))
     published = mcpp_summary(inst, plan)
     if published is not None:
         payload["published_unit"] = published
