@@ -121,7 +121,8 @@ class BoundProbe:
 
     def start(self) -> "BoundProbe":
         self._t0 = time.perf_counter()
-        env = {**os.environ, "SWEEPOPT_PROBE": "0"}  # the probe's own models never probe
+        # the probe's own models never probe; it stops when this process is gone
+        env = {**os.environ, "SWEEPOPT_PROBE": "0", "SWEEPOPT_PROBE_PARENT": str(os.getpid())}
         self._proc = subprocess.Popen([sys.executable, "-m", "sweepopt.coverage.probe"], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
         assert self._proc.stdin is not None and self._proc.stdout is not None
@@ -178,7 +179,33 @@ class BoundProbe:
             pass
 
 
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(1.0)
+        if os.getppid() != parent:  # the solve that started us is gone: nobody will read our lines
+            os._exit(0)
+
+
+def _die_with_parent() -> None:
+    """On Linux, ask the kernel for SIGTERM when the parent dies: HiGHS holds the interpreter while it
+    solves, so the watching thread alone would only notice between levels."""
+    if not sys.platform.startswith("linux"):
+        return
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None, use_errno=True).prctl(1, int(signal.SIGTERM))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - a libc without prctl
+        pass
+
+
 def main() -> None:
+    parent = int(os.environ.get("SWEEPOPT_PROBE_PARENT", os.getppid()))
+    _die_with_parent()
+    if os.getppid() != parent:  # the parent died before we asked
+        return
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     graph, roots, offsets, levels, seconds = pickle.load(sys.stdin.buffer)
     out = os.fdopen(os.dup(1), "w")
     devnull = os.open(os.devnull, os.O_WRONLY)
