@@ -4,8 +4,8 @@ The main model is built for covers no heavier than the incumbent ``U``: its reac
 far from a root) and flow capacities come from ``U``.  A *probe* builds the same model for ``T <= L``
 with ``L`` the smallest whole value not yet excluded, so its fixings and capacities come from ``L``:
 a much tighter model, which HiGHS often proves infeasible faster than the main search raises its bound
-(maze_medium k = 4: ``T <= 62`` infeasible in about 100 s, while the main MIP's bound stays at 62 for
-the whole 120 s).  Every infeasible probe is a global lower bound ``L + 1``; a feasible one is a cover of
+(maze_medium k = 4: ``T <= 62`` infeasible after 72.5 s beside the main MIP, whose own bound stays at 62
+for the whole 120 s).  Every infeasible probe is a global lower bound ``L + 1``; a feasible one is a cover of
 weight at most ``L``, optimal because every lighter value was excluded first.
 
 The probe runs in a separate process (HiGHS keeps one thread pool per process):
