@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import networkx as nx
 import numpy as np
@@ -58,10 +59,7 @@ def cover_lower_bound(graph: nx.Graph, k: int, offsets=None) -> float:
     >>> cover_lower_bound(g, 2), cover_lower_bound(g, 2, [0.5, 1.0])
     (2.0, 2.5)
     """
-    total = 0.0
-    for v, d in graph.nodes(data=True):
-        m = min((float(e.get("extra", 0.0)) for *_, e in graph.edges(v, data=True)), default=0.0)
-        total += float(d.get("weight", 1.0)) + min(0.0, m)
+    total = float(_lower_weights(graph, list(graph.nodes)).sum())
     return total / k + (min(offsets) if offsets is not None and len(offsets) else 0.0)
 
 
@@ -95,12 +93,12 @@ def _branches(graph: nx.Graph, idx: dict, w: np.ndarray, root_ids: set) -> list[
     for j in cuts:
         own[("c", j)] = float(w[j])
         nroot[("c", j)] = int(j in root_ids)
-    total_w, total_r = float(w.sum()), len(root_ids)
     out = []
     for comp in nx.connected_components(bc):  # one per component of the graph
         start = next(iter(comp))
-        order = list(nx.dfs_preorder_nodes(bc, start))
-        parent = {start: None, **{c: p for p, c in nx.dfs_edges(bc, start)}}
+        tree_edges = list(nx.dfs_edges(bc, start))
+        order = [start] + [c for _, c in tree_edges]  # preorder
+        parent = {start: None, **{c: p for p, c in tree_edges}}
         sub_w, sub_r = dict(own), dict(nroot)
         for x in reversed(order):
             p = parent[x]
@@ -119,7 +117,6 @@ def _branches(graph: nx.Graph, idx: dict, w: np.ndarray, root_ids: set) -> list[
                     bw, br = comp_w - sub_w[x], comp_r - sub_r[x]
                 if br == 0 and bw > 0:
                     out.append((a, bw))
-    del total_w, total_r
     return out
 
 
@@ -211,6 +208,28 @@ class Bottleneck:
         return self.k * T >= self.weight_needed(T) - 1e-9
 
 
+def _smallest_holding(holds, start: float, whole: bool) -> float:
+    """The smallest ``T >= start`` with ``holds(T)`` (``holds`` grows monotone in ``T``): steps that
+    double, then bisection, on whole numbers; otherwise the largest ``T`` shown to fail (every lighter
+    ``T`` fails too), to 60 halvings."""
+    if holds(start):
+        return start
+    lo, step = start, 1.0
+    hi = lo + step
+    while not holds(hi):
+        lo, step = hi, 2 * step
+        hi = lo + step
+    if whole:
+        while hi - lo > 1:
+            mid = math.floor((lo + hi) / 2)
+            lo, hi = (lo, mid) if holds(mid) else (mid, hi)
+        return hi
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if holds(mid) else (mid, hi)
+    return lo
+
+
 def bottleneck_bound(graph: nx.Graph, roots, offsets=None, *, whole: bool | None = None,
                      bottleneck: Bottleneck | None = None) -> tuple[float, dict]:
     """A lower bound on the heaviest of ``k`` rooted trees that cover ``graph``, from what the trees must share.
@@ -240,8 +259,6 @@ def bottleneck_bound(graph: nx.Graph, roots, offsets=None, *, whole: bool | None
     >>> bottleneck_bound(g, [1, 2])[0]
     6.0
     """
-    import time
-
     t0 = time.perf_counter()
     info: dict = {"branches": 0, "shared": 0.0, "seconds": 0.0}
     bn = Bottleneck(graph, roots, offsets) if bottleneck is None else bottleneck
@@ -249,38 +266,10 @@ def bottleneck_bound(graph: nx.Graph, roots, offsets=None, *, whole: bool | None
         return -math.inf, info
     w, off, k = bn.w, bn.off, bn.k
     if whole is None:
-        whole = all_whole(w, off) and all(float(d.get("extra", 0.0)).is_integer() for *_, d in graph.edges(data=True))
+        whole = all_whole(w, off, [float(d.get("extra", 0.0)) for *_, d in graph.edges(data=True)])
     info["branches"] = len(bn.branches)
     base = (float(off.sum()) + float(w.sum())) / k
-    if not bn.branches:
-        info["seconds"] = time.perf_counter() - t0
-        return (float(math.ceil(base - 1e-9)) if whole else base), info
-    if whole:
-        T = float(math.ceil(base - 1e-9))
-        lo_fail = None
-        step = 1.0
-        while not bn.holds(T):  # grow the step, then bisect on whole numbers
-            lo_fail = T
-            T += step
-            step *= 2
-        if lo_fail is not None:
-            lo, hi_ok = lo_fail, T
-            while hi_ok - lo > 1:
-                mid = math.floor((lo + hi_ok) / 2)
-                lo, hi_ok = (lo, mid) if bn.holds(mid) else (mid, hi_ok)
-            T = hi_ok
-        bound = T
-    else:
-        lo, hi_ok = base, base + 1.0
-        while not bn.holds(hi_ok):
-            lo, hi_ok = hi_ok, base + 2 * (hi_ok - base)
-        if bn.holds(lo):
-            bound = lo
-        else:
-            for _ in range(60):
-                mid = 0.5 * (lo + hi_ok)
-                lo, hi_ok = (lo, mid) if bn.holds(mid) else (mid, hi_ok)
-            bound = lo  # every T below it fails (and lo itself was shown to fail)
+    bound = _smallest_holding(bn.holds, float(math.ceil(base - 1e-9)) if whole else base, whole)
     needed = bn.weight_needed(bound)
     info["shared"] = float(needed - off.sum() - w.sum()) if math.isfinite(needed) else math.inf
     info["seconds"] = time.perf_counter() - t0

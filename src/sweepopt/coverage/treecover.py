@@ -502,12 +502,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if res.values is not None:
         sets = tcm.decode(res.values)
         if all(sets) and (res.objective is None or res.objective <= heur_obj + _TOL or not warm_start):
-            sets = prune_sets(graph, roots, sets)
-            if tcm.unrooted:
-                roots_used = [None] * k
-            else:
-                roots_used = list(roots)
-            cand = _with_model_weights(graph, cover_from_sets(graph, roots_used, sets, method="milp"), offsets)
+            cand = _cover_of(graph, roots, sets, offsets)
             if cand.makespan <= heur.makespan + _TOL or not warm_start:
                 best = cand
                 source = "milp"
@@ -548,8 +543,7 @@ def _use_probe(pr, graph, roots, offsets, tcm, best, source, res: SolveResult, b
     tcm.info["probe"] = {**tcm.info.get("probe", {}), **pr.to_dict()}
     objective = best.makespan if res.objective is None else res.objective
     if pr.cover_sets is not None and all(pr.cover_sets):
-        cand = _with_model_weights(graph, cover_from_sets(graph, list(roots), prune_sets(graph, roots, pr.cover_sets),
-                                                          method="milp"), offsets)
+        cand = _cover_of(graph, roots, pr.cover_sets, offsets)
         if cand.makespan < best.makespan - _TOL:
             best, source = cand, "probe"
             objective = min(objective, cand.makespan)
@@ -564,6 +558,13 @@ def _use_probe(pr, graph, roots, offsets, tcm, best, source, res: SolveResult, b
         message = (message + "; " if message else "") + "optimality proven with the bound probe's bound"
     return best, source, replace(res, status=status, limit=limit, objective=objective, bound=bound, gap=g,
                                  message=message)
+
+
+def _cover_of(graph: nx.Graph, roots: Sequence, sets: Sequence[set], offsets: Sequence[float] | None) -> TreeCover:
+    """A solver's vertex sets as a cover (pruned of vertices another tree holds, weighed as the model weighs
+    them); unrooted covers have ``roots`` all ``None``."""
+    return _with_model_weights(graph, cover_from_sets(graph, list(roots), prune_sets(graph, roots, sets),
+                                                      method="milp"), offsets)
 
 
 def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[float] | None) -> TreeCover:
