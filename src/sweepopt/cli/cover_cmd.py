@@ -41,6 +41,12 @@ def _probe_line(probe: dict) -> str:
     return text + f" ({probe.get('stopped', '')}, {probe.get('seconds', 0.0):.1f} s)"
 
 
+def _regroup_line(rg: dict) -> str:
+    """What regrouping did to the local search's cover before the MIP (see sweepopt.coverage.regroup)."""
+    return (f"regroup (MILP on groups of trees): {rg['start']:.6g} -> {rg['makespan']:.6g}, {rg['tried']} sub-models "
+            f"({rg['proven']} proven), {rg['accepted']} accepted, stopped: {rg['stopped']} ({rg['seconds']:.1f} s)")
+
+
 def _plot(plan, path, grid):
     from ..plotting import plot_coverage, save_figure
 
@@ -125,6 +131,9 @@ def run(args: argparse.Namespace) -> int:
     for k, v in (solver.bounds if solver is not None else {}).items():
         if k != "solver":
             lines.append(f"bound ({k}): {v}")
+    regroup = (plan.meta.get("model") or {}).get("regroup") or {}
+    if regroup.get("run"):
+        lines.append(_regroup_line(regroup))
     probe = (plan.meta.get("model") or {}).get("probe") or {}
     if probe.get("run"):
         lines.append(_probe_line(probe))

@@ -230,7 +230,7 @@ def split_sets(graph: nx.Graph, roots: Sequence[Node | None], *, tree: nx.Graph 
     tree = tree if tree is not None else nx.minimum_spanning_tree(graph, weight="weight", algorithm="prim")
     try:
         subs = circumnavigate(tree)
-    except InstanceError:  # not a graph of 4-adjacent mega-cells
+    except (InstanceError, TypeError, ValueError):  # not a graph of 4-adjacent mega-cells (I, J)
         return None
     k = len(roots)
     L = len(subs)

@@ -423,6 +423,13 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
             sets = fn(graph, roots)
             if sets is not None:
                 starts[name] = sets
+        if "split" in starts and nx.is_connected(graph):
+            # the tour of a spanning tree that ignores the edge preferences: another start, often a better one
+            # on weighted maps (terrain_large_1 k = 4: 409.9 after 8 s against 414.6 from the preferred tree)
+            plain = nx.minimum_spanning_tree(nx.Graph(graph.edges()), algorithm="prim")
+            sets = split_sets(graph, roots, tree=plain)
+            if sets is not None and sets != starts["split"]:
+                starts["split-plain"] = sets
     info: dict = {"initial": {name: max(set_weights(graph, s)) for name, s in starts.items()}}
     target = trivial_bound(graph, len(roots), integral=True)  # no cover is lighter
     best, best_key, stopped = None, None, None

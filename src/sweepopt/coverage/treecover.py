@@ -47,6 +47,13 @@ __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover",
 OBJECTIVES = ("makespan", "tau")
 COSTS = ("route", "mega-cells")
 _TOL = 1e-6
+#: regrouping (:mod:`~sweepopt.coverage.regroup`) before the MIP: at least this budget, this share of what is
+#: left (at most the cap), seconds per sub-model, and sub-models in a row without a lighter cover before it stops
+MIN_REGROUP_SECONDS = 20.0
+REGROUP_SHARE = 0.6
+REGROUP_MAX_SECONDS = 90.0
+REGROUP_SUB_SECONDS = 20.0
+REGROUP_PATIENCE = 4
 
 
 @dataclass(eq=False)
@@ -151,7 +158,7 @@ def _vertex_cap(weights: np.ndarray, root_w: float, upper: float | None) -> int:
 
 def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
                     upper: float | None = None, dominators: bool = True,
-                    offsets: Sequence[float] | None = None) -> TreeCoverModel:
+                    offsets: Sequence[float] | None = None, optional: set | frozenset | None = None) -> TreeCoverModel:
     """Build the tree-cover MILP (see ``models/treecover.md``).
 
     Parameters
@@ -171,6 +178,10 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         A constant per tree added to its weight (``makespan``): the robot's travel to its root.  Edges may
         carry ``extra`` (default 0), added to the tree's weight for every tree edge: with the node weights,
         the fine-grid route costs of :func:`~sweepopt.coverage.realcost.route_graph`.
+    optional : set, optional
+        Vertices no tree needs to hold (others cover them): a tree may still pass through them.  The
+        bounds on ``T`` then count only the other vertices, and the bottleneck bound is not used (its
+        branches assume every vertex covered).  :mod:`~sweepopt.coverage.regroup` re-solves a few trees so.
 
     >>> g = nx.path_graph([(0, j) for j in range(4)])
     >>> m = build_treecover(g, [(0, 0), (0, 3)])
@@ -227,7 +238,15 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     nearest = np.full(n, math.inf)
     ys, zs, fs, qs, ss, Qs = [], [], [], [], [], []
     info: dict = {"fixed_zero": 0, "dominator_rows": 0}
-    lower = trivial_bound(graph, k, objective) if not np.any(extra) else float(wl.sum() / k)
+    need = np.ones(n, dtype=bool)  # vertices some tree must hold
+    if optional:
+        need[[idx[v] for v in optional if v in idx]] = False
+    if optional and objective == "makespan":
+        lower = float(wl[need].sum() / k)
+    elif optional:  # tau: the trivial bound counts every vertex
+        lower = 0.0
+    else:
+        lower = trivial_bound(graph, k, objective) if not np.any(extra) else float(wl.sum() / k)
     lower += float(off.min()) if k else 0.0
     for i in range(k):
         y = M.add_vars(f"y{i}", [nodes[j] for j in range(n)], ub=1.0, integer=True)
@@ -331,17 +350,18 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             if j is not None:
                 M.add_row((np.concatenate([ys[i], ys[j]]), np.concatenate([w, -w])), lb=0.0, name=f"same_root_{i}_{j}")
                 info["symmetry_rows"] = info.get("symmetry_rows", 0) + 1
-    # cover: every vertex in some tree
-    cover_rows = np.repeat(np.arange(n), k)
-    cover_cols = np.ravel(np.column_stack(ys))
-    M.add_rows_coo(cover_rows, cover_cols, np.ones(n * k), np.ones(n), np.full(n, math.inf), prefix="cover",
-                   index=[nodes[j] for j in range(n)])
+    # cover: every vertex (but the optional ones) in some tree
+    req = np.flatnonzero(need)
+    cover_rows = np.repeat(np.arange(len(req)), k)
+    cover_cols = np.ravel(np.column_stack([y[req] for y in ys]))
+    M.add_rows_coo(cover_rows, cover_cols, np.ones(len(req) * k), np.ones(len(req)), np.full(len(req), math.inf),
+                   prefix="cover", index=[nodes[j] for j in req])
     # valid lower bounds on T: total weight / k, and the farthest vertex from every root
     if objective == "makespan":
-        M.add_row(([c for y in ys for c in y], np.tile(w, k)), lb=float(w.sum()), name="total_weight")
-    if not unrooted and np.all(np.isfinite(nearest)):
-        lower = max(lower, float(nearest.max()))
-    if not unrooted and objective == "makespan":
+        M.add_row(([c for y in ys for c in y[req]], np.tile(w[req], k)), lb=float(w[req].sum()), name="total_weight")
+    if not unrooted and np.all(np.isfinite(nearest[need])) and need.any():
+        lower = max(lower, float(nearest[need].max()))
+    if not unrooted and objective == "makespan" and not optional:
         # what the trees must share to reach rootless branches behind cut vertices (coverage.bounds)
         t_bn = time.perf_counter()
         bn = Bottleneck(graph, list(roots), off)
@@ -420,7 +440,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                     time_limit: float | None = 60.0, gap: float | None = 1e-4, seed: int | None = 0,
                     ls_rounds: int = 200, ls_time: float | None = None, warm_start: bool = True,
                     lp_bound: bool = True, threads: int | None = None, offsets: Sequence[float] | None = None,
-                    max_columns: int | None = None, probe: bool | None = None,
+                    max_columns: int | None = None, probe: bool | None = None, regroup: bool | None = None,
                     progress: Progress = no_progress) -> TreeCoverResult:
     """Local search, then the MILP warm-started from it; never raises for an infeasible request.
 
@@ -437,6 +457,11 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     ``probe.MIN_PROBE_SECONDS``, two cores are free to this process and the environment variable
     ``SWEEPOPT_PROBE`` is not ``0`` (bench workers set it: they run a case per core).  What they prove is in
     ``bounds["probe"]`` and in the solver's bound and gap; a cover they find is used when it is lighter.
+
+    ``regroup`` re-solves groups of the local search's trees with small MILPs before the main MIP
+    (:mod:`~sweepopt.coverage.regroup`), for ``REGROUP_SHARE`` of the budget at most; ``None`` (default) when
+    the objective is ``makespan``, the budget is at least ``MIN_REGROUP_SECONDS`` and the local search's cover
+    is above the lower bound.  The main model is then built for the lighter cover.
 
     >>> g = nx.grid_2d_graph(2, 3)
     >>> res = solve_treecover(g, [(0, 0), (1, 2)], time_limit=10)
@@ -481,6 +506,13 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if bneck is not None and math.isfinite(bneck):
         bounds["bottleneck"] = bneck
     prober = _start_probe(graph, roots, offsets, tcm, upper, probe, time_limit, t_start)
+    start = heur
+    if _regroup_wanted(regroup, tcm, upper, time_limit):
+        t = time.perf_counter()
+        start, tcm, x0 = _regrouped(graph, roots, offsets, heur, tcm, time_limit, t_start, seed,
+                                    1 if prober is not None else threads, progress)
+        upper = start.makespan
+        timings["regroup"] = time.perf_counter() - t
     if lp_bound:
         t = time.perf_counter()
         bounds["lp"], tcm.info["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
@@ -496,14 +528,14 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     res = solve(tcm.model, time_limit=left, gap=gap, threads=threads, seed=seed, initial=x0)
     timings["milp"] = time.perf_counter() - t
     progress("milp", 1, 1)
-    source = "local-search"
-    best = heur
+    source = "local-search" if start is heur else "regroup"
+    best = start
     heur_obj = float(x0[tcm.T]) if x0 is not None else math.inf
     if res.values is not None:
         sets = tcm.decode(res.values)
         if all(sets) and (res.objective is None or res.objective <= heur_obj + _TOL or not warm_start):
             cand = _cover_of(graph, roots, sets, offsets)
-            if cand.makespan <= heur.makespan + _TOL or not warm_start:
+            if cand.makespan <= start.makespan + _TOL or not warm_start:
                 best = cand
                 source = "milp"
     if prober is not None:
@@ -511,6 +543,43 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                                        bounds, gap)
     res = replace(res, bounds={**res.bounds, **{k: v for k, v in bounds.items() if v is not None}})
     return TreeCoverResult(best, res, bounds, source, heur, timings, tcm.info)
+
+
+def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
+    """Regroup (automatic: a budget of at least ``MIN_REGROUP_SECONDS``) a makespan cover above its bound."""
+    if regroup is None:
+        regroup = time_limit is not None and time_limit >= MIN_REGROUP_SECONDS
+    if not regroup or upper is None or tcm.objective != "makespan" or tcm.k < 2:
+        tcm.info["regroup"] = {"run": False}
+        return False
+    if upper <= tcm.info["lower"] + _TOL:
+        tcm.info["regroup"] = {"run": False, "reason": "the local search's cover meets the lower bound"}
+        return False
+    return True
+
+
+def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time_limit, t_start, seed, threads,
+               progress) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
+    """Regroup the local search's cover (:mod:`~sweepopt.coverage.regroup`) for a share of the budget; when
+    it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities)."""
+    from .regroup import regroup
+
+    left = math.inf if time_limit is None else time_limit - (time.perf_counter() - t_start)
+    budget = min(REGROUP_SHARE * left, REGROUP_MAX_SECONDS)
+    sub_time = min(REGROUP_SUB_SECONDS, max(1.0, budget / 3))
+    rg = regroup(graph, roots, heur.sets, offsets=offsets, time_limit=budget, sub_time=sub_time,
+                 lower=tcm.info["lower"], seed=seed, threads=threads, patience=REGROUP_PATIENCE, progress=progress)
+    info = {"run": True, **rg.to_dict()}
+    if rg.makespan >= heur.makespan - _TOL:
+        tcm.info["regroup"] = info
+        return heur, tcm, tcm.encode(heur.sets, graph)
+    cover = _cover_of(graph, roots, rg.sets, offsets)
+    t = time.perf_counter()
+    new = build_treecover(graph, roots, objective=tcm.objective, upper=cover.makespan, offsets=offsets)
+    info["rebuild_seconds"] = time.perf_counter() - t
+    new.info["regroup"] = info
+    new.info["probe"] = tcm.info.get("probe", {})
+    return cover, new, new.encode(cover.sets, graph)
 
 
 def _start_probe(graph, roots, offsets, tcm: TreeCoverModel, upper, probe, time_limit, t_start):
@@ -582,7 +651,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
                objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
                warm_start: bool = True, threads: int | None = None, costs: str = "route",
                keep_better: bool = True, max_columns: int | None = 150_000, regions: str = "all",
-               probe: bool | None = None) -> Plan:
+               probe: bool | None = None, regroup: bool | None = None) -> Plan:
     """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at the mega-cell of robot
@@ -601,7 +670,8 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     used (status ``no-solution``; the published instances need at most about 40 000 columns).
     ``regions="largest"`` (unrooted) covers only as many of the mega-cell graph's largest components as
     there are robots, for maps with more separate regions than robots (the heuristic's policy).
-    ``probe`` (default: when it can help, see :func:`solve_treecover`) proves lower bounds on a second core.
+    ``probe`` (default: when it can help, see :func:`solve_treecover`) proves lower bounds on a second core;
+    ``regroup`` (default: budgets of 20 s or more) re-solves groups of trees exactly before the main MIP.
 
     Raises
     ------
@@ -612,8 +682,9 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
         raise InstanceError(f"costs must be one of {', '.join(COSTS)}, got {costs!r}")
     if costs == "route" and objective != "makespan":
         raise InstanceError("costs 'route' needs objective 'makespan' (tau counts tree edges, not steps)")
-    if probe is not None and not isinstance(probe, bool):
-        raise InstanceError(f"probe must be true, false or None (automatic), got {probe!r}")
+    for name, value in (("probe", probe), ("regroup", regroup)):
+        if value is not None and not isinstance(value, bool):
+            raise InstanceError(f"{name} must be true, false or None (automatic), got {value!r}")
     if regions not in REGION_POLICIES:
         raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
     t_begin = time.perf_counter()
@@ -644,7 +715,8 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     t = time.perf_counter()
     res = solve_treecover(graph, roots, objective=objective, time_limit=limit, gap=instance.gap,
                           seed=instance.seed, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
-                          threads=threads, offsets=offsets, max_columns=max_columns, probe=probe, progress=progress)
+                          threads=threads, offsets=offsets, max_columns=max_columns, probe=probe, regroup=regroup,
+                          progress=progress)
     if res.cover is None:
         raise InfeasibleError(res.solver.message)
     timings["trees"] = time.perf_counter() - t

@@ -1,0 +1,154 @@
+"""Regrouping (re-solving groups of trees with the MILP): known answers on hand-drawn graphs, a valid cover
+that never gets heavier on generated ones, the optional vertices of the sub-model, and its error paths."""
+
+from __future__ import annotations
+
+import networkx as nx
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import sweepopt
+from sweepopt.coverage.local_search import forest_cover
+from sweepopt.coverage.regroup import regroup
+from sweepopt.coverage.treecover import build_treecover, solve_treecover
+from sweepopt.errors import InstanceError
+from sweepopt.solve import solve
+
+
+def assert_cover(g: nx.Graph, roots, sets) -> None:
+    assert set().union(*sets) == set(g.nodes)
+    for r, s in zip(roots, sets):
+        assert r in s and nx.is_connected(g.subgraph(s))
+
+
+def test_a_lopsided_path_cover_is_evened_out():
+    g = nx.path_graph(9)
+    roots = [0, 4, 8]
+    r = regroup(g, roots, [{0, 1, 2, 3}, {4}, {5, 6, 7, 8}], time_limit=20)
+    assert (r.start, r.makespan) == (4.0, 3.0)
+    assert sorted(map(sorted, r.sets)) == [[0, 1, 2], [3, 4, 5], [6, 7, 8]]
+    assert r.accepted >= 1 and r.history[-1][1] == 3.0
+    assert r.stopped == "lower bound met" or r.stopped == "no group left"
+
+
+def test_a_pair_alone_cannot_do_it_but_three_trees_can():
+    # 0 - 1 - ... - 11 with robots at 0, 4 and 8: the heaviest tree (8..11) touches only the middle one, and the
+    # middle one cannot take more unless the first one takes some of its vertices
+    g = nx.path_graph(12)
+    roots = [0, 4, 8]
+    start = [{0}, {1, 2, 3, 4, 5, 6, 7}, {8, 9, 10, 11}]
+    pairs = regroup(g, roots, start, group=2, time_limit=20)
+    triple = regroup(g, roots, start, group=3, time_limit=20)
+    assert pairs.makespan > triple.makespan == 4.0
+    assert_cover(g, roots, triple.sets)
+
+
+def test_stops_at_once_when_the_cover_meets_the_bound():
+    g = nx.path_graph(6)
+    r = regroup(g, [0, 5], [{0, 1, 2}, {3, 4, 5}], lower=3.0)
+    assert r.stopped == "lower bound met" and r.tried == 0 and r.makespan == 3.0
+
+
+def test_offsets_count_in_the_tree_weights():
+    # the robot of root 0 has 2 to walk first: the even split is no longer the best one
+    g = nx.path_graph(8)
+    r = regroup(g, [0, 7], [{0, 1, 2, 3}, {4, 5, 6, 7}], offsets=[2.0, 0.0], time_limit=20)
+    assert r.start == 6.0 and r.makespan == 5.0
+    assert sorted(map(len, r.sets)) == [3, 5]
+
+
+def test_core_fixing_keeps_a_valid_cover():
+    g = nx.grid_2d_graph(6, 6)
+    roots = [(0, 0), (0, 5), (5, 0)]
+    start = forest_cover(g, roots, rounds=0, time_limit=1).sets
+    r = regroup(g, roots, start, core_above=0, core_depth=1, time_limit=20)
+    assert r.makespan <= r.start and r.makespan >= 12.0
+    assert_cover(g, roots, r.sets)
+
+
+@pytest.mark.parametrize("kwargs, match", [({"group": 1}, "group must be at least 2"),
+                                           ({"patience": 0}, "patience must be at least 1"),
+                                           ({"ring": -1}, "ring must be"), ({"sub_time": 0}, "sub_time")])
+def test_bad_arguments_are_instance_errors(kwargs, match):
+    g = nx.path_graph(4)
+    with pytest.raises(InstanceError, match=match):
+        regroup(g, [0, 3], [{0, 1}, {2, 3}], **kwargs)
+
+
+def test_optional_vertices_need_no_tree():
+    g = nx.path_graph(3)
+    for v in g:
+        g.nodes[v]["weight"] = 1.0
+    tcm = build_treecover(g, [0], optional={1, 2})
+    res = solve(tcm.model, time_limit=10)
+    assert res.status == "optimal" and res.objective == 1.0
+    assert tcm.decode(res.values) == [{0}]
+    # without them the one tree holds all three
+    res = solve(build_treecover(g, [0]).model, time_limit=10)
+    assert res.objective == 3.0
+
+
+def test_an_optional_vertex_may_still_be_passed_through():
+    # 0 - 1 - 2, robot at 0, vertex 2 required and 1 optional: the tree must use 1 to reach 2
+    g = nx.path_graph(3)
+    tcm = build_treecover(g, [0], optional={1})
+    res = solve(tcm.model, time_limit=10)
+    assert res.objective == 3.0 and tcm.decode(res.values) == [{0, 1, 2}]
+
+
+@st.composite
+def covers(draw):
+    rows, cols = draw(st.integers(2, 5)), draw(st.integers(2, 5))
+    g = nx.grid_2d_graph(rows, cols)
+    for v in list(g):
+        if draw(st.integers(0, 5)) == 0 and g.number_of_nodes() > 4:
+            g.remove_node(v)
+    g = g.subgraph(max(nx.connected_components(g), key=len)).copy()
+    for v in g:
+        g.nodes[v]["weight"] = draw(st.sampled_from([1.0, 1.0, 2.0, 1.5]))
+    nodes = sorted(g)
+    k = draw(st.integers(2, min(4, len(nodes))))
+    roots = [draw(st.sampled_from(nodes)) for _ in range(k)]
+    return g, roots
+
+
+@settings(max_examples=25, deadline=None)
+@given(covers())
+def test_regrouping_keeps_a_cover_and_never_gets_heavier(case):
+    g, roots = case
+    start = forest_cover(g, roots, rounds=0, time_limit=1).sets
+    r = regroup(g, roots, start, group=3, sub_time=2, time_limit=10)
+    assert_cover(g, roots, r.sets)
+    assert r.makespan <= r.start + 1e-9
+    assert r.weights == pytest.approx([sum(g.nodes[v]["weight"] for v in s) for s in r.sets])
+
+
+def test_solve_treecover_reports_regrouping():
+    g = nx.path_graph(12)
+    res = solve_treecover(g, [0, 4, 8], time_limit=30, regroup=True, probe=False)
+    assert res.cover.makespan == 4.0 and res.solver.status == "optimal"
+    info = res.model_info["regroup"]
+    # the local search reaches 4 already: nothing to regroup, and the report says why
+    assert info["run"] is False and "meets the lower bound" in info["reason"]
+
+
+def test_regroup_is_off_for_short_budgets():
+    g = nx.grid_2d_graph(3, 4)
+    res = solve_treecover(g, [(0, 0), (2, 3)], time_limit=5, probe=False)
+    assert res.model_info["regroup"]["run"] is False
+
+
+def test_regroup_option_must_be_a_bool():
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("open-4x4"))
+    with pytest.raises(InstanceError, match="regroup must be"):
+        sweepopt.cover(inst, "milp", regroup="yes")
+
+
+def test_cli_line_says_what_regrouping_did():
+    from sweepopt.cli.cover_cmd import _regroup_line
+
+    line = _regroup_line({"run": True, "start": 79.0, "makespan": 75.0, "tried": 16, "proven": 15, "accepted": 6,
+                          "stopped": "time", "seconds": 65.1})
+    assert line == ("regroup (MILP on groups of trees): 79 -> 75, 16 sub-models (15 proven), 6 accepted, "
+                    "stopped: time (65.1 s)")
