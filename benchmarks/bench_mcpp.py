@@ -4,7 +4,8 @@ For every row of ``REFERENCE.md`` (instance, k = first k roots) prints, in the M
 of the longest robot's path, one fine move = mean terrain weight of its two blocks / 4; unweighted: fine
 moves / 4), the **checker's** makespan of the paper's heuristic (``method="heuristic"``), of the local
 search (``"forest"``) and of the MILP (``"milp"``, HiGHS, warm-started from the local search), then the
-MILP's bound (the best of HiGHS's and the bound probe's), gap, the LP relaxation, the bottleneck bound
+MILP's bound (the best of HiGHS's and the bound probe's), gap, the local search's cover after regrouping
+(``regroup``, the main MIP's warm start; ``-`` when it did not run), the LP relaxation, the bottleneck bound
 (``bneck``) and the probe's (``probe``: levels it proved infeasible, plus one; ``-`` when it proved none
 or did not run), status, HiGHS's solve time (``mip s``) and the whole ``cover(method="milp")`` call
 (``wall s``: local search, LP bound, MIP and the check; the time limit bounds all but the check), and
@@ -95,6 +96,8 @@ def run_row(path: Path, k: int, limit: float, seed: int) -> dict:
     out.update(status=s.status, bound=s.bound, gap=s.gap, time=s.time, nodes=s.nodes,
                lp=s.bounds.get("lp"), trivial=s.bounds.get("trivial"), bneck=s.bounds.get("bottleneck"),
                probe=s.bounds.get("probe"), source=m.meta["source"])
+    rg = (m.meta.get("model") or {}).get("regroup") or {}
+    out["regroup"] = rg.get("makespan") if rg.get("run") else None
     return out
 
 
@@ -114,7 +117,7 @@ def main() -> int:
         print(f"{base} not found: pass the mcpp folder (../shared/benchmarks/mcpp)", file=sys.stderr)
         return 2
     head = (f"{'instance':<26} {'k':>2} {'heur':>8} {'forest':>8} {'milp':>8} {'bound':>8} {'gap%':>6} "
-            f"{'lp':>8} {'bneck':>8} {'probe':>8} {'status':>9} {'mip s':>6} {'wall s':>6} {'best':>8} {'verdict':>8} "
+            f"{'regroup':>8} {'lp':>8} {'bneck':>8} {'probe':>8} {'status':>9} {'mip s':>6} {'wall s':>6} {'best':>8} {'verdict':>8} "
             "checked")
     print(head)
     print("-" * len(head))
@@ -138,7 +141,7 @@ def main() -> int:
         gap = None if r["gap"] is None else 100 * r["gap"]
         gaps.append((name, k, gap))
         print(f"{name:<26} {k:>2} {fmt(r['heuristic'])} {fmt(r['forest'])} {fmt(ms)} {fmt(r['bound'])} "
-              f"{fmt(gap, 6, 2)} {fmt(r['lp'])} {fmt(r['bneck'])} {fmt(r['probe'])} {r['status']:>9} {r['time']:>6.1f} "
+              f"{fmt(gap, 6, 2)} {fmt(r['regroup'])} {fmt(r['lp'])} {fmt(r['bneck'])} {fmt(r['probe'])} {r['status']:>9} {r['time']:>6.1f} "
               f"{r['wall']:>6.1f} {best:>8.3f} {verdict:>8} "
               f"{'yes' if r['valid'] else 'NO'}", flush=True)
     if args.tau:
