@@ -25,7 +25,7 @@ def assert_cover(g: nx.Graph, roots, sets) -> None:
 def test_a_lopsided_path_cover_is_evened_out():
     g = nx.path_graph(9)
     roots = [0, 4, 8]
-    r = regroup(g, roots, [{0, 1, 2, 3}, {4}, {5, 6, 7, 8}], time_limit=20)
+    r = regroup(g, roots, [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], time_limit=20)
     assert (r.start, r.makespan) == (4.0, 3.0)
     assert sorted(map(sorted, r.sets)) == [[0, 1, 2], [3, 4, 5], [6, 7, 8]]
     assert r.accepted >= 1 and r.history[-1][1] == 3.0
@@ -33,15 +33,30 @@ def test_a_lopsided_path_cover_is_evened_out():
 
 
 def test_a_pair_alone_cannot_do_it_but_three_trees_can():
-    # 0 - 1 - ... - 11 with robots at 0, 4 and 8: the heaviest tree (8..11) touches only the middle one, and the
-    # middle one cannot take more unless the first one takes some of its vertices
-    g = nx.path_graph(12)
-    roots = [0, 4, 8]
-    start = [{0}, {1, 2, 3, 4, 5, 6, 7}, {8, 9, 10, 11}]
+    # a path of 16 with robots at 0, 4, 8 and 12; the second tree holds 1..7: pairs stop at 5, a group of
+    # three trees evens the path out into fours
+    g = nx.path_graph(16)
+    roots = [0, 4, 8, 12]
+    start = [{0}, set(range(1, 8)), {8, 9, 10, 11}, {12, 13, 14, 15}]
     pairs = regroup(g, roots, start, group=2, time_limit=20)
-    triple = regroup(g, roots, start, group=3, time_limit=20)
-    assert pairs.makespan > triple.makespan == 4.0
-    assert_cover(g, roots, triple.sets)
+    triples = regroup(g, roots, start, group=3, time_limit=20)
+    assert (pairs.start, pairs.makespan, triples.makespan) == (7.0, 5.0, 4.0)
+    assert pairs.stopped == "no group left"
+    assert_cover(g, roots, triples.sets)
+
+
+def test_two_trees_make_no_group():
+    g = nx.path_graph(6)
+    r = regroup(g, [0, 5], [{0}, {1, 2, 3, 4, 5}], time_limit=10)
+    assert r.makespan == r.start == 5.0 and r.tried == 0 and r.stopped == "no group left"
+
+
+def test_unrooted_trees_are_regrouped_too():
+    g = nx.path_graph(16)
+    r = regroup(g, [None] * 4, [{0}, set(range(1, 8)), {8, 9, 10, 11}, {12, 13, 14, 15}], group=3, time_limit=20)
+    # 7 -> 5: the last shift to fours would need all four trees at once (the main MIP's job)
+    assert (r.start, r.makespan) == (7.0, 5.0) and r.stopped == "no group left"
+    assert set().union(*r.sets) == set(g) and all(nx.is_connected(g.subgraph(s)) for s in r.sets)
 
 
 def test_stops_at_once_when_the_cover_meets_the_bound():
@@ -51,11 +66,11 @@ def test_stops_at_once_when_the_cover_meets_the_bound():
 
 
 def test_offsets_count_in_the_tree_weights():
-    # the robot of root 0 has 2 to walk first: the even split is no longer the best one
-    g = nx.path_graph(8)
-    r = regroup(g, [0, 7], [{0, 1, 2, 3}, {4, 5, 6, 7}], offsets=[2.0, 0.0], time_limit=20)
-    assert r.start == 6.0 and r.makespan == 5.0
-    assert sorted(map(len, r.sets)) == [3, 5]
+    # the robot at 0 walks 3 to its root first: its tree is best left at {0} (weight 4)
+    g = nx.path_graph(9)
+    r = regroup(g, [0, 4, 8], [{0, 1, 2, 3}, {4}, {5, 6, 7, 8}], offsets=[3.0, 0.0, 0.0], time_limit=20)
+    assert (r.start, r.makespan) == (7.0, 4.0)
+    assert sorted(map(sorted, r.sets)) == [[0], [1, 2, 3, 4], [5, 6, 7, 8]]
 
 
 def test_core_fixing_keeps_a_valid_cover():

@@ -4,7 +4,7 @@ The local search of :mod:`~sweepopt.coverage.local_search` moves a vertex, a cha
 where the heaviest tree is hemmed in by its neighbours it stops (maze_large k = 8: 79 after 10 s, and the
 full MILP still holds 78 after 900 s).  A *group* is the heaviest tree with the trees next to it (sharing
 or touching a vertex), connected in that touching relation: pairs first, and when every pair has been
-tried, groups of three, up to ``group`` trees.  Its trees are
+tried, groups of three, up to ``group`` trees and never all of them (that is the main MIP).  Its trees are
 re-solved together with :func:`~sweepopt.coverage.treecover.build_treecover` on the vertices they hold,
 one ring of neighbours more; vertices that a tree outside the group holds are *optional* there (the
 group may pass through them, nobody has to cover them twice).  The group's current trees are the warm
@@ -141,7 +141,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
     sets : sequence of sets
         A cover: connected vertex sets, set ``i`` holding ``roots[i]``, together holding every vertex.
     group : int
-        Most trees re-solved together (at least 2): pairs first, larger groups when every pair is tried.
+        Most trees re-solved together (at least 2, at most ``k - 1``): pairs first, larger groups when every
+        pair is tried.  With two trees there is no group: the cover is returned as it is.
     ring : int
         Rings of neighbouring vertices the group may use besides its own.
     sub_time, time_limit : float
@@ -158,7 +159,7 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         (default: only when no group is left).
 
     >>> g = nx.path_graph(9)
-    >>> r = regroup(g, [0, 4, 8], [{0, 1, 2, 3}, {4}, {5, 6, 7, 8}], time_limit=10)
+    >>> r = regroup(g, [0, 4, 8], [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], time_limit=10)
     >>> r.start, r.makespan, r.accepted > 0
     (4.0, 3.0, True)
     """
@@ -194,7 +195,7 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         top = max(weights)
         heaviest = [i for i in range(k) if weights[i] >= top - _TOL]
         cands: list[frozenset] = []
-        while not cands and size <= min(group, k):
+        while not cands and size <= min(group, k - 1):  # all k trees at once is the main MIP's job
             cands = sorted({g for h in heaviest for g in _groups(h, touch, size)
                             if tried.get(g) != _signature(g, sets)}, key=sorted)
             if not cands:

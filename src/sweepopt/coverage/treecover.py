@@ -402,9 +402,11 @@ def _bottleneck_rows(M: LinearModel, bn: Bottleneck, ys: list, idx: dict, upper:
 class TreeCoverResult:
     """Outcome of :func:`solve_treecover`: the best cover found and how good it is proven to be.
 
-    ``cover`` is the MILP's cover when it has one at least as good as the local search's, else the
-    local search's (``source`` says which).  ``solver`` is HiGHS's result (status, objective, bound,
-    gap, time, nodes); ``bounds`` holds the LP relaxation and the trivial bound.
+    ``cover`` is the MILP's cover when it has one at least as good as its warm start, else the warm start
+    (``source`` says which: ``"milp"``, ``"local-search"``, ``"regroup"`` when regrouping lowered the local
+    search's cover, ``"probe"`` when a bound probe found a lighter one); ``heuristic`` is the local search's
+    cover.  ``solver`` is HiGHS's result (status, objective, bound, gap, time, nodes); ``bounds`` holds the
+    LP relaxation, the trivial bound and the others of ``BOUND_NAMES`` that were computed.
     """
 
     cover: TreeCover | None
@@ -549,7 +551,7 @@ def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
     """Regroup (automatic: a budget of at least ``MIN_REGROUP_SECONDS``) a makespan cover above its bound."""
     if regroup is None:
         regroup = time_limit is not None and time_limit >= MIN_REGROUP_SECONDS
-    if not regroup or upper is None or tcm.objective != "makespan" or tcm.k < 2:
+    if not regroup or upper is None or tcm.objective != "makespan" or tcm.k < 3:  # a group leaves a tree out
         tcm.info["regroup"] = {"run": False}
         return False
     if upper <= tcm.info["lower"] + _TOL:
