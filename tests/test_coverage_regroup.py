@@ -59,6 +59,14 @@ def test_unrooted_trees_are_regrouped_too():
     assert set().union(*r.sets) == set(g) and all(nx.is_connected(g.subgraph(s)) for s in r.sets)
 
 
+def test_progress_is_reported_in_seconds_of_the_budget():
+    calls = []
+    g = nx.path_graph(9)
+    regroup(g, [0, 4, 8], [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], time_limit=10, progress=lambda *a: calls.append(a))
+    assert calls and all(stage == "regroup" and total == 10 and 0 <= done <= total for stage, done, total in calls)
+    assert calls[-1] == ("regroup", 10, 10)
+
+
 def test_stops_at_once_when_the_cover_meets_the_bound():
     g = nx.path_graph(6)
     r = regroup(g, [0, 5], [{0, 1, 2}, {3, 4, 5}], lower=3.0)
@@ -84,7 +92,8 @@ def test_core_fixing_keeps_a_valid_cover():
 
 @pytest.mark.parametrize("kwargs, match", [({"group": 1}, "group must be at least 2"),
                                            ({"patience": 0}, "patience must be at least 1"),
-                                           ({"ring": -1}, "ring must be"), ({"sub_time": 0}, "sub_time")])
+                                           ({"ring": -1}, "ring must be"), ({"sub_time": 0}, "sub_time"),
+                                           ({"time_limit": 0.5}, "time_limit must be at least 1")])
 def test_bad_arguments_are_instance_errors(kwargs, match):
     g = nx.path_graph(4)
     with pytest.raises(InstanceError, match=match):

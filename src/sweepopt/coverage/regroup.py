@@ -167,6 +167,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         raise InstanceError(f"regroup: group must be at least 2 trees, got {group}")
     if patience is not None and patience < 1:
         raise InstanceError(f"regroup: patience must be at least 1, got {patience}")
+    if time_limit < 1:  # whole seconds for the progress bar; less is no search anyway
+        raise InstanceError(f"regroup: time_limit must be at least 1 s, got {time_limit}")
     if ring < 0 or sub_time <= 0:
         raise InstanceError(f"regroup: ring must be >= 0 and sub_time > 0, got {ring} and {sub_time}")
     from .treecover import build_treecover  # treecover imports this module
@@ -224,7 +226,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         res.tried += 1
         res.proven += out.status == "optimal"
         idle += out.status != "optimal"  # a proven sub-model cost little: only the ones cut off count
-        progress("regroup", res.tried, 0)
+        if math.isfinite(time_limit):  # a bar in seconds of the budget
+            progress("regroup", min(int(time.perf_counter() - t0), int(time_limit) - 1), int(time_limit))
         if out.values is None or out.objective is None or out.objective >= up - _TOL:
             continue
         new = [set(s) for s in sets]
@@ -241,4 +244,6 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             idle, size = 0, 2
     res.sets, res.weights = sets, weights
     res.seconds = time.perf_counter() - t0
+    if math.isfinite(time_limit):
+        progress("regroup", int(time_limit), int(time_limit))
     return res

@@ -48,7 +48,8 @@ OBJECTIVES = ("makespan", "tau")
 COSTS = ("route", "mega-cells")
 _TOL = 1e-6
 #: regrouping (:mod:`~sweepopt.coverage.regroup`) before the MIP: at least this budget, this share of what is
-#: left (at most the cap), seconds per sub-model, and sub-models in a row without a lighter cover before it stops
+#: left (at most the cap), seconds per sub-model, and sub-models cut off by their time limit since the cover last
+#: got lighter before it stops
 MIN_REGROUP_SECONDS = 20.0
 REGROUP_SHARE = 0.6
 REGROUP_MAX_SECONDS = 90.0
@@ -572,10 +573,10 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     rg = regroup(graph, roots, heur.sets, offsets=offsets, time_limit=budget, sub_time=sub_time,
                  lower=tcm.info["lower"], seed=seed, threads=threads, patience=REGROUP_PATIENCE, progress=progress)
     info = {"run": True, **rg.to_dict()}
-    if rg.makespan >= heur.makespan - _TOL:
+    cover = _cover_of(graph, roots, rg.sets, offsets) if rg.makespan < heur.makespan - _TOL else heur
+    if cover.makespan >= heur.makespan - _TOL:  # no lighter (pruned and weighed again, or not at all)
         tcm.info["regroup"] = info
         return heur, tcm, tcm.encode(heur.sets, graph)
-    cover = _cover_of(graph, roots, rg.sets, offsets)
     t = time.perf_counter()
     new = build_treecover(graph, roots, objective=tcm.objective, upper=cover.makespan, offsets=offsets)
     info["rebuild_seconds"] = time.perf_counter() - t
