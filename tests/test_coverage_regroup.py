@@ -148,7 +148,7 @@ def test_regrouping_keeps_a_cover_and_never_gets_heavier(case):
     assert r.weights == pytest.approx([sum(g.nodes[v]["weight"] for v in s) for s in r.sets])
 
 
-def test_solve_treecover_reports_regrouping():
+def test_solve_treecover_says_why_it_did_not_regroup():
     g = nx.path_graph(12)
     res = solve_treecover(g, [0, 4, 8], time_limit=30, regroup=True, probe=False)
     assert res.cover.makespan == 4.0 and res.solver.status == "optimal"

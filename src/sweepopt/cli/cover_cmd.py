@@ -131,12 +131,10 @@ def run(args: argparse.Namespace) -> int:
     for k, v in (solver.bounds if solver is not None else {}).items():
         if k != "solver":
             lines.append(f"bound ({k}): {v}")
-    regroup = (plan.meta.get("model") or {}).get("regroup") or {}
-    if regroup.get("run"):
-        lines.append(_regroup_line(regroup))
-    probe = (plan.meta.get("model") or {}).get("probe") or {}
-    if probe.get("run"):
-        lines.append(_probe_line(probe))
+    model = plan.meta.get("model") or {}
+    for key, line in (("regroup", _regroup_line), ("probe", _probe_line)):
+        if (model.get(key) or {}).get("run"):
+            lines.append(line(model[key]))
     published = mcpp_summary(inst, plan)
     if published is not None:
         payload["published_unit"] = published

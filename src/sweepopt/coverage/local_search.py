@@ -423,7 +423,7 @@ def forest_cover(graph: nx.Graph, roots: Sequence[Node | None], *, seed: int | N
             sets = fn(graph, roots)
             if sets is not None:
                 starts[name] = sets
-        if "split" in starts and nx.is_connected(graph):
+        if "split" in starts:  # split_sets needs a connected graph: it gave a start, so it is
             # the tour of a spanning tree that ignores the edge preferences: another start, often a better one
             # on weighted maps (terrain_large_1 k = 4: 409.9 after 8 s against 414.6 from the preferred tree)
             plain = nx.minimum_spanning_tree(nx.Graph(graph.edges()), algorithm="prim")

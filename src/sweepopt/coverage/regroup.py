@@ -32,9 +32,7 @@ import networkx as nx
 from ..errors import InstanceError
 from ..progress import Progress, no_progress
 from ..solve import solve
-from .local_search import prune_sets
-from .realcost import model_value
-from .trees import Node, cover_from_sets
+from .trees import Node, TreeCover, cover_from_sets
 
 __all__ = ["regroup", "RegroupResult"]
 
@@ -44,12 +42,14 @@ NEAR_TOP = 0.001  # trees within this share of the heaviest count as heaviest wh
 
 @dataclass
 class RegroupResult:
-    """The improved sets, their model weights and what the search did (``tried``: sub-models solved,
-    ``accepted``: of them, the ones that lowered the cover; ``stopped``: why it ended)."""
+    """The improved sets, their model weights (as :class:`TreeCover` ``cover``, weighed as the tree-cover model
+    weighs it) and what the search did (``tried``: sub-models solved, ``accepted``: of them, the ones that
+    lowered the cover; ``stopped``: why it ended)."""
 
     sets: list[set]
     weights: list[float]
     start: float
+    cover: TreeCover | None = None
     tried: int = 0
     accepted: int = 0
     proven: int = 0
@@ -64,13 +64,6 @@ class RegroupResult:
     def to_dict(self) -> dict:
         return {"start": self.start, "makespan": self.makespan, "tried": self.tried, "accepted": self.accepted,
                 "proven": self.proven, "stopped": self.stopped, "seconds": round(self.seconds, 3)}
-
-
-def _weights(graph: nx.Graph, roots: Sequence, sets: Sequence[set], offsets: Sequence[float] | None) -> list[float]:
-    """Each set's weight as the tree-cover model counts it (nodes, edge terms of its tree, offset)."""
-    cover = cover_from_sets(graph, list(roots), sets)
-    off = [0.0] * len(sets) if offsets is None else list(offsets)
-    return [model_value(graph, t, o) for t, o in zip(cover.trees, off)]
 
 
 def _lighter(a: Sequence[float], b: Sequence[float]) -> bool:
@@ -171,12 +164,12 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         raise InstanceError(f"regroup: time_limit must be at least 1 s, got {time_limit}")
     if ring < 0 or sub_time <= 0:
         raise InstanceError(f"regroup: ring must be >= 0 and sub_time > 0, got {ring} and {sub_time}")
-    from .treecover import build_treecover  # treecover imports this module
+    from .treecover import _cover_of, _with_model_weights, build_treecover  # treecover imports this module
 
     t0 = time.perf_counter()
     k = len(roots)
-    sets = [set(s) for s in sets]
-    weights = _weights(graph, roots, sets, offsets)
+    cover = _with_model_weights(graph, cover_from_sets(graph, list(roots), sets, method="milp"), offsets)
+    sets, weights = cover.sets, list(cover.weights)
     res = RegroupResult(sets, weights, start=max(weights))
     rng = random.Random(seed)
     tried: dict[frozenset, int] = {}  # group -> its sets when it was last re-solved
@@ -196,10 +189,10 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         touch = _touching(graph, sets)
         top = max(weights)
         heaviest = [i for i in range(k) if weights[i] >= top - _TOL]
-        cands: list[frozenset] = []
+        cands: dict[frozenset, int] = {}  # untried groups and their signatures
         while not cands and size <= min(group, k - 1):  # all k trees at once is the main MIP's job
-            cands = sorted({g for h in heaviest for g in _groups(h, touch, size)
-                            if tried.get(g) != _signature(g, sets)}, key=sorted)
+            sigs = {g: _signature(g, sets) for h in heaviest for g in _groups(h, touch, size)}
+            cands = {g: sig for g, sig in sigs.items() if tried.get(g) != sig}
             if not cands:
                 size += 1  # every group of this size tried: larger ones
         if not cands:
@@ -207,10 +200,11 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             break
         # the groups that hold the most of the near-heaviest trees first (all of them must get lighter for the
         # makespan to fall), at random among those
-        near = [i for i in range(k) if weights[i] >= top * (1.0 - NEAR_TOP) - _TOL]
-        most = max(len(g & set(near)) for g in cands)
-        grp = sorted(rng.choice([g for g in cands if len(g & set(near)) == most]))
-        tried[frozenset(grp)] = _signature(frozenset(grp), sets)
+        near = {i for i in range(k) if weights[i] >= top * (1.0 - NEAR_TOP) - _TOL}
+        most = max(len(g & near) for g in cands)
+        chosen = rng.choice(sorted((g for g in cands if len(g & near) == most), key=sorted))
+        tried[chosen] = cands[chosen]
+        grp = sorted(chosen)
         region = set().union(*(sets[i] for i in grp))
         for _ in range(ring):
             region |= {u for v in region for u in graph.adj[v]}
@@ -235,14 +229,13 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             new[i] = s
         if not all(new[i] for i in grp):
             continue
-        new = prune_sets(graph, roots, new)
-        w_new = _weights(graph, roots, new, offsets)
-        if _lighter(w_new, weights):
-            sets, weights = new, w_new
+        cand = _cover_of(graph, roots, new, offsets)
+        if _lighter(cand.weights, weights):
+            cover, sets, weights = cand, cand.sets, list(cand.weights)
             res.accepted += 1
             res.history.append((time.perf_counter() - t0, max(weights), tuple(grp)))
             idle, size = 0, 2
-    res.sets, res.weights = sets, weights
+    res.sets, res.weights, res.cover = sets, weights, cover
     res.seconds = time.perf_counter() - t0
     if math.isfinite(time_limit):
         progress("regroup", int(time_limit), int(time_limit))

@@ -573,8 +573,8 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     rg = regroup(graph, roots, heur.sets, offsets=offsets, time_limit=budget, sub_time=sub_time,
                  lower=tcm.info["lower"], seed=seed, threads=threads, patience=REGROUP_PATIENCE, progress=progress)
     info = {"run": True, **rg.to_dict()}
-    cover = _cover_of(graph, roots, rg.sets, offsets) if rg.makespan < heur.makespan - _TOL else heur
-    if cover.makespan >= heur.makespan - _TOL:  # no lighter (pruned and weighed again, or not at all)
+    cover = rg.cover  # weighed as heur is (the model's weights)
+    if cover is None or cover.makespan >= heur.makespan - _TOL:
         tcm.info["regroup"] = info
         return heur, tcm, tcm.encode(heur.sets, graph)
     t = time.perf_counter()
