@@ -340,3 +340,29 @@ def test_fast_names_are_the_names_clean_name_gives(prefix, keys, counted):
 
     keys = range(len(keys)) if counted else keys
     assert list(_index_names(prefix, keys)) == [_index_name(prefix, k) for k in keys]
+
+
+def test_time_limit_counts_the_loading(monkeypatch):
+    """HiGHS's clock starts at ``run``: what loading took is taken off the limit HiGHS is given."""
+    import time as _time
+
+    from sweepopt.solve import highs as backend
+
+    made, load = [], backend._load
+
+    def new_highs():
+        made.append(backend._highspy().Highs())
+        made[-1].setOptionValue("output_flag", False)
+        return made[-1]
+
+    def slow_load(h, model):
+        _time.sleep(0.4)
+        load(h, model)
+
+    monkeypatch.setattr(backend, "_new_highs", new_highs)
+    monkeypatch.setattr(backend, "_load", slow_load)
+    r = solve(hard_model(), time_limit=1.0)
+    given_to_highs = made[-1].getOptionValue("time_limit")
+    given_to_highs = given_to_highs[1] if isinstance(given_to_highs, tuple) else given_to_highs
+    assert given_to_highs <= 0.6 + 1e-6
+    assert r.limit == "time" or r.status == "optimal"

@@ -169,6 +169,14 @@ def _warm_start(h: Any, model: LinearModel, initial: np.ndarray) -> str:
     return f"warm start {what}"
 
 
+def _run_within(h: Any, time_limit: float | None, t0: float) -> None:
+    """Run HiGHS with what is left of ``time_limit`` since ``t0``: HiGHS's own clock starts at ``run``, so
+    loading a large model and its warm start (seconds at 30 000 columns) would otherwise come on top."""
+    if time_limit is not None:
+        h.setOptionValue("time_limit", max(1e-3, float(time_limit) - (time.perf_counter() - t0)))
+    h.run()
+
+
 def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: float | None = None,
                 threads: int | None = None, seed: int | None = None, initial: np.ndarray | None = None,
                 output: bool = False, options: dict | None = None) -> SolveResult:
@@ -178,7 +186,7 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
     ----------
     model : LinearModel
     time_limit : float, optional
-        Seconds of wall time for HiGHS.
+        Seconds of wall time for the whole call: loading the model and the warm start count against it.
     gap : float, optional
         Relative MIP gap at which HiGHS stops and calls the incumbent optimal (``mip_rel_gap``).
     threads, seed : int, optional
@@ -208,11 +216,11 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
         # HiGHS keeps one global thread pool: a different 'threads' refuses to run (status kNotset)
         # unless the pool is rebuilt
         highspy.Highs.resetGlobalScheduler(True)
-    h.run()
+    _run_within(h, time_limit, t0)
     name = h.getModelStatus().name
     if name == "kUnboundedOrInfeasible":
         h.setOptionValue("presolve", "off")
-        h.run()
+        _run_within(h, time_limit, t0)
         name = h.getModelStatus().name
         if name == "kUnboundedOrInfeasible":
             notes.append("HiGHS could not tell infeasible from unbounded")
