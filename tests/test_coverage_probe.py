@@ -115,3 +115,46 @@ def test_cli_line_says_what_the_probe_settled():
     none = _probe_line({"run": True, "levels": [71.0, 78.0], "infeasible": [], "stopped": "not finished",
                         "seconds": 110.0})
     assert "none settled" in none
+
+
+def _lp_beside(monkeypatch, *, quick: float = 1e-9, start_fails: bool = False):
+    """``solve_treecover`` on :func:`notched` with the spare core free, no probe, and the quick simplex
+    given ``quick`` seconds (so that the relaxation goes to the side process)."""
+    from sweepopt.coverage import probe as probe_mod
+    from sweepopt.coverage import treecover
+
+    monkeypatch.setattr(probe_mod, "side_core_free", lambda time_limit: True)
+    monkeypatch.setattr(treecover, "LP_QUICK_SECONDS", quick)
+    monkeypatch.setattr(treecover, "LP_WAIT_SECONDS", 60.0)
+    if start_fails:
+        def refuse(self):
+            raise OSError("no process to spare")
+
+        monkeypatch.setattr(probe_mod.LPBound, "start", refuse)
+    return solve_treecover(notched(), [(0, 0), (1, 0)], time_limit=30, probe=False, regroup=False)
+
+
+def test_lp_bound_is_solved_beside_the_mip_when_no_probe_has_the_core(monkeypatch):
+    inline = solve_treecover(notched(), [(0, 0), (1, 0)], time_limit=10, probe=False, regroup=False)
+    beside = _lp_beside(monkeypatch)
+    assert beside.model_info["lp_solver"].endswith("beside the MIP")
+    assert beside.bounds["lp"] == pytest.approx(inline.bounds["lp"], abs=1e-5)
+    assert beside.bounds["lp"] <= beside.cover.makespan == 5.0
+
+
+def test_a_quick_lp_needs_no_side_process(monkeypatch):
+    res = _lp_beside(monkeypatch, quick=5.0)
+    assert res.model_info["lp_solver"] == "simplex" and res.bounds["lp"] is not None
+
+
+def test_lp_bound_is_solved_here_when_no_process_can_start(monkeypatch):
+    res = _lp_beside(monkeypatch, start_fails=True)
+    assert res.bounds["lp"] is not None and "beside" not in res.model_info["lp_solver"]
+
+
+def test_lp_side_process_gives_its_bound():
+    from sweepopt.coverage.probe import LPBound
+
+    model = build_treecover(notched(), [(0, 0), (1, 0)]).model
+    value, how = LPBound(model, seconds=30).start().collect(wait=60)
+    assert how in ("simplex", "pdlp") and 4.0 - 1e-6 <= value <= 5.0  # W / k <= LP <= the optimum

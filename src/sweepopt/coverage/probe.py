@@ -10,7 +10,8 @@ weight at most ``L``, optimal because every lighter value was excluded first.
 
 The probe runs in a separate process (HiGHS keeps one thread pool per process):
 ``python -m sweepopt.coverage.probe``, which reads its problem (pickled) on stdin and writes a line per
-settled level on stdout.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the
+settled level on stdout.  The same process solves the main model's LP relaxation (:class:`LPBound`)
+when no probe runs, so that the figure costs the main search nothing.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the
 same from a script without a ``__main__`` guard, a notebook or standard input, and copies nothing of
 the parent's solver state.  :meth:`BoundProbe.collect` reads what has arrived and stops the process.
 See ``models/treecover.md`` ("Bound probes").
@@ -32,7 +33,7 @@ from typing import Sequence
 
 import networkx as nx
 
-__all__ = ["BoundProbe", "ProbeResult", "usable_cores", "probe_levels"]
+__all__ = ["BoundProbe", "LPBound", "ProbeResult", "usable_cores", "probe_levels", "side_core_free"]
 
 #: Shortest budget worth a probe: the child process needs about a second to start and build its model.
 MIN_PROBE_SECONDS = 20.0
@@ -44,6 +45,14 @@ def usable_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover - macOS, Windows
         return os.cpu_count() or 1
+
+
+def side_core_free(time_limit: float | None) -> bool:
+    """Whether a side process (a probe, the LP bound) is worth starting: a budget of at least
+    ``MIN_PROBE_SECONDS``, two cores free to this process, and ``SWEEPOPT_PROBE`` not ``0`` (bench workers
+    set it: they run a case per core)."""
+    return (time_limit is not None and time_limit >= MIN_PROBE_SECONDS and usable_cores() >= 2
+            and os.environ.get("SWEEPOPT_PROBE", "1") != "0")
 
 
 @dataclass
@@ -100,28 +109,28 @@ def _worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds:
     _send(out, "stopped", None, "levels", time.perf_counter() - t0)
 
 
-class BoundProbe:
-    """A probe process over ``levels``; start it, let the main MIP run, then :meth:`collect`.
+def _lp_worker(model, seconds: float, out) -> None:
+    """The LP job: the relaxation's optimum within ``seconds`` (see ``treecover.lp_relaxation_bound``)."""
+    from .treecover import lp_relaxation_bound
 
-    >>> g = nx.path_graph([(0, j) for j in range(6)])
-    >>> p = BoundProbe(g, [(0, 0), (0, 5)], None, probe_levels(2, 4), seconds=30).start()
-    >>> r = p.collect(wait=30)
-    >>> r.bound, r.cover_level, [level for level, _ in r.infeasible]
-    (3.0, 3.0, [2.0])
-    """
+    t0 = time.perf_counter()
+    value, how = lp_relaxation_bound(model, seconds)
+    _send(out, "lp", value, how, time.perf_counter() - t0)
 
-    def __init__(self, graph: nx.Graph, roots: Sequence, offsets, levels: list[float], seconds: float):
-        self.levels = list(levels)
-        self.seconds = float(seconds)
-        self._payload = pickle.dumps((graph, list(roots), None if offsets is None else list(offsets),
-                                      self.levels, self.seconds))
+
+class _SideProcess:
+    """A job in a fresh interpreter (``python -m sweepopt.coverage.probe``): its pickled arguments go in
+    on stdin, its messages (a pickled tuple per line) come back on stdout and wait in a queue."""
+
+    def __init__(self, payload: tuple):
+        self._payload = pickle.dumps(payload)
         self._lines: queue.Queue = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._t0 = 0.0
 
-    def start(self) -> "BoundProbe":
+    def start(self):
         self._t0 = time.perf_counter()
-        # the probe's own models never probe; it stops when this process is gone
+        # the job's own models never probe; it stops when this process is gone
         env = {**os.environ, "SWEEPOPT_PROBE": "0", "SWEEPOPT_PROBE_PARENT": str(os.getpid())}
         self._proc = subprocess.Popen([sys.executable, "-m", "sweepopt.coverage.probe"], stdin=subprocess.PIPE,
                                       stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
@@ -138,28 +147,12 @@ class BoundProbe:
         threading.Thread(target=read, daemon=True).start()
         return self
 
-    def collect(self, wait: float = 0.0) -> ProbeResult:
-        """What the probe has settled; ``wait`` seconds at most for its final message, then it is stopped."""
-        res = ProbeResult()
-        deadline = time.perf_counter() + wait
-        done = False
-        while not done:
-            try:
-                kind, level, data, secs = self._lines.get(timeout=max(0.01, deadline - time.perf_counter()))
-            except queue.Empty:
-                res.stopped = "not finished"
-                break
-            if kind == "infeasible":
-                res.infeasible.append((level, secs))
-                res.bound = level + 1.0
-            elif kind == "feasible":
-                res.cover_sets, res.cover_level = [set(s) for s in data], level
-                res.stopped, done = "cover found", True
-            else:
-                res.stopped, done = str(data), True
-        self.stop()
-        res.seconds = time.perf_counter() - self._t0
-        return res
+    def _next(self, deadline: float):
+        """The next message, or ``None`` when none arrives before ``deadline``."""
+        try:
+            return self._lines.get(timeout=max(0.01, deadline - time.perf_counter()))
+        except queue.Empty:
+            return None
 
     def stop(self) -> None:
         if self._proc is not None:
@@ -172,11 +165,76 @@ class BoundProbe:
                 self._proc.wait()
         self._proc = None
 
-    def __del__(self) -> None:  # a probe never outlives its owner
+    def __del__(self) -> None:  # a side job never outlives its owner
         try:
             self.stop()
         except Exception:  # pragma: no cover - interpreter shutdown
             pass
+
+
+class LPBound(_SideProcess):
+    """The LP relaxation of ``model`` solved in a side process; :meth:`collect` gives ``(value, how)``:
+    the bound (``None`` if it was not solved in time) and which solver gave it, or why there is none.
+
+    >>> from sweepopt.solve import LinearModel
+    >>> m = LinearModel("half")
+    >>> x = m.add_vars("x", 2, ub=1, integer=True, cost=[1, 1])
+    >>> _ = m.add_row((x, [2, 2]), lb=1, name="cover")
+    >>> LPBound(m, seconds=30).start().collect(wait=30)
+    (0.5, 'simplex')
+    """
+
+    def __init__(self, model, seconds: float):
+        self.seconds = float(seconds)
+        super().__init__(("lp", model, self.seconds))
+
+    def collect(self, wait: float = 0.0) -> tuple[float | None, str]:
+        msg = self._next(time.perf_counter() + wait)
+        self.stop()
+        if msg is None:
+            return None, f"not solved beside the MIP ({time.perf_counter() - self._t0:.0f} s)"
+        kind, value, how, _secs = msg
+        return (value, how) if kind == "lp" else (None, "the side process ended without a result")
+
+
+class BoundProbe(_SideProcess):
+    """A probe process over ``levels``; start it, let the main MIP run, then :meth:`collect`.
+
+    >>> g = nx.path_graph([(0, j) for j in range(6)])
+    >>> p = BoundProbe(g, [(0, 0), (0, 5)], None, probe_levels(2, 4), seconds=30).start()
+    >>> r = p.collect(wait=30)
+    >>> r.bound, r.cover_level, [level for level, _ in r.infeasible]
+    (3.0, 3.0, [2.0])
+    """
+
+    def __init__(self, graph: nx.Graph, roots: Sequence, offsets, levels: list[float], seconds: float):
+        self.levels = list(levels)
+        self.seconds = float(seconds)
+        super().__init__(("levels", graph, list(roots), None if offsets is None else list(offsets), self.levels,
+                          self.seconds))
+
+    def collect(self, wait: float = 0.0) -> ProbeResult:
+        """What the probe has settled; ``wait`` seconds at most for its final message, then it is stopped."""
+        res = ProbeResult()
+        deadline = time.perf_counter() + wait
+        done = False
+        while not done:
+            msg = self._next(deadline)
+            if msg is None:
+                res.stopped = "not finished"
+                break
+            kind, level, data, secs = msg
+            if kind == "infeasible":
+                res.infeasible.append((level, secs))
+                res.bound = level + 1.0
+            elif kind == "feasible":
+                res.cover_sets, res.cover_level = [set(s) for s in data], level
+                res.stopped, done = "cover found", True
+            else:
+                res.stopped, done = str(data), True
+        self.stop()
+        res.seconds = time.perf_counter() - self._t0
+        return res
 
 
 def _watch_parent(parent: int) -> None:
@@ -206,11 +264,11 @@ def main() -> None:
     if os.getppid() != parent:  # the parent died before we asked
         return
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
-    graph, roots, offsets, levels, seconds = pickle.load(sys.stdin.buffer)
+    kind, *args = pickle.load(sys.stdin.buffer)
     out = os.fdopen(os.dup(1), "w")
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # a solver's banner goes nowhere, not into the messages
-    _worker(graph, roots, offsets, levels, seconds, out)
+    (_lp_worker if kind == "lp" else _worker)(*args, out)
 
 
 if __name__ == "__main__":

@@ -19,7 +19,6 @@ The unrooted variant lets each tree choose its root.  The full model is document
 from __future__ import annotations
 
 import math
-import os
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
@@ -55,6 +54,10 @@ REGROUP_SHARE = 0.6
 REGROUP_MAX_SECONDS = 90.0
 REGROUP_SUB_SECONDS = 20.0
 REGROUP_PATIENCE = 4
+#: dual simplex seconds for the LP bound before it goes to a side process (when no probe has the spare core)
+LP_QUICK_SECONDS = 1.0
+#: most seconds to wait for that side process when the MIP is done
+LP_WAIT_SECONDS = 2.0
 
 
 @dataclass(eq=False)
@@ -419,24 +422,31 @@ class TreeCoverResult:
     model_info: dict = field(default_factory=dict)
 
 
-def _lp_bound(model: LinearModel, time_limit: float | None, t_start: float) -> tuple[float | None, str]:
-    """The LP relaxation's optimum: dual simplex for a few seconds, then PDLP (first-order, much faster on
-    the large degenerate relaxations; its value is within its 1e-6 relative tolerance, and the bound
-    reported is lowered by that tolerance so that it stays a lower bound)."""
-    cap = 30.0 if time_limit is None else max(0.05, min(30.0, 0.25 * time_limit,
-                                                       0.5 * (time_limit - (time.perf_counter() - t_start))))
+def _lp_cap(time_limit: float | None, t_start: float) -> float:
+    """Seconds for the LP bound when it runs before the MIP: at most 30, a quarter of the budget and half of
+    what is left."""
+    if time_limit is None:
+        return 30.0
+    return max(0.05, min(30.0, 0.25 * time_limit, 0.5 * (time_limit - (time.perf_counter() - t_start))))
+
+
+def lp_relaxation_bound(model: LinearModel, seconds: float) -> tuple[float | None, str]:
+    """The LP relaxation's optimum within ``seconds``: dual simplex for up to 3 s, then PDLP (first-order,
+    much faster on the large degenerate relaxations; its value is within its 1e-6 relative tolerance, and
+    the bound reported is lowered by that tolerance so that it stays a lower bound).  Returns the bound
+    (``None`` when neither finished) and which solver gave it, or why there is none."""
     lp = model.relax()
     t0 = time.perf_counter()
-    res = solve(lp, time_limit=min(cap, 3.0))
+    res = solve(lp, time_limit=min(seconds, 3.0))
     if res.status == "optimal":
         return res.objective, "simplex"
-    left = cap - (time.perf_counter() - t0)
+    left = seconds - (time.perf_counter() - t0)
     if left <= 0.05:
-        return None, f"not solved within {cap:.0f} s"
+        return None, f"not solved within {seconds:.0f} s"
     res = solve(lp, time_limit=left, options={"solver": "pdlp", "pdlp_optimality_tolerance": 1e-6})
     if res.status == "optimal" and res.objective is not None:
         return res.objective - 1e-6 * max(1.0, abs(res.objective)), "pdlp"
-    return None, f"not solved within {cap:.0f} s"
+    return None, f"not solved within {seconds:.0f} s"
 
 
 def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
@@ -516,21 +526,27 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                                     1 if prober is not None else threads, progress)
         upper = start.makespan
         timings["regroup"] = time.perf_counter() - t
+    lp_side = None
     if lp_bound:
         t = time.perf_counter()
-        bounds["lp"], tcm.info["lp_solver"] = _lp_bound(tcm.model, time_limit, t_start)
+        lp_side = _lp_phase(tcm, bounds, time_limit, t_start, beside=prober is None)
         timings["lp"] = time.perf_counter() - t
     progress("milp", 0, 1)
     t = time.perf_counter()
     # the MIP gets what is left of the budget (local search, build and LP count against it)
     left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t_start))
-    if prober is not None and threads is None:  # leave the probe its core
+    if (prober is not None or lp_side is not None) and threads is None:  # leave the side process its core
         from .probe import usable_cores
 
         threads = max(1, usable_cores() - 1)
     res = solve(tcm.model, time_limit=left, gap=gap, threads=threads, seed=seed, initial=x0)
     timings["milp"] = time.perf_counter() - t
     progress("milp", 1, 1)
+    if lp_side is not None:
+        wait = LP_WAIT_SECONDS if time_limit is None else min(LP_WAIT_SECONDS, max(
+            0.2, time_limit - (time.perf_counter() - t_start)))
+        bounds["lp"], how = lp_side.collect(wait=wait)
+        tcm.info["lp_solver"] = how if bounds["lp"] is None else f"{how}, beside the MIP"
     source = "local-search" if start is heur else "regroup"
     best = start
     heur_obj = float(x0[tcm.T]) if x0 is not None else math.inf
@@ -585,14 +601,35 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     return cover, new, new.encode(cover.sets, graph)
 
 
+def _lp_phase(tcm: TreeCoverModel, bounds: dict, time_limit, t_start, *, beside: bool):
+    """The LP bound (only reported): dual simplex for up to ``LP_QUICK_SECONDS``; when that does not solve it
+    and ``beside`` (no probe has the spare core), the relaxation goes to a side process that solves it while
+    the MIP runs (returned, to collect); otherwise it is solved here within :func:`_lp_cap`."""
+    from .probe import LPBound, side_core_free
+
+    if not (beside and side_core_free(time_limit)):
+        bounds["lp"], tcm.info["lp_solver"] = lp_relaxation_bound(tcm.model, _lp_cap(time_limit, t_start))
+        return None
+    t = time.perf_counter()
+    res = solve(tcm.model.relax(), time_limit=LP_QUICK_SECONDS)
+    if res.status == "optimal":
+        bounds["lp"], tcm.info["lp_solver"] = res.objective, "simplex"
+        return None
+    try:
+        return LPBound(tcm.model, seconds=time_limit - (time.perf_counter() - t_start)).start()
+    except OSError:  # no process to spare: solved here, as on one core
+        cap = max(0.05, _lp_cap(time_limit, t_start) - (time.perf_counter() - t))
+        bounds["lp"], tcm.info["lp_solver"] = lp_relaxation_bound(tcm.model, cap)
+        return None
+
+
 def _start_probe(graph, roots, offsets, tcm: TreeCoverModel, upper, probe, time_limit, t_start):
     """A :class:`~sweepopt.coverage.probe.BoundProbe` over the whole levels between the model's lower
     bound on ``T`` and the incumbent, or ``None`` when no probe is asked for or worth running."""
-    from .probe import MIN_PROBE_SECONDS, BoundProbe, probe_levels, usable_cores
+    from .probe import BoundProbe, probe_levels, side_core_free
 
     if probe is None:
-        probe = (time_limit is not None and time_limit >= MIN_PROBE_SECONDS and usable_cores() >= 2
-                 and os.environ.get("SWEEPOPT_PROBE", "1") != "0")
+        probe = side_core_free(time_limit)
     if not probe or upper is None or tcm.unrooted or tcm.objective != "makespan" or not tcm.info.get("whole"):
         tcm.info["probe"] = {"run": False}
         return None
