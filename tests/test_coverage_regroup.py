@@ -3,6 +3,8 @@ that never gets heavier on generated ones, the optional vertices of the sub-mode
 
 from __future__ import annotations
 
+import time
+
 import networkx as nx
 import pytest
 from hypothesis import given, settings
@@ -12,6 +14,7 @@ import sweepopt
 from sweepopt.coverage.local_search import forest_cover
 from sweepopt.coverage.regroup import regroup
 from sweepopt.coverage.treecover import build_treecover, solve_treecover
+from sweepopt.coverage.trees import cover_from_sets
 from sweepopt.errors import InstanceError
 from sweepopt.solve import solve
 
@@ -176,3 +179,54 @@ def test_cli_line_says_what_regrouping_did():
                           "stopped": "time", "seconds": 65.1})
     assert line == ("regroup (MILP on groups of trees): 79 -> 75, 16 sub-models (15 proven), 6 accepted, "
                     "stopped: time (65.1 s)")
+
+
+def _regrouped_beside(monkeypatch, *, main_idle: bool = False):
+    """``_regrouped`` on the lopsided path of the first test with the spare core free (no probe): a second
+    regrouping runs in a side process.  ``main_idle``: the main one returns its start unchanged."""
+    from sweepopt.coverage import probe as probe_mod
+    from sweepopt.coverage import regroup as regroup_mod
+    from sweepopt.coverage.treecover import _regrouped
+
+    monkeypatch.setattr(probe_mod, "side_core_free", lambda time_limit: True)
+    if main_idle:
+        def idle(graph, roots, sets, **kw):
+            out = regroup_mod.RegroupResult([set(s) for s in sets], [float(len(s)) for s in sets], start=4.0,
+                                            stopped="idle")
+            out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
+            return out
+
+        monkeypatch.setattr(regroup_mod, "regroup", idle)
+    g = nx.path_graph(9)
+    roots = [0, 4, 8]
+    heur = cover_from_sets(g, roots, [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], method="milp")
+    tcm = build_treecover(g, roots, upper=4.0)
+    cover, new, _ = _regrouped(g, roots, None, heur, tcm, 30.0, time.perf_counter(), 0, 1, lambda *a: None,
+                               beside=True)
+    return cover, new.info["regroup"]
+
+
+def test_a_regrouping_that_meets_the_bound_does_not_wait_for_the_one_beside(monkeypatch):
+    cover, info = _regrouped_beside(monkeypatch)
+    assert cover.makespan == 3.0 and info["makespan"] == 3.0 and info["stopped"] == "lower bound met"
+    # not waited for: the side process, which reaches 3 as soon as it has started, is stopped unheard
+    assert info["beside"] == {"stopped": "not finished"} and "kept" not in info
+
+
+def test_the_side_regrouping_is_kept_when_it_is_lighter(monkeypatch):
+    cover, info = _regrouped_beside(monkeypatch, main_idle=True)
+    assert info["kept"] == "beside" and info["main_makespan"] == 4.0
+    assert cover.makespan == info["makespan"] == 3.0
+    assert_cover(nx.path_graph(9), [0, 4, 8], cover.sets)
+
+
+def test_cli_line_says_what_the_search_beside_did():
+    from sweepopt.cli.cover_cmd import _regroup_line
+
+    base = {"run": True, "start": 79.0, "tried": 16, "proven": 15, "accepted": 6, "stopped": "time", "seconds": 65.1}
+    kept = _regroup_line({**base, "makespan": 75.0, "main_makespan": 76.0, "kept": "beside",
+                          "beside": {"makespan": 75.0, "tried": 12, "stopped": "time"}})
+    assert kept.startswith("regroup (MILP on groups of trees): 79 -> 76, 16 sub-models")
+    assert kept.endswith("; beside it, another seed: 75, 12 sub-models, stopped: time, its cover kept")
+    failed = _regroup_line({**base, "makespan": 76.0, "beside": {"stopped": "not finished"}})
+    assert failed.endswith("; the search beside it gave nothing (not finished)")

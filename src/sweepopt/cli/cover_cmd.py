@@ -43,8 +43,16 @@ def _probe_line(probe: dict) -> str:
 
 def _regroup_line(rg: dict) -> str:
     """What regrouping did to the local search's cover before the MIP (see sweepopt.coverage.regroup)."""
-    return (f"regroup (MILP on groups of trees): {rg['start']:.6g} -> {rg['makespan']:.6g}, {rg['tried']} sub-models "
+    own = rg.get("main_makespan", rg["makespan"])
+    line = (f"regroup (MILP on groups of trees): {rg['start']:.6g} -> {own:.6g}, {rg['tried']} sub-models "
             f"({rg['proven']} proven), {rg['accepted']} accepted, stopped: {rg['stopped']} ({rg['seconds']:.1f} s)")
+    b = rg.get("beside")
+    if b and "makespan" in b:
+        line += (f"; beside it, another seed: {b['makespan']:.6g}, {b['tried']} sub-models, stopped: {b['stopped']}"
+                 + (", its cover kept" if rg.get("kept") == "beside" else ""))
+    elif b:
+        line += f"; the search beside it gave nothing ({b.get('stopped', '?')})"
+    return line
 
 
 def _plot(plan, path, grid):

@@ -10,8 +10,9 @@ weight at most ``L``, optimal because every lighter value was excluded first.
 
 The probe runs in a separate process (HiGHS keeps one thread pool per process):
 ``python -m sweepopt.coverage.probe``, which reads its problem (pickled) on stdin and writes a line per
-settled level on stdout.  The same process solves the main model's LP relaxation (:class:`LPBound`)
-when no probe runs, so that the figure costs the main search nothing.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the
+settled level on stdout.  When no probe runs (fractional weights), the same kind of process runs a second
+regrouping with another seed (:class:`RegroupBeside`) and then solves the main model's LP relaxation
+(:class:`LPBound`), so that the spare core is used and the LP figure costs the main search nothing.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the
 same from a script without a ``__main__`` guard, a notebook or standard input, and copies nothing of
 the parent's solver state.  :meth:`BoundProbe.collect` reads what has arrived and stops the process.
 See ``models/treecover.md`` ("Bound probes").
@@ -33,7 +34,7 @@ from typing import Sequence
 
 import networkx as nx
 
-__all__ = ["BoundProbe", "LPBound", "ProbeResult", "usable_cores", "probe_levels", "side_core_free"]
+__all__ = ["BoundProbe", "LPBound", "RegroupBeside", "ProbeResult", "usable_cores", "probe_levels", "side_core_free"]
 
 #: Shortest budget worth a probe: the child process needs about a second to start and build its model.
 MIN_PROBE_SECONDS = 20.0
@@ -118,6 +119,15 @@ def _lp_worker(model, seconds: float, out) -> None:
     _send(out, "lp", value, how, time.perf_counter() - t0)
 
 
+def _regroup_worker(graph: nx.Graph, roots: list, sets: list, options: dict, out) -> None:
+    """The regroup job: :func:`~sweepopt.coverage.regroup.regroup` with ``options``; sends its sets."""
+    from .regroup import regroup
+
+    t0 = time.perf_counter()
+    r = regroup(graph, roots, sets, **options)
+    _send(out, "regroup", r.sets, r.to_dict(), time.perf_counter() - t0)
+
+
 class _SideProcess:
     """A job in a fresh interpreter (``python -m sweepopt.coverage.probe``): its pickled arguments go in
     on stdin, its messages (a pickled tuple per line) come back on stdout and wait in a queue."""
@@ -197,6 +207,23 @@ class LPBound(_SideProcess):
         return (value, how) if kind == "lp" else (None, "the side process ended without a result")
 
 
+class RegroupBeside(_SideProcess):
+    """A regrouping of ``sets`` in a side process (``options`` as for
+    :func:`~sweepopt.coverage.regroup.regroup`, another seed than the main one); :meth:`collect` gives its
+    sets and summary, or ``(None, {"stopped": why})``."""
+
+    def __init__(self, graph: nx.Graph, roots: Sequence, sets: Sequence[set], options: dict):
+        super().__init__(("regroup", graph, list(roots), [set(x) for x in sets], dict(options)))
+
+    def collect(self, wait: float = 0.0) -> tuple[list[set] | None, dict]:
+        msg = self._next(time.perf_counter() + wait)
+        self.stop()
+        if msg is None:
+            return None, {"stopped": "not finished"}
+        kind, sets, info, _secs = msg
+        return (sets, info) if kind == "regroup" else (None, {"stopped": "the side process ended without a result"})
+
+
 class BoundProbe(_SideProcess):
     """A probe process over ``levels``; start it, let the main MIP run, then :meth:`collect`.
 
@@ -268,7 +295,7 @@ def main() -> None:
     out = os.fdopen(os.dup(1), "w")
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # a solver's banner goes nowhere, not into the messages
-    (_lp_worker if kind == "lp" else _worker)(*args, out)
+    {"lp": _lp_worker, "regroup": _regroup_worker, "levels": _worker}[kind](*args, out)
 
 
 if __name__ == "__main__":

@@ -58,6 +58,8 @@ REGROUP_PATIENCE = 4
 LP_QUICK_SECONDS = 1.0
 #: most seconds to wait for that side process when the MIP is done
 LP_WAIT_SECONDS = 2.0
+#: what a side process (:mod:`~sweepopt.coverage.probe`) takes to start: a regrouping there stops that much sooner
+SIDE_START_SECONDS = 2.0
 
 
 @dataclass(eq=False)
@@ -523,7 +525,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if _regroup_wanted(regroup, tcm, upper, time_limit):
         t = time.perf_counter()
         start, tcm, x0 = _regrouped(graph, roots, offsets, heur, tcm, time_limit, t_start, seed,
-                                    1 if prober is not None else threads, progress)
+                                    1 if prober is not None else threads, progress, beside=prober is None)
         upper = start.makespan
         timings["regroup"] = time.perf_counter() - t
     lp_side = None
@@ -578,18 +580,45 @@ def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
 
 
 def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time_limit, t_start, seed, threads,
-               progress) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
+               progress, *, beside: bool = False) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
     """Regroup the local search's cover (:mod:`~sweepopt.coverage.regroup`) for a share of the budget; when
-    it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities)."""
+    it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities).
+
+    ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
+    (:class:`~sweepopt.coverage.probe.RegroupBeside`), and the lighter of the two is kept."""
+    from .probe import RegroupBeside, side_core_free
     from .regroup import regroup
 
     left = math.inf if time_limit is None else time_limit - (time.perf_counter() - t_start)
     budget = min(REGROUP_SHARE * left, REGROUP_MAX_SECONDS)
     sub_time = min(REGROUP_SUB_SECONDS, max(1.0, budget / 3))
-    rg = regroup(graph, roots, heur.sets, offsets=offsets, time_limit=budget, sub_time=sub_time,
-                 lower=tcm.info["lower"], seed=seed, threads=threads, patience=REGROUP_PATIENCE, progress=progress)
+    options = {"offsets": offsets, "time_limit": budget, "sub_time": sub_time, "lower": tcm.info["lower"],
+               "patience": REGROUP_PATIENCE}
+    side = None
+    if beside and side_core_free(time_limit):
+        try:
+            # its interpreter takes a second or two to start: it stops that much sooner
+            side_options = {**options, "seed": (seed or 0) + 1, "threads": 1,
+                            "time_limit": max(1.0, budget - SIDE_START_SECONDS)}
+            side = RegroupBeside(graph, roots, heur.sets, side_options).start()
+            threads = 1
+        except OSError:  # no process to spare: one regrouping, as on one core
+            side = None
+    t0 = time.perf_counter()
+    rg = regroup(graph, roots, heur.sets, **options, seed=seed, threads=threads, progress=progress)
     info = {"run": True, **rg.to_dict()}
     cover = rg.cover  # weighed as heur is (the model's weights)
+    if side is not None:
+        # the side search has the same budget; it stops sooner when it runs out of groups
+        wait = 0.0 if rg.stopped == "lower bound met" else max(0.0, budget - (time.perf_counter() - t0)) + 3.0
+        sets, other = side.collect(wait=wait)
+        info["beside"] = other
+        if sets is not None and all(sets):
+            cand = _cover_of(graph, roots, sets, offsets)
+            info["kept"] = "main"
+            if cover is None or _lighter_cover(cand, cover):
+                info["main_makespan"] = info["makespan"]
+                cover, info["makespan"], info["kept"] = cand, cand.makespan, "beside"
     if cover is None or cover.makespan >= heur.makespan - _TOL:
         tcm.info["regroup"] = info
         return heur, tcm, tcm.encode(heur.sets, graph)
@@ -621,6 +650,13 @@ def _lp_phase(tcm: TreeCoverModel, bounds: dict, time_limit, t_start, *, beside:
         cap = max(0.05, _lp_cap(time_limit, t_start) - (time.perf_counter() - t))
         bounds["lp"], tcm.info["lp_solver"] = lp_relaxation_bound(tcm.model, cap)
         return None
+
+
+def _lighter_cover(a: TreeCover, b: TreeCover) -> bool:
+    """``a``'s weights, heaviest first, lexicographically below ``b``'s."""
+    from .regroup import _lighter
+
+    return _lighter(a.weights, b.weights)
 
 
 def _start_probe(graph, roots, offsets, tcm: TreeCoverModel, upper, probe, time_limit, t_start):
