@@ -149,6 +149,13 @@ def test_report_shows_model_objective_beside_checked(capsys):
     assert "model objective" in out and "of the heuristic's" in out and "the bound is for" in out
 
 
+def test_bound_lines_give_six_significant_digits():
+    from sweepopt.cli.cover_cmd import _bound_lines
+
+    assert _bound_lines({"lp": 400.14009985925003, "trivial": 399.383, "probe": 63, "solver": 1.0}) == [
+        "bound (lp): 400.14", "bound (trivial): 399.383", "bound (probe): 63"]
+
+
 def test_split_milp_plans_every_region():
     g = _grid(["....#....",
                "....#....",

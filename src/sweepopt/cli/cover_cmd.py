@@ -41,6 +41,12 @@ def _probe_line(probe: dict) -> str:
     return text + f" ({probe.get('stopped', '')}, {probe.get('seconds', 0.0):.1f} s)"
 
 
+def _bound_lines(bounds: dict) -> list[str]:
+    """A line per bound the solver layer reports (six significant digits: PDLP's last ones are noise)."""
+    return [f"bound ({k}): {v:.6g}" if isinstance(v, float) else f"bound ({k}): {v}"
+            for k, v in bounds.items() if k != "solver"]
+
+
 def _regroup_line(rg: dict) -> str:
     """What regrouping did to the local search's cover before the MIP (see sweepopt.coverage.regroup)."""
     own = rg.get("main_makespan", rg["makespan"])
@@ -136,9 +142,7 @@ def run(args: argparse.Namespace) -> int:
                          + (f", solver {c['status']}" if c.get("status") else "") + f", {c['seconds']:.2f} s"
                          + ("  <- chosen" if c["method"] == plan.meta.get("chosen") else ""))
     lines.extend(_complete_lines(plan.meta.get("complete")))
-    for k, v in (solver.bounds if solver is not None else {}).items():
-        if k != "solver":
-            lines.append(f"bound ({k}): {v}")
+    lines.extend(_bound_lines(solver.bounds if solver is not None else {}))
     model = plan.meta.get("model") or {}
     for key, line in (("regroup", _regroup_line), ("probe", _probe_line)):
         if (model.get(key) or {}).get("run"):
