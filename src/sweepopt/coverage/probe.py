@@ -12,9 +12,9 @@ The probe runs in a separate process (HiGHS keeps one thread pool per process):
 ``python -m sweepopt.coverage.probe``, which reads its problem (pickled) on stdin and writes a line per
 settled level on stdout.  When no probe runs (fractional weights), the same kind of process runs a second
 regrouping with another seed (:class:`RegroupBeside`) and then solves the main model's LP relaxation
-(:class:`LPBound`), so that the spare core is used and the LP figure costs the main search nothing.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the
-same from a script without a ``__main__`` guard, a notebook or standard input, and copies nothing of
-the parent's solver state.  :meth:`BoundProbe.collect` reads what has arrived and stops the process.
+(:class:`LPBound`), so that the spare core is used and the LP figure costs the main search nothing.  A
+fresh interpreter rather than :mod:`multiprocessing` so that it works the same from a script without a
+``__main__`` guard, a notebook or standard input, and copies nothing of the parent's solver state.  :meth:`BoundProbe.collect` reads what has arrived and stops the process.
 See ``models/treecover.md`` ("Bound probes").
 """
 
@@ -49,7 +49,7 @@ def usable_cores() -> int:
 
 
 def side_core_free(time_limit: float | None) -> bool:
-    """Whether a side process (a probe, the LP bound) is worth starting: a budget of at least
+    """Whether a side process (a probe, a second regrouping, the LP bound) is worth starting: a budget of at least
     ``MIN_PROBE_SECONDS``, two cores free to this process, and ``SWEEPOPT_PROBE`` not ``0`` (bench workers
     set it: they run a case per core)."""
     return (time_limit is not None and time_limit >= MIN_PROBE_SECONDS and usable_cores() >= 2
