@@ -117,9 +117,9 @@ def test_cli_line_says_what_the_probe_settled():
     assert "none settled" in none
 
 
-def _lp_beside(monkeypatch, *, quick: float = 1e-9, start_fails: bool = False):
+def _lp_beside(monkeypatch, *, quick: float = 0.0, start_fails: bool = False):
     """``solve_treecover`` on :func:`notched` with the spare core free, no probe, and the quick simplex
-    given ``quick`` seconds (so that the relaxation goes to the side process)."""
+    given ``quick`` seconds (0: none, so that the relaxation goes to the side process)."""
     from sweepopt.coverage import probe as probe_mod
     from sweepopt.coverage import treecover
 

@@ -54,7 +54,8 @@ REGROUP_SHARE = 0.6
 REGROUP_MAX_SECONDS = 90.0
 REGROUP_SUB_SECONDS = 20.0
 REGROUP_PATIENCE = 4
-#: dual simplex seconds for the LP bound before it goes to a side process (when no probe has the spare core)
+#: dual simplex seconds for the LP bound before it goes to a side process (when no probe has the spare core;
+#: 0: at once)
 LP_QUICK_SECONDS = 1.0
 #: most seconds to wait for that side process when the MIP is done
 LP_WAIT_SECONDS = 2.0
@@ -537,7 +538,9 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     t = time.perf_counter()
     # the MIP gets what is left of the budget (local search, build and LP count against it)
     left = None if time_limit is None else max(0.01, time_limit - (time.perf_counter() - t_start))
-    if (prober is not None or lp_side is not None) and threads is None:  # leave the side process its core
+    # leave the probe its core; an LP side process is not given one: it is done in seconds, and HiGHS's MIP
+    # runs much faster on two threads than on one (terrain_small k = 2, tau: 28 s against 48 s)
+    if prober is not None and threads is None:
         from .probe import usable_cores
 
         threads = max(1, usable_cores() - 1)
@@ -640,10 +643,11 @@ def _lp_phase(tcm: TreeCoverModel, bounds: dict, time_limit, t_start, *, beside:
         bounds["lp"], tcm.info["lp_solver"] = lp_relaxation_bound(tcm.model, _lp_cap(time_limit, t_start))
         return None
     t = time.perf_counter()
-    res = solve(tcm.model.relax(), time_limit=LP_QUICK_SECONDS)
-    if res.status == "optimal":
-        bounds["lp"], tcm.info["lp_solver"] = res.objective, "simplex"
-        return None
+    if LP_QUICK_SECONDS > 0:  # 0: straight to the side process
+        res = solve(tcm.model.relax(), time_limit=LP_QUICK_SECONDS)
+        if res.status == "optimal":
+            bounds["lp"], tcm.info["lp_solver"] = res.objective, "simplex"
+            return None
     try:
         return LPBound(tcm.model, seconds=time_limit - (time.perf_counter() - t_start)).start()
     except OSError:  # no process to spare: solved here, as on one core
