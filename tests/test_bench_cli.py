@@ -83,8 +83,10 @@ def test_killed_part_way_then_resumed_gives_every_row_exactly_once(tmp_path: Pat
 def test_ctrl_c_stops_the_batch_and_says_how_to_resume(tmp_path: Path) -> None:
     m = random_map(tmp_path / "rand-40.map", 40, seed=1)
     out = tmp_path / "c.csv"
+    # a shell that starts the suite in the background (`cmd &`) hands it SIGINT ignored, and Python keeps an
+    # ignored SIGINT ignored: give the batch the default disposition, as a terminal would
     p = _cli(str(m), "--job", "sweep", "--methods", "milp", "--ranges", "1,2", "--seeds", "0,1,2,3", "--workers", "1",
-             "--out", str(out))
+             "--out", str(out), preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     deadline = time.monotonic() + 90
     while time.monotonic() < deadline and (not out.exists() or out.read_text().count("\n") < 2):
         time.sleep(0.05)
