@@ -164,6 +164,15 @@ class _SideProcess:
         except queue.Empty:
             return None
 
+    def _final(self, kind: str, wait: float):
+        """The job's one result message (a tuple starting with ``kind``), waiting ``wait`` seconds at most,
+        then the process is stopped: ``None`` when none came, ``"ended"`` when it ended without one."""
+        msg = self._next(time.perf_counter() + wait)
+        self.stop()
+        if msg is None:
+            return None
+        return msg if msg[0] == kind else "ended"
+
     def stop(self) -> None:
         if self._proc is not None:
             if self._proc.poll() is None:
@@ -199,12 +208,13 @@ class LPBound(_SideProcess):
         super().__init__(("lp", model, self.seconds))
 
     def collect(self, wait: float = 0.0) -> tuple[float | None, str]:
-        msg = self._next(time.perf_counter() + wait)
-        self.stop()
+        msg = self._final("lp", wait)
         if msg is None:
             return None, f"not solved beside the MIP ({time.perf_counter() - self._t0:.0f} s)"
-        kind, value, how, _secs = msg
-        return (value, how) if kind == "lp" else (None, "the side process ended without a result")
+        if msg == "ended":
+            return None, "the side process ended without a result"
+        _kind, value, how, _secs = msg
+        return value, how
 
 
 class RegroupBeside(_SideProcess):
@@ -216,12 +226,13 @@ class RegroupBeside(_SideProcess):
         super().__init__(("regroup", graph, list(roots), [set(x) for x in sets], dict(options)))
 
     def collect(self, wait: float = 0.0) -> tuple[list[set] | None, dict]:
-        msg = self._next(time.perf_counter() + wait)
-        self.stop()
+        msg = self._final("regroup", wait)
         if msg is None:
             return None, {"stopped": "not finished"}
-        kind, sets, info, _secs = msg
-        return (sets, info) if kind == "regroup" else (None, {"stopped": "the side process ended without a result"})
+        if msg == "ended":
+            return None, {"stopped": "the side process ended without a result"}
+        _kind, sets, info, _secs = msg
+        return sets, info
 
 
 class BoundProbe(_SideProcess):

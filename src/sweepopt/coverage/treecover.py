@@ -590,7 +590,7 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
     (:class:`~sweepopt.coverage.probe.RegroupBeside`), and the lighter of the two is kept."""
     from .probe import RegroupBeside, side_core_free
-    from .regroup import regroup
+    from .regroup import _lighter, regroup
 
     left = math.inf if time_limit is None else time_limit - (time.perf_counter() - t_start)
     budget = min(REGROUP_SHARE * left, REGROUP_MAX_SECONDS)
@@ -619,7 +619,7 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
         if sets is not None and all(sets):
             cand = _cover_of(graph, roots, sets, offsets)
             info["kept"] = "main"
-            if cover is None or _lighter_cover(cand, cover):
+            if cover is None or _lighter(cand.weights, cover.weights):
                 info["main_makespan"] = info["makespan"]
                 cover, info["makespan"], info["kept"] = cand, cand.makespan, "beside"
     if cover is None or cover.makespan >= heur.makespan - _TOL:
@@ -654,13 +654,6 @@ def _lp_phase(tcm: TreeCoverModel, bounds: dict, time_limit, t_start, *, beside:
         cap = max(0.05, _lp_cap(time_limit, t_start) - (time.perf_counter() - t))
         bounds["lp"], tcm.info["lp_solver"] = lp_relaxation_bound(tcm.model, cap)
         return None
-
-
-def _lighter_cover(a: TreeCover, b: TreeCover) -> bool:
-    """``a``'s weights, heaviest first, lexicographically below ``b``'s."""
-    from .regroup import _lighter
-
-    return _lighter(a.weights, b.weights)
 
 
 def _start_probe(graph, roots, offsets, tcm: TreeCoverModel, upper, probe, time_limit, t_start):
