@@ -306,3 +306,22 @@ def test_check_notes_a_stored_report_that_differs(capsys, tmp_path):
     assert rc == 0 and "matches_stored_report: False" in out and "differs from this check" in out
     rc, out, _ = run(capsys, "check", p, "--json")
     assert json.loads(out)["matches_stored_report"] is False and json.loads(out)["makespan"] == 15
+
+
+def test_cover_says_when_highs_ran_past_its_time_limit(capsys, monkeypatch):
+    import time as _time
+
+    from sweepopt.solve import highs as backend
+
+    run_within = backend._run_within
+
+    def long_step(h, time_limit, t0):
+        run_within(h, time_limit, t0)
+        if time_limit is not None:  # a step HiGHS cannot stop in, to 1 s past the limit
+            _time.sleep(max(0.0, time_limit - (_time.perf_counter() - t0)) + 1.0)
+
+    monkeypatch.setattr(backend, "_run_within", long_step)
+    rc, out, _ = run(capsys, "cover", OPEN4, "--method", "milp", "--time-limit", "2")
+    assert rc == 0
+    notes = [ln for ln in out.splitlines() if ln.startswith("note: HiGHS ran ")]
+    assert len(notes) == 1 and "time limit" in notes[0], out

@@ -366,3 +366,27 @@ def test_time_limit_counts_the_loading(monkeypatch):
     given_to_highs = given_to_highs[1] if isinstance(given_to_highs, tuple) else given_to_highs
     assert given_to_highs <= 0.6 + 1e-6
     assert r.limit == "time" or r.status == "optimal"
+
+
+def test_a_run_past_its_time_limit_says_by_how_much(monkeypatch):
+    """HiGHS checks its limit between steps; when one step carries it past the limit the message says so."""
+    import time as _time
+
+    from sweepopt.solve import highs as backend
+
+    run = backend._run_within
+
+    def long_step(h, time_limit, t0):
+        run(h, time_limit, t0)
+        _time.sleep(1.0)  # as a long round of root cuts does
+
+    monkeypatch.setattr(backend, "_run_within", long_step)
+    r = solve(hard_model(), time_limit=0.3)
+    note = [p for p in r.message.split("; ") if p.startswith(backend.OVERRUN_PREFIX)]
+    assert len(note) == 1 and "past its 0.3 s time limit" in note[0]
+    assert r.time >= 1.3
+
+
+def test_a_run_within_its_time_limit_has_no_overrun_note():
+    r = solve(hard_model(), time_limit=5.0)
+    assert "past its" not in r.message

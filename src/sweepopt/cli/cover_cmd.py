@@ -121,6 +121,9 @@ def run(args: argparse.Namespace) -> int:
                      + (f", bound {solver.bound:.6g}" if solver.bound is not None else "")
                      + (f", gap {100 * solver.gap:.2f} %" if solver.gap is not None else "")
                      + f", {solver.time:.2f} s")
+        from ..solve.highs import OVERRUN_PREFIX
+
+        lines.extend(f"note: {part}" for part in solver.message.split("; ") if part.startswith(OVERRUN_PREFIX))
     mvc = plan.meta.get("model_vs_checked")
     if mvc:
         payload["model_vs_checked"] = mvc

@@ -51,6 +51,10 @@ STATUS_MAP: dict[str, tuple[str, str | None]] = {
 MODEL_SUFFIXES = (".lp", ".mps")
 
 _FEASIBLE_SOLUTION = 2  # HiGHS kSolutionStatusFeasible
+#: A run longer than its time limit by more than this (and 2 % of the limit) says so in its message.
+OVERRUN_NOTE_SECONDS = 0.5
+#: How that part of the message starts (the CLI shows it as a note).
+OVERRUN_PREFIX = "HiGHS ran "
 _banner_done = False
 
 
@@ -187,6 +191,8 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
     model : LinearModel
     time_limit : float, optional
         Seconds of wall time for the whole call: loading the model and the warm start count against it.
+        HiGHS checks it between steps of its search, so a run can end later; the message then says by
+        how much.
     gap : float, optional
         Relative MIP gap at which HiGHS stops and calls the incumbent optimal (``mip_rel_gap``).
     threads, seed : int, optional
@@ -225,7 +231,15 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
         if name == "kUnboundedOrInfeasible":
             notes.append("HiGHS could not tell infeasible from unbounded")
     elapsed = time.perf_counter() - t0
+    if time_limit is not None and elapsed - time_limit > max(OVERRUN_NOTE_SECONDS, 0.02 * time_limit):
+        notes.append(_overrun_note(elapsed, time_limit))
     return _result(h, model, name, elapsed, notes, highspy)
+
+
+def _overrun_note(elapsed: float, time_limit: float) -> str:
+    # HiGHS checks its limit between steps, and one step can be long: a round of cuts at the root of a large
+    # MIP (maze_large k = 8: limit 36 s, 41.3 s; an interrupt callback, called 9 times in that run, does no better)
+    return f"{OVERRUN_PREFIX}{elapsed - time_limit:.1f} s past its {time_limit:g} s time limit (it checks it between steps)"
 
 
 def _result(h: Any, model: LinearModel, name: str, elapsed: float, notes: list[str], highspy: Any) -> SolveResult:
