@@ -239,7 +239,7 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
 def _overrun_note(elapsed: float, time_limit: float) -> str:
     # HiGHS checks its limit between steps, and one step can be long: a round of cuts at the root of a large
     # MIP (maze_large k = 8: limit 36 s, 41.3 s; an interrupt callback, called 9 times in that run, does no better)
-    return f"{OVERRUN_PREFIX}{elapsed - time_limit:.1f} s past its {time_limit:g} s time limit (it checks it between steps)"
+    return f"{OVERRUN_PREFIX}{elapsed - time_limit:.1f} s past its {time_limit:.3g} s time limit (it checks it between steps)"
 
 
 def _result(h: Any, model: LinearModel, name: str, elapsed: float, notes: list[str], highspy: Any) -> SolveResult:
