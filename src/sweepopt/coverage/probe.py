@@ -10,11 +10,12 @@ weight at most ``L``, optimal because every lighter value was excluded first.
 
 The probe runs in a separate process (HiGHS keeps one thread pool per process):
 ``python -m sweepopt.coverage.probe``, which reads its problem (pickled) on stdin and writes a line per
-settled level on stdout.  When no probe runs (fractional weights), the same kind of process runs a second
-regrouping with another seed (:class:`RegroupBeside`) and then solves the main model's LP relaxation
-(:class:`LPBound`), so that the spare core is used and the LP figure costs the main search nothing.  A
-fresh interpreter rather than :mod:`multiprocessing` so that it works the same from a script without a
-``__main__`` guard, a notebook or standard input, and copies nothing of the parent's solver state.  :meth:`BoundProbe.collect` reads what has arrived and stops the process.
+settled level on stdout.  When no probe runs (fractional weights), processes of the same kind run a
+second regrouping with another seed (:class:`RegroupBeside`) and, beside the MIP, the main model's LP
+relaxation (:class:`LPBound`), so that the spare core is used and the LP figure costs the main search
+nothing.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the same from a script
+without a ``__main__`` guard, a notebook or standard input, and copies nothing of the parent's solver
+state.  Each job's ``collect`` reads what has arrived and stops its process.
 See ``models/treecover.md`` ("Bound probes").
 """
 
@@ -85,7 +86,7 @@ def _send(out, *msg) -> None:
     out.flush()
 
 
-def _worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds: float, out) -> None:
+def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds: float, out) -> None:
     """The probe process: for each level, build the model for ``T <= level`` and solve it (one thread)."""
     from ..solve import solve
     from .treecover import build_treecover
@@ -306,7 +307,7 @@ def main() -> None:
     out = os.fdopen(os.dup(1), "w")
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # a solver's banner goes nowhere, not into the messages
-    {"lp": _lp_worker, "regroup": _regroup_worker, "levels": _worker}[kind](*args, out)
+    {"lp": _lp_worker, "regroup": _regroup_worker, "levels": _levels_worker}[kind](*args, out)
 
 
 if __name__ == "__main__":

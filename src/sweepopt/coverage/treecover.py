@@ -644,9 +644,9 @@ def _lp_phase(tcm: TreeCoverModel, bounds: dict, time_limit, t_start, *, beside:
         return None
     t = time.perf_counter()
     if LP_QUICK_SECONDS > 0:  # 0: straight to the side process
-        res = solve(tcm.model.relax(), time_limit=LP_QUICK_SECONDS)
-        if res.status == "optimal":
-            bounds["lp"], tcm.info["lp_solver"] = res.objective, "simplex"
+        value, how = lp_relaxation_bound(tcm.model, LP_QUICK_SECONDS)
+        if value is not None:
+            bounds["lp"], tcm.info["lp_solver"] = value, how
             return None
     try:
         return LPBound(tcm.model, seconds=time_limit - (time.perf_counter() - t_start)).start()
