@@ -198,26 +198,45 @@ def test_bad_objective_and_missing_starts():
         sweepopt.cover(inst, method="milp", rooted=True)
 
 
+@settings(max_examples=15)
+@given(small_graphs(max_rows=3, max_cols=4, float_weights=True), st.booleans())
+def test_arc_free_form_has_the_arc_forms_optimum(case, unrooted):
+    g, roots = case
+    r = [None, None] if unrooted else roots
+    free, with_arcs = (solve(build_treecover(g, r, arcs=arcs).model, gap=0.0) for arcs in (False, True))
+    assert free.status == with_arcs.status == "optimal"
+    assert free.objective == pytest.approx(with_arcs.objective, abs=1e-6)
+
+
+def test_arc_free_form_refuses_what_charges_edges():
+    g = nx.path_graph(3)
+    with pytest.raises(InstanceError, match="arcs=False"):
+        build_treecover(g, [0, 2], objective="tau", arcs=False)
+    g.edges[0, 1]["extra"] = 0.5
+    with pytest.raises(InstanceError, match="edge terms"):
+        build_treecover(g, [0, 2], arcs=False)
+    assert build_treecover(g, [0, 2]).info["arcs"]  # the default keeps them where they are charged
+
+
 def test_model_writes_to_lp_file(tmp_path):
     g = nx.grid_2d_graph(2, 2)
     m = build_treecover(g, [(0, 0), (1, 1)])
     p = write_model(m.model, tmp_path / "tc.lp")
     text = p.read_text()
     assert "cover_0_0" in text and "y0_0_0" in text
-    size = m.info
-    # k (n + 4|E|) + 1 columns
-    assert size["columns"] == 2 * (4 + 4 * 4) + 1
+    # arc-free (the default for makespan without edge terms): k (n + 2|E|) + 1 columns; with arcs k (n + 4|E|) + 1
+    assert m.info["columns"] == 2 * (4 + 2 * 4) + 1 and not m.info["arcs"]
+    assert build_treecover(g, [(0, 0), (1, 1)], arcs=True).info["columns"] == 2 * (4 + 4 * 4) + 1
+    assert build_treecover(g, [(0, 0), (1, 1)], objective="tau").info["arcs"]
 
 
 def test_warm_start_is_feasible_for_the_model():
     g = nx.grid_2d_graph(3, 4)
     roots = [(0, 0), (2, 3)]
-    ls = forest_cover(g, roots, seed=1, rounds=10)
-    for unrooted in (False, True):
+    for unrooted, arcs in itertools.product((False, True), (False, True)):
         r = [None, None] if unrooted else roots
-        if unrooted:
-            ls = forest_cover(g, [None, None], seed=1, rounds=10)
-        m = build_treecover(g, r, upper=ls.makespan)
+        ls = forest_cover(g, r, seed=1, rounds=10)
+        m = build_treecover(g, r, upper=ls.makespan, arcs=arcs)
         x = m.encode(ls.sets[::-1] if unrooted else ls.sets, g)  # any order: encode sorts unrooted trees
         assert m.model.violation(x) <= 1e-9
         assert m.model.objective_value(x) == ls.makespan

@@ -211,8 +211,10 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         others = set().union(*(sets[j] for j in range(k) if j not in grp))
         sub = graph.subgraph(region)
         up = max(weights[i] for i in grp)
+        # with arc columns: HiGHS proves the arc-free form faster, but which of a sub-model's equal optima it
+        # returns steers the search, and the arc form's led lower (models/treecover.md, "Arc-free form")
         model = build_treecover(sub, [roots[i] for i in grp], upper=up, offsets=[off[i] for i in grp],
-                                optional=region & others)
+                                optional=region & others, arcs=True)
         if len(region) > core_above:
             _fix_cores(model, sub, [sets[i] for i in grp], core_depth)
         x0 = model.encode([sets[i] for i in grp], sub)

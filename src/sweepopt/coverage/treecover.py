@@ -68,7 +68,7 @@ class TreeCoverModel:
     """The MILP of one tree-cover request and the maps from its columns back to trees.
 
     Column blocks per tree ``i``: ``y[i]`` (n vertex columns), ``z[i]`` (2|E| arc columns, arc ``a``
-    from ``tail[a]`` to ``head[a]``), ``f[i]`` (arc flows); unrooted also ``q[i]`` (root choice),
+    from ``tail[a]`` to ``head[a]``; empty in the arc-free form), ``f[i]`` (arc flows); unrooted also ``q[i]`` (root choice),
     ``s[i]`` (supply at the root) and ``Q[i]`` (running sum of ``q``); ``T`` the objective column.
     """
 
@@ -130,7 +130,8 @@ class TreeCoverModel:
                 if p is None:
                     continue
                 a = arc[(idx[p], idx[v])]
-                x[self.z[i][a]] = 1.0
+                if len(self.z[i]):
+                    x[self.z[i][a]] = 1.0
                 x[self.f[i][a]] = float(size[v])
             if self.unrooted:
                 r = idx[root]
@@ -165,7 +166,8 @@ def _vertex_cap(weights: np.ndarray, root_w: float, upper: float | None) -> int:
 
 def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makespan",
                     upper: float | None = None, dominators: bool = True,
-                    offsets: Sequence[float] | None = None, optional: set | frozenset | None = None) -> TreeCoverModel:
+                    offsets: Sequence[float] | None = None, optional: set | frozenset | None = None,
+                    arcs: bool | None = None) -> TreeCoverModel:
     """Build the tree-cover MILP (see ``models/treecover.md``).
 
     Parameters
@@ -189,11 +191,15 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         Vertices no tree needs to hold (others cover them): a tree may still pass through them.  The
         bounds on ``T`` then count only the other vertices, and the bottleneck bound is not used (its
         branches assume every vertex covered).  :mod:`~sweepopt.coverage.regroup` re-solves a few trees so.
+    arcs : bool, optional
+        Give each tree arc columns (``z``, an arborescence).  Only ``tau`` and edge terms (``extra``) need
+        them; without, a tree is its vertex set, kept connected by the flows alone, which HiGHS searches
+        faster (``models/treecover.md``, "Arc-free form").  Default: only where needed.
 
     >>> g = nx.path_graph([(0, j) for j in range(4)])
     >>> m = build_treecover(g, [(0, 0), (0, 3)])
-    >>> m.model.num_cols, m.k
-    (33, 2)
+    >>> m.model.num_cols, m.k, build_treecover(g, [(0, 0), (0, 3)], arcs=True).model.num_cols
+    (21, 2, 33)
     """
     if objective not in OBJECTIVES:
         raise InstanceError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
@@ -225,6 +231,11 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     cost = np.array(ecost + ecost)
     extra = np.array(eextra + eextra)
     m2 = 2 * E
+    if arcs is None:
+        arcs = objective == "tau" or bool(np.any(extra))
+    elif not arcs and (objective == "tau" or np.any(extra)):
+        raise InstanceError("arcs=False needs the makespan objective without edge terms (extra): "
+                            "the tree's edges are what tau and extra charge")
     unrooted = roots[0] is None
     name = "treecover_unrooted" if unrooted else "treecover"
     M = LinearModel(name)
@@ -257,7 +268,6 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     lower += float(off.min()) if k else 0.0
     for i in range(k):
         y = M.add_vars(f"y{i}", [nodes[j] for j in range(n)], ub=1.0, integer=True)
-        z = M.add_vars(f"z{i}", [(nodes[tail[a]], nodes[head[a]]) for a in range(m2)], ub=1.0, integer=True)
         yub = np.ones(n)
         if unrooted:
             cap_v = _vertex_cap(wl, float(wl.min()), upper if objective == "makespan" and wl.min() > 0 else None)
@@ -282,7 +292,8 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         if not unrooted:
             zub[head == idx[roots[i]]] = 0.0
             M.set_bounds([y[idx[roots[i]]]], lb=1.0)
-        M.set_bounds(z, ub=zub)
+        z = (M.add_vars(f"z{i}", [(nodes[tail[a]], nodes[head[a]]) for a in range(m2)], ub=zub, integer=True)
+             if arcs else np.zeros(0, dtype=np.int64))
         f = M.add_vars(f"f{i}", [(nodes[tail[a]], nodes[head[a]]) for a in range(m2)], ub=fcap * (zub > 0))
         ys.append(y)
         zs.append(z)
@@ -307,8 +318,8 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             Qs.append(Q)
             row([(int(c), 1.0) for c in q], 1.0, 1.0)  # one root
             for j in range(n):
-                # in-degree: y - q (the root has none)
-                row([(int(z[a]), 1.0) for a in adj_in[j]] + [(int(y[j]), -1.0), (int(q[j]), 1.0)], 0.0, 0.0)
+                if arcs:  # in-degree: y - q (the root has none)
+                    row([(int(z[a]), 1.0) for a in adj_in[j]] + [(int(y[j]), -1.0), (int(q[j]), 1.0)], 0.0, 0.0)
                 # flow: in - out + supply = y
                 row([(int(f[a]), 1.0) for a in adj_in[j]] + [(int(f[a]), -1.0) for a in adj_out[j]]
                     + [(int(s_[j]), 1.0), (int(y[j]), -1.0)], 0.0, 0.0)
@@ -322,7 +333,8 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             for j in range(n):
                 if j == r:
                     continue
-                row([(int(z[a]), 1.0) for a in adj_in[j]] + [(int(y[j]), -1.0)], 0.0, 0.0)
+                if arcs:  # in-degree: one parent
+                    row([(int(z[a]), 1.0) for a in adj_in[j]] + [(int(y[j]), -1.0)], 0.0, 0.0)
                 row([(int(f[a]), 1.0) for a in adj_in[j]] + [(int(f[a]), -1.0) for a in adj_out[j]]
                     + [(int(y[j]), -1.0)], 0.0, 0.0)
             if dominators:
@@ -331,13 +343,19 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                     if j != r and d != r and yub[j] > 0:
                         row([(int(y[j]), 1.0), (int(y[d]), -1.0)], -math.inf, 0.0)
                         info["dominator_rows"] += 1
-        for e, (a, b) in enumerate(edges):
-            for end in (a, b):
-                row([(int(z[e]), 1.0), (int(z[e + E]), 1.0), (int(y[end]), -1.0)], -math.inf, 0.0)
-        for a in range(m2):
-            if zub[a] > 0:
-                row([(int(f[a]), 1.0), (int(z[a]), -float(fcap[a]))], -math.inf, 0.0)
-                row([(int(f[a]), 1.0), (int(z[a]), -1.0)], 0.0, math.inf)
+        if arcs:
+            for e, (a, b) in enumerate(edges):
+                for end in (a, b):
+                    row([(int(z[e]), 1.0), (int(z[e + E]), 1.0), (int(y[end]), -1.0)], -math.inf, 0.0)
+            for a in range(m2):
+                if zub[a] > 0:
+                    row([(int(f[a]), 1.0), (int(z[a]), -float(fcap[a]))], -math.inf, 0.0)
+                    row([(int(f[a]), 1.0), (int(z[a]), -1.0)], 0.0, math.inf)
+        else:  # flow only between vertices of the tree: every vertex is reached from the root through the tree
+            for a in range(m2):
+                if zub[a] > 0:
+                    row([(int(f[a]), 1.0), (int(y[tail[a]]), -float(fcap[a]))], -math.inf, 0.0)
+                    row([(int(f[a]), 1.0), (int(y[head[a]]), -float(fcap[a]))], -math.inf, 0.0)
         if objective == "makespan":
             row([(int(y[j]), float(w[j])) for j in range(n)]
                 + [(int(z[a]), float(extra[a])) for a in range(m2) if extra[a] != 0 and zub[a] > 0]
@@ -380,7 +398,8 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if upper is not None:
         lower = min(lower, math.floor(upper + _TOL) if weights_int else upper + _TOL)
     M.set_bounds([T], lb=lower)
-    info.update(columns=M.num_cols, rows=M.num_rows, n=n, edges=E, k=k, lower=float(lower), whole=bool(weights_int))
+    info.update(columns=M.num_cols, rows=M.num_rows, n=n, edges=E, k=k, lower=float(lower), whole=bool(weights_int),
+                arcs=bool(arcs))
     return TreeCoverModel(model=M, nodes=nodes, tail=tail, head=head, roots=tuple(roots), objective=objective,
                           y=ys, z=zs, f=fs, T=T, q=qs, s=ss, Q=Qs, weights=w, costs=cost, upper=upper, info=info,
                           extra=extra, offsets=off)
