@@ -50,7 +50,7 @@ _TOL = 1e-6
 #: left (at most the cap), seconds per sub-model, and sub-models cut off by their time limit since the cover last
 #: got lighter before it stops
 MIN_REGROUP_SECONDS = 20.0
-REGROUP_SHARE = 0.6
+REGROUP_SHARE = 0.8
 REGROUP_MAX_SECONDS = 90.0
 REGROUP_SUB_SECONDS = 20.0
 REGROUP_PATIENCE = 4
