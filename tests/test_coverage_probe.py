@@ -34,6 +34,34 @@ def test_first_feasible_level_is_an_optimal_cover():
     assert set().union(*r.cover_sets) == set(ROW)
 
 
+def _until(cond, seconds: float = 30.0) -> bool:
+    import time
+
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        if cond():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_a_probe_says_when_it_has_settled_the_optimum_without_being_collected():
+    every = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30).start()
+    assert _until(every.settled)  # every level infeasible: the incumbent it started from (3) is optimal
+    assert every.bound_now() == 3.0 and every.collect().bound == 3.0  # collect keeps what settled() read
+    found = BoundProbe(ROW, [(0, 0), (0, 5)], None, [2.0, 3.0, 4.0], seconds=30).start()
+    assert _until(found.settled)  # a cover just above the infeasible levels
+    assert found.collect().cover_level == 3.0
+
+
+def test_a_probe_bound_short_of_the_incumbent_is_not_settled():
+    p = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0, 3.0], seconds=30)  # not started: no messages
+    p._res.bound = 2.0  # as if level 1 were proven infeasible and level 2 still running
+    assert p.bound_now() == 2.0
+    assert not p.settled(incumbent=4.0) and not p.settled()
+    assert p.settled(incumbent=2.0)
+
+
 def test_a_probe_stopped_early_proves_nothing():
     r = BoundProbe(ROW, [(0, 0), (0, 5)], None, [2.0], seconds=30).start().collect(wait=0.0)
     assert r.bound is None and r.stopped in ("not finished", "levels")

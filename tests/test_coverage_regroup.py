@@ -62,6 +62,15 @@ def test_unrooted_trees_are_regrouped_too():
     assert set().union(*r.sets) == set(g) and all(nx.is_connected(g.subgraph(s)) for s in r.sets)
 
 
+def test_a_rising_bound_stops_the_search_when_the_cover_meets_it():
+    g = nx.path_graph(9)
+    sets = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}]
+    r = regroup(g, [0, 4, 8], sets, time_limit=10, bound=lambda: 4.0)  # as if a probe had proven 4
+    assert r.stopped == "lower bound met" and r.tried == 0 and r.makespan == 4.0
+    free = regroup(g, [0, 4, 8], sets, time_limit=10, bound=lambda: 1.0)
+    assert free.makespan == 3.0 and free.tried > 0
+
+
 def test_progress_is_reported_in_seconds_of_the_budget():
     calls = []
     g = nx.path_graph(9)

@@ -83,6 +83,26 @@ def test_time_limit_never_claims_optimal():
         assert r.objective is None and r.values is None
 
 
+def test_a_mip_stops_when_asked():
+    asked = []
+    res = solve(hard_model(), time_limit=30, stop=lambda: asked.append(1) or True)
+    assert asked and res.limit == "interrupt" and res.status != "optimal"
+    assert "stopped when asked" in res.message
+
+
+def test_a_stop_that_never_says_yes_changes_nothing():
+    m, _ = knapsack()
+    res = solve(m, stop=lambda: False)
+    assert res.status == "optimal" and res.objective == -23 and "stopped" not in res.message
+
+
+def test_only_highs_can_be_stopped():
+    cp = pytest.importorskip("cvxpy")
+    x = cp.Variable(boolean=True)
+    with pytest.raises(InstanceError, match="stop: only the highs backend"):
+        solve(cp.Problem(cp.Minimize(x)), backend="cvxpy", stop=lambda: True)
+
+
 def test_warm_start_is_accepted_and_reported():
     m, x = knapsack()
     start = np.zeros(m.num_cols)

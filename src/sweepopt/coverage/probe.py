@@ -159,9 +159,11 @@ class _SideProcess:
         return self
 
     def _next(self, deadline: float):
-        """The next message, or ``None`` when none arrives before ``deadline``."""
+        """The next message, or ``None`` when none arrives before ``deadline`` (a past deadline: only a message
+        already there)."""
         try:
-            return self._lines.get(timeout=max(0.01, deadline - time.perf_counter()))
+            left = deadline - time.perf_counter()
+            return self._lines.get(timeout=left) if left > 0 else self._lines.get_nowait()
         except queue.Empty:
             return None
 
@@ -249,31 +251,49 @@ class BoundProbe(_SideProcess):
     def __init__(self, graph: nx.Graph, roots: Sequence, offsets, levels: list[float], seconds: float):
         self.levels = list(levels)
         self.seconds = float(seconds)
+        self._res = ProbeResult()
+        self._done = False
         super().__init__(("levels", graph, list(roots), None if offsets is None else list(offsets), self.levels,
                           self.seconds))
 
-    def collect(self, wait: float = 0.0) -> ProbeResult:
-        """What the probe has settled; ``wait`` seconds at most for its final message, then it is stopped."""
-        res = ProbeResult()
-        deadline = time.perf_counter() + wait
-        done = False
-        while not done:
+    def _take(self, deadline: float) -> None:
+        """Fold the messages that arrive before ``deadline`` into the result, up to the final one."""
+        res = self._res
+        while not self._done:
             msg = self._next(deadline)
             if msg is None:
-                res.stopped = "not finished"
-                break
+                return
             kind, level, data, secs = msg
             if kind == "infeasible":
                 res.infeasible.append((level, secs))
                 res.bound = level + 1.0
             elif kind == "feasible":
                 res.cover_sets, res.cover_level = [set(s) for s in data], level
-                res.stopped, done = "cover found", True
+                res.stopped, self._done = "cover found", True
             else:
-                res.stopped, done = str(data), True
+                res.stopped, self._done = str(data), True
+
+    def bound_now(self) -> float:
+        """The probe's bound so far (without waiting): one above the levels it has proven infeasible."""
+        self._take(0.0)
+        return -math.inf if self._res.bound is None else self._res.bound
+
+    def settled(self, incumbent: float = math.inf) -> bool:
+        """Whether the probe has proven the optimum (without waiting): its bound meets ``incumbent``, every
+        level it was given is infeasible (so the incumbent it started from is optimal), or it found a cover
+        at the level just above the infeasible ones.  The main MIP can then stop."""
+        res = self._res
+        return self.bound_now() >= incumbent - 1e-9 or (
+            res.bound is not None and (res.stopped == "levels" or res.cover_level == res.bound))
+
+    def collect(self, wait: float = 0.0) -> ProbeResult:
+        """What the probe has settled; ``wait`` seconds at most for its final message, then it is stopped."""
+        self._take(time.perf_counter() + wait)
+        if not self._done:
+            self._res.stopped = "not finished"
         self.stop()
-        res.seconds = time.perf_counter() - self._t0
-        return res
+        self._res.seconds = time.perf_counter() - self._t0
+        return self._res
 
 
 def _watch_parent(parent: int) -> None:

@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 import random
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -123,7 +123,7 @@ def _fix_cores(model, sub: nx.Graph, sets: Sequence[set], depth: int) -> None:
 def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], *,
             offsets: Sequence[float] | None = None, group: int = 3, ring: int = 1, sub_time: float = 15.0,
             time_limit: float = 60.0, lower: float = -math.inf, patience: int | None = None,
-            core_above: int = 300, core_depth: int = 1,
+            core_above: int = 300, core_depth: int = 1, bound: Callable[[], float] | None = None,
             seed: int | None = 0, threads: int | None = 1, progress: Progress = no_progress) -> RegroupResult:
     """Lower a tree cover by re-solving groups of its trees with the MILP (module docstring).
 
@@ -142,6 +142,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         Seconds per sub-model, and for the whole search.
     lower : float
         A lower bound on the makespan: the search stops when the cover meets it.
+    bound : callable, optional
+        A lower bound that may rise while the search runs (a bound probe's), asked before each sub-model.
     core_above, core_depth : int
         In a region of more than ``core_above`` vertices, each tree keeps the vertices farther than
         ``core_depth`` steps from every vertex of the region it does not hold (its core): only the band
@@ -177,6 +179,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
     idle, size = 0, 2
     while True:
         left = time_limit - (time.perf_counter() - t0)
+        if bound is not None:
+            lower = max(lower, bound())
         if max(weights) <= lower + _TOL:
             res.stopped = "lower bound met"
             break

@@ -545,7 +545,8 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     if _regroup_wanted(regroup, tcm, upper, time_limit):
         t = time.perf_counter()
         start, tcm, x0 = _regrouped(graph, roots, offsets, heur, tcm, time_limit, t_start, seed,
-                                    1 if prober is not None else threads, progress, beside=prober is None)
+                                    1 if prober is not None else threads, progress, beside=prober is None,
+                                    bound=prober.bound_now if prober is not None else None)
         upper = start.makespan
         timings["regroup"] = time.perf_counter() - t
     lp_side = None
@@ -563,7 +564,9 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         from .probe import usable_cores
 
         threads = max(1, usable_cores() - 1)
-    res = solve(tcm.model, time_limit=left, gap=gap, threads=threads, seed=seed, initial=x0)
+    # a probe that has proven the optimum stops the MIP (the incumbent, or the probe's cover, is optimal)
+    res = solve(tcm.model, time_limit=left, gap=gap, threads=threads, seed=seed, initial=x0,
+                stop=(lambda: prober.settled(start.makespan)) if prober is not None else None)
     timings["milp"] = time.perf_counter() - t
     progress("milp", 1, 1)
     if lp_side is not None:
@@ -602,9 +605,10 @@ def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
 
 
 def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time_limit, t_start, seed, threads,
-               progress, *, beside: bool = False) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
+               progress, *, beside: bool = False, bound=None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
     """Regroup the local search's cover (:mod:`~sweepopt.coverage.regroup`) for a share of the budget; when
     it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities).
+    ``bound``: the bound probe's bound so far; the search stops when its cover meets it.
 
     ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
     (:class:`~sweepopt.coverage.probe.RegroupBeside`), and the lighter of the two is kept."""
@@ -627,7 +631,7 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
         except OSError:  # no process to spare: one regrouping, as on one core
             side = None
     t0 = time.perf_counter()
-    rg = regroup(graph, roots, heur.sets, **options, seed=seed, threads=threads, progress=progress)
+    rg = regroup(graph, roots, heur.sets, **options, seed=seed, threads=threads, progress=progress, bound=bound)
     info = {"run": True, **rg.to_dict()}
     cover = rg.cover  # weighed as heur is (the model's weights)
     if side is not None:

@@ -63,7 +63,7 @@ def check_solve_options(*, time_limit: Any = None, gap: Any = None, threads: Any
 
 def solve(model: Any, backend: str = "highs", *, time_limit: float | None = None, gap: float | None = None,
           threads: int | None = None, seed: int | None = None, initial: Any = None, output: bool = False,
-          options: dict | None = None) -> SolveResult:
+          options: dict | None = None, stop: Callable[[], bool] | None = None) -> SolveResult:
     """Solve ``model`` (a :class:`LinearModel`, or a ``cvxpy.Problem`` with ``backend="cvxpy"``).
 
     Parameters
@@ -77,6 +77,9 @@ def solve(model: Any, backend: str = "highs", *, time_limit: float | None = None
         Relative MIP gap in ``[0, 1)`` at which the solver may stop and call its incumbent optimal.
     initial : array, optional
         Warm start: one value per column (``NaN`` = unknown).
+    stop : callable, optional
+        ``highs`` only: asked now and then during a MIP whether to stop (say, another process has proven the
+        incumbent optimal); a run it stops is ``feasible`` with ``limit="interrupt"``.
 
     Returns
     -------
@@ -103,8 +106,10 @@ def solve(model: Any, backend: str = "highs", *, time_limit: float | None = None
             if x.shape != (model.num_cols,):
                 raise InstanceError(f"initial must hold one value per column ({model.num_cols}), got shape {x.shape}")
             initial = x
+    if stop is not None and backend != "highs":
+        raise InstanceError(f"stop: only the highs backend can be stopped, not {backend!r}")
     res = fn(model, time_limit=time_limit, gap=gap, threads=threads, seed=seed, initial=initial, output=output,
-             options=options)
+             options=options, **({"stop": stop} if stop is not None else {}))
     if isinstance(model, LinearModel):  # the model's name and size, and the solver's bound under its name
         res = replace(res, model=res.model or model.name, columns=model.num_cols, rows=model.num_rows,
                       bounds={**res.bounds, "solver": res.bound} if res.bound is not None else res.bounds)

@@ -12,6 +12,7 @@ import math
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +56,9 @@ _FEASIBLE_SOLUTION = 2  # HiGHS kSolutionStatusFeasible
 OVERRUN_NOTE_SECONDS = 0.5
 #: How that part of the message starts (the CLI shows it as a note).
 OVERRUN_PREFIX = "HiGHS ran "
+#: The fewest seconds between two calls of a run's ``stop`` question.
+STOP_POLL_SECONDS = 0.2
+_STOPPED_NOTE = "stopped when asked"
 _banner_done = False
 
 
@@ -183,7 +187,8 @@ def _run_within(h: Any, time_limit: float | None, t0: float) -> None:
 
 def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: float | None = None,
                 threads: int | None = None, seed: int | None = None, initial: np.ndarray | None = None,
-                output: bool = False, options: dict | None = None) -> SolveResult:
+                output: bool = False, options: dict | None = None,
+                stop: Callable[[], bool] | None = None) -> SolveResult:
     """Solve ``model`` with HiGHS.
 
     Parameters
@@ -203,6 +208,9 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
         Let HiGHS log to the console (off by default: the library never prints).
     options : dict, optional
         Further raw HiGHS options.
+    stop : callable, optional
+        Asked (at most every ``STOP_POLL_SECONDS``, when HiGHS offers to be interrupted during a MIP) whether
+        to stop now; a run it stops ends with ``limit="interrupt"`` and its incumbent.
 
     Returns
     -------
@@ -218,6 +226,8 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
                          options=options)
     if initial is not None:
         notes.append(_warm_start(h, model, initial))
+    if stop is not None:
+        h.cbMipInterrupt += _interrupt_when(stop, notes)
     if threads is not None:
         # HiGHS keeps one global thread pool: a different 'threads' refuses to run (status kNotset)
         # unless the pool is rebuilt
@@ -234,6 +244,23 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
     if time_limit is not None and elapsed - time_limit > max(OVERRUN_NOTE_SECONDS, 0.02 * time_limit):
         notes.append(_overrun_note(elapsed, time_limit))
     return _result(h, model, name, elapsed, notes, highspy)
+
+
+def _interrupt_when(stop: Callable[[], bool], notes: list[str]) -> Callable[[Any], None]:
+    """A MIP interrupt callback that asks ``stop`` at most every ``STOP_POLL_SECONDS``."""
+    last = [-math.inf]
+
+    def check(event: Any) -> None:
+        now = time.perf_counter()
+        if now - last[0] < STOP_POLL_SECONDS:
+            return
+        last[0] = now
+        if stop():
+            if not notes or notes[-1] != _STOPPED_NOTE:
+                notes.append(_STOPPED_NOTE)
+            event.interrupt()
+
+    return check
 
 
 def _overrun_note(elapsed: float, time_limit: float) -> str:
