@@ -3,6 +3,8 @@ when it runs, and its error path."""
 
 from __future__ import annotations
 
+import time
+
 import networkx as nx
 import pytest
 
@@ -35,8 +37,6 @@ def test_first_feasible_level_is_an_optimal_cover():
 
 
 def _until(cond, seconds: float = 30.0) -> bool:
-    import time
-
     end = time.perf_counter() + seconds
     while time.perf_counter() < end:
         if cond():

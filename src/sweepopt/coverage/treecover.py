@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 
 import networkx as nx
@@ -231,9 +231,10 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
     cost = np.array(ecost + ecost)
     extra = np.array(eextra + eextra)
     m2 = 2 * E
+    charges_edges = objective == "tau" or bool(np.any(extra))
     if arcs is None:
-        arcs = objective == "tau" or bool(np.any(extra))
-    elif not arcs and (objective == "tau" or np.any(extra)):
+        arcs = charges_edges
+    elif not arcs and charges_edges:
         raise InstanceError("arcs=False needs the makespan objective without edge terms (extra): "
                             "the tree's edges are what tau and extra charge")
     unrooted = roots[0] is None
@@ -343,19 +344,17 @@ def build_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
                     if j != r and d != r and yub[j] > 0:
                         row([(int(y[j]), 1.0), (int(y[d]), -1.0)], -math.inf, 0.0)
                         info["dominator_rows"] += 1
-        if arcs:
+        if arcs:  # an edge used in either direction needs both ends
             for e, (a, b) in enumerate(edges):
                 for end in (a, b):
                     row([(int(z[e]), 1.0), (int(z[e + E]), 1.0), (int(y[end]), -1.0)], -math.inf, 0.0)
-            for a in range(m2):
-                if zub[a] > 0:
-                    row([(int(f[a]), 1.0), (int(z[a]), -float(fcap[a]))], -math.inf, 0.0)
-                    row([(int(f[a]), 1.0), (int(z[a]), -1.0)], 0.0, math.inf)
-        else:  # flow only between vertices of the tree: every vertex is reached from the root through the tree
-            for a in range(m2):
-                if zub[a] > 0:
-                    row([(int(f[a]), 1.0), (int(y[tail[a]]), -float(fcap[a]))], -math.inf, 0.0)
-                    row([(int(f[a]), 1.0), (int(y[head[a]]), -float(fcap[a]))], -math.inf, 0.0)
+        for a in np.flatnonzero(zub > 0):
+            if arcs:  # flow only on the tree's arcs
+                row([(int(f[a]), 1.0), (int(z[a]), -float(fcap[a]))], -math.inf, 0.0)
+                row([(int(f[a]), 1.0), (int(z[a]), -1.0)], 0.0, math.inf)
+            else:  # flow only between vertices of the tree: every vertex is reached from the root through them
+                row([(int(f[a]), 1.0), (int(y[tail[a]]), -float(fcap[a]))], -math.inf, 0.0)
+                row([(int(f[a]), 1.0), (int(y[head[a]]), -float(fcap[a]))], -math.inf, 0.0)
         if objective == "makespan":
             row([(int(y[j]), float(w[j])) for j in range(n)]
                 + [(int(z[a]), float(extra[a])) for a in range(m2) if extra[a] != 0 and zub[a] > 0]
@@ -605,7 +604,8 @@ def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
 
 
 def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time_limit, t_start, seed, threads,
-               progress, *, beside: bool = False, bound=None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
+               progress, *, beside: bool = False,
+               bound: Callable[[], float] | None = None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
     """Regroup the local search's cover (:mod:`~sweepopt.coverage.regroup`) for a share of the budget; when
     it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities).
     ``bound``: the bound probe's bound so far; the search stops when its cover meets it.

@@ -227,7 +227,7 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
     if initial is not None:
         notes.append(_warm_start(h, model, initial))
     if stop is not None:
-        h.cbMipInterrupt += _interrupt_when(stop, notes)
+        h.cbMipInterrupt += _interrupt_when(stop)
     if threads is not None:
         # HiGHS keeps one global thread pool: a different 'threads' refuses to run (status kNotset)
         # unless the pool is rebuilt
@@ -240,13 +240,15 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
         name = h.getModelStatus().name
         if name == "kUnboundedOrInfeasible":
             notes.append("HiGHS could not tell infeasible from unbounded")
+    if stop is not None and name == "kInterrupt":
+        notes.append(_STOPPED_NOTE)
     elapsed = time.perf_counter() - t0
     if time_limit is not None and elapsed - time_limit > max(OVERRUN_NOTE_SECONDS, 0.02 * time_limit):
         notes.append(_overrun_note(elapsed, time_limit))
     return _result(h, model, name, elapsed, notes, highspy)
 
 
-def _interrupt_when(stop: Callable[[], bool], notes: list[str]) -> Callable[[Any], None]:
+def _interrupt_when(stop: Callable[[], bool]) -> Callable[[Any], None]:
     """A MIP interrupt callback that asks ``stop`` at most every ``STOP_POLL_SECONDS``."""
     last = [-math.inf]
 
@@ -256,8 +258,6 @@ def _interrupt_when(stop: Callable[[], bool], notes: list[str]) -> Callable[[Any
             return
         last[0] = now
         if stop():
-            if not notes or notes[-1] != _STOPPED_NOTE:
-                notes.append(_STOPPED_NOTE)
             event.interrupt()
 
     return check
