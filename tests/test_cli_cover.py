@@ -325,3 +325,13 @@ def test_cover_says_when_highs_ran_past_its_time_limit(capsys, monkeypatch):
     assert rc == 0
     notes = [ln for ln in out.splitlines() if ln.startswith("note: HiGHS ran ")]
     assert len(notes) == 1 and "time limit" in notes[0], out
+
+
+def test_cover_best_lists_every_candidate_with_its_share_of_the_time_limit(capsys):
+    rc, out, _ = run(capsys, "cover", DATA / "rooms.txt", "--robots", "2", "--range", "1", "--method", "best",
+                     "--time-limit", "6")
+    assert rc == 0
+    assert "candidates: time limit 6 s shared out" in out
+    rows = [line for line in out.splitlines() if line.startswith("candidate ")]
+    assert [r.split(":")[0] for r in rows] == ["candidate heuristic", "candidate split-milp", "candidate milp"]
+    assert all(" of its " in r for r in rows) and sum("<- chosen" in r for r in rows) == 1

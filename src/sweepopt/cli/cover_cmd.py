@@ -22,7 +22,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "complete: improved, plus viewpoints so that every visible free cell is sensed")
     p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
     p.add_argument("--regions", choices=["all", "largest"], help="heuristic, split-milp, milp: cover every separate region (default) or only as many of the largest as there are robots")
-    p.add_argument("--time-limit", type=float, help="solver methods: time limit in seconds")
+    p.add_argument("--time-limit", type=float,
+                   help="solver methods: time limit in seconds (best: for all its candidates together)")
     p.add_argument("--gap", type=float, help="solver methods: relative MIP gap to stop at")
     p.set_defaults(run=run)
 
@@ -134,7 +135,11 @@ def run(args: argparse.Namespace) -> int:
                      + (f", of the heuristic's {mvc['heuristic']:.6g}" if mvc.get("heuristic") is not None else "")
                      + f"; plan kept: {mvc['kept']}'s")
         lines.append(f"the bound is for {mvc['bound_for']}")
+    budget = plan.meta.get("budget")
+    if budget:
+        lines.append(f"candidates: time limit {budget['time_limit']:g} s shared out, {budget['seconds']:.1f} s in all")
     for c in plan.meta.get("candidates", []):
+        share = f" of its {c['budget']:.1f}" if c.get("budget") is not None else ""
         if c.get("error"):
             lines.append(f"candidate {c['method']}: error: {c['error']}")
         else:
@@ -142,7 +147,7 @@ def run(args: argparse.Namespace) -> int:
                          + (", complete" if c.get("complete") else "")
                          + (f", {c['viewpoints']} viewpoints added" if c.get("viewpoints") is not None else "")
                          + f", checker {'PASSED' if c.get('valid') else 'FAILED'}"
-                         + (f", solver {c['status']}" if c.get("status") else "") + f", {c['seconds']:.2f} s"
+                         + (f", solver {c['status']}" if c.get("status") else "") + f", {c['seconds']:.2f} s{share}"
                          + ("  <- chosen" if c["method"] == plan.meta.get("chosen") else ""))
     lines.extend(_complete_lines(plan.meta.get("complete")))
     lines.extend(_bound_lines(solver.bounds if solver is not None else {}))
