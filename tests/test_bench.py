@@ -234,7 +234,7 @@ def test_the_instance_variant_is_written_when_none_is_asked(tmp_path: Path) -> N
 
 
 def test_a_cover_case_killed_at_its_limit_keeps_its_variant(tmp_path: Path) -> None:
-    todo = bench.cases([slow_map(tmp_path)], methods=["milp"], robots=[4], time_limit=60, case_limit=1.5)
+    todo = bench.cases([slow_map(tmp_path)], methods=["milp"], robots=[8], time_limit=60, case_limit=1.5)
     row = bench.run_cases(todo, workers=1).iloc[0]
     assert row["status"] == "timeout" and row["variant"] == "improved"  # a bare map's, sent ahead by the worker
 

@@ -128,10 +128,12 @@ def run(args: argparse.Namespace) -> int:
     mvc = plan.meta.get("model_vs_checked")
     if mvc:
         payload["model_vs_checked"] = mvc
-        obj = mvc.get("model_objective")
-        lines.append("model objective " + (f"{obj:.6g} ({mvc['model_unit']}, about {mvc['model_estimate']:.6g} fine steps)"
+        obj, estimate, mine = mvc.get("model_objective"), mvc.get("model_estimate"), mvc.get("checked")
+        lines.append("model objective " + (f"{obj:.6g} ({mvc.get('model_unit', '-')}"
+                                           + (f", about {estimate:.6g} fine steps" if estimate is not None else "") + ")"
                                            if obj is not None else "-")
-                     + f"; checked {mvc.get('figure', 'makespan')} of the model's plan {mvc.get('checked', '-')}"
+                     + f"; checked {mvc.get('figure', 'makespan')} of the model's plan "
+                     + (f"{mine:.6g}" if mine is not None else "-" + (f" ({mvc['reason']})" if mvc.get("reason") else ""))
                      + (f", of the heuristic's {mvc['heuristic']:.6g}" if mvc.get("heuristic") is not None else "")
                      + f"; plan kept: {mvc['kept']}'s")
         lines.append(f"the bound is for {mvc['bound_for']}")

@@ -560,10 +560,13 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
         plan = _split_regions(instance, tours, objective, candidates, refine, formulation, progress, timings, regions)
     if keep_better:
         unit = "weighted steps" if objective == "cost" else "steps"
+        bound_for = f"the split of the heuristic's tour ({unit}: travel + part, the checker's makespan of the split plan)"
+        if "regions" in plan.meta.get("split", {}):
+            bound_for = (f"the splits of the heuristic's {len(plan.meta['split']['regions'])} tours ({unit}: travel + "
+                         "part, the checker's makespan of the split plan), with the robots shared among them as the "
+                         "heuristic shares them")
         plan = _keep_better(instance, plan, objective=plan.solver.objective if plan.solver else None, unit=1.0,
-                            unit_name=unit, bound_for=f"the split of the heuristic's tour ({unit}: travel + part, "
-                                                   "the checker's makespan of the split plan)", regions=regions,
-                            rival=rival)
+                            unit_name=unit, bound_for=bound_for, regions=regions, rival=rival)
     return plan
 
 

@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
+from typing import Callable
 
 import numpy as np
+from scipy import ndimage
 
 from ..errors import InfeasibleError, InstanceError, NoPathError
 from ..instance import Instance
@@ -18,7 +21,8 @@ from .stc import tree_options
 from .tour import circumnavigate, tour_cells
 from .trees import TreeCover
 
-__all__ = ["tree_setup", "roots_of", "cover_plan", "forest_method", "local_search_time"]
+__all__ = ["tree_setup", "roots_of", "cover_plan", "forest_method", "local_search_time", "separate_regions",
+           "by_region"]
 
 
 def tree_setup(instance: Instance, rooted: bool | None) -> tuple[Decomposition, list, dict[str, float]]:
@@ -106,8 +110,12 @@ def forest_method(instance: Instance, *, progress: Progress = no_progress, roote
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at robot ``i``'s start
     mega-cell.  ``ls_time`` caps the search (default: the instance's time limit, at most 10 s).
     ``meta["makespan_mcpp"]`` is the heaviest tree's node weight (MIP-MCPP unit) and
-    ``meta["trivial_bound"]`` the total weight over robots in that unit.
+    ``meta["trivial_bound"]`` the total weight over robots in that unit.  Free space in several regions
+    is covered region by region (:func:`by_region`).
     """
+    if separate_regions(instance):
+        plan, _ = by_region(instance, lambda sub: forest_method(sub, rooted=rooted, rounds=rounds, ls_time=ls_time))
+        return plan
     decomp, roots, timings = tree_setup(instance, rooted)
     t = time.perf_counter()
     cap = local_search_time(instance.time_limit, ls_time, share=1.0)
@@ -127,3 +135,70 @@ def local_search_time(time_limit: float | None, ls_time: float | None, share: fl
     if ls_time is not None:
         return max(ls_time, 0.05)
     return max(min(10.0, share * time_limit) if time_limit else 10.0, 0.05)
+
+
+def separate_regions(instance: Instance) -> bool:
+    """Whether a tree method must plan region by region: the free space falls into several 4-connected
+    regions and the decomposition keeps mega-cells with obstacles, so one mega-cell may hold cells of
+    two regions, and a tree through it would have a tour that cannot be walked."""
+    return instance.variant != "basic" and ndimage.label(instance.grid.free)[1] > 1
+
+
+def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: str = "all",
+              time_limit: float | None = None, heuristic: Plan | None = None
+              ) -> tuple[Plan, list[tuple[list[int], Plan]]]:
+    """Plan each separate region on its own map with ``run``, and join the plans.
+
+    The robots are shared among the regions as the paper's heuristic shares them (a robot with a
+    start goes to the region it starts in; without starts, by tour length), and robots it leaves idle
+    stay where it leaves them.  Each region's instance is the region's own map (the other regions
+    blocked), its robots and their starts, and a share of ``time_limit`` (default: the instance's) by
+    tour length.  ``heuristic`` is the heuristic's plan when it was made already.  ``meta["regions"]``
+    gives each region's tour moves, robots and tree weights; the second value lists
+    ``(global robot indices, region plan)``.
+    """
+    from .stc import heuristic_cover, stc_tours
+
+    t = time.perf_counter()
+    heur = heuristic if heuristic is not None else heuristic_cover(instance, regions=regions)  # raises the
+    # typed error when the robots are too few for the regions
+    tours = stc_tours(instance)
+    n = len(heur.paths)
+    idle = set(heur.meta.get("idle_robots", []))
+    used = [tr for tr, reg in zip(tours, heur.meta["regions"]) if reg["robots"] > 0]
+    groups: list[list[int]] = [[] for _ in used]
+    for r, (ci, _cut) in zip([r for r in range(n) if r not in idle], heur.meta["patrol"]["robots"]):
+        groups[ci].append(r)
+    limit = instance.time_limit if time_limit is None else time_limit
+    total = float(sum(tr.length for tr in used)) or 1.0
+    starts = instance.starts
+    paths, entry, cycles, trees, nodes, weights, per_region, subs = list(heur.paths), {}, [], {}, {}, [], [], []
+    timings = {"heuristic": time.perf_counter() - t}
+    for tr, robots in zip(used, groups):
+        sub = replace(instance, grid=tr.grid, robots=len(robots), goals=None,
+                      starts=None if starts is None else tuple(starts[r] for r in robots),
+                      time_limit=max(0.5, limit * tr.length / total))
+        plan = run(sub)
+        subs.append((robots, plan))
+        base = len(cycles)
+        cycles.extend(plan.meta["patrol"]["cycles"])
+        for r, path, (ci, off), edges, held in zip(robots, plan.paths, plan.meta["patrol"]["robots"],
+                                                   plan.meta["trees"], plan.meta["tree_nodes"]):
+            paths[r], entry[r], trees[r], nodes[r] = path, [base + ci, off], edges, held
+        weights.extend(plan.meta.get("tree_weights", []))
+        per_region.append({"moves": tr.length, "robots": len(robots), "tree_weights": plan.meta.get("tree_weights"),
+                           "makespan_mcpp": plan.meta.get("makespan_mcpp")})
+        for key, v in plan.meta.get("timings", {}).items():
+            timings[key] = timings.get(key, 0.0) + v
+    first = subs[0][1]
+    covering = sorted(entry)
+    meta = {**{k: v for k, v in first.meta.items() if k not in ("timings", "tree_weights", "regions")},
+            "timings": timings, "regions": per_region, "tree_weights": weights,
+            "makespan_mcpp": max((w for w in weights), default=0.0),
+            "trees": [trees[r] for r in covering], "tree_nodes": [nodes[r] for r in covering],
+            "patrol": {"cycles": cycles, "robots": [entry[r] for r in covering]}}
+    if idle:
+        meta["idle_robots"] = sorted(idle)
+    joined = Plan(kind="coverage", paths=tuple(paths), sensor=instance.sensor, map_shape=instance.grid.shape,
+                  map_source=instance.grid.source, method=first.method, meta=meta)
+    return joined, subs

@@ -31,14 +31,14 @@ from ..errors import InfeasibleError, InstanceError, NoPathError, SolverError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
-from ..results import relative_gap
+from ..results import BOUND_NAMES, relative_gap
 from ..solve import LinearModel, SolveResult, solve
 from .bounds import Bottleneck, all_whole, bottleneck_bound, cover_lower_bound, trivial_bound, whole_bound
-from .keep import keep_better as _keep_better, reserve_after, rival_plan
+from .keep import judged_makespan, keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
 from .stc import REGION_POLICIES, tree_options
-from .tree_plans import cover_plan, local_search_time, tree_setup
+from .tree_plans import by_region, cover_plan, local_search_time, separate_regions, tree_setup
 from .trees import TreeCover, check_request, cover_from_sets
 
 __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover", "solve_treecover",
@@ -927,6 +927,10 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
             raise InstanceError(f"{name} must be true, false or None (automatic), got {value!r}")
     if regions not in REGION_POLICIES:
         raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    if separate_regions(instance):
+        return _milp_by_region(instance, keep_better=keep_better, regions=regions, progress=progress, rooted=rooted,
+                               objective=objective, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
+                               threads=threads, costs=costs, max_columns=max_columns, probe=probe, regroup=regroup)
     t_begin = time.perf_counter()
     decomp, roots, timings = tree_setup(instance, rooted)
     if regions == "largest" and roots[0] is None and nx.number_connected_components(decomp.graph) > len(roots):
@@ -983,18 +987,73 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     bound_for = ("the model objective: the heaviest tree's route cost estimate (fine-grid steps / "
                  f"{unit:g}), not the checked makespan" if used == "route" else
                  f"the model objective: the heaviest tree's mega-cells (x {unit:g} steps on whole free mega-cells)")
-    if plan is None:
-        from .stc import heuristic_cover
-
-        heur = rival.plan if rival is not None and rival.plan is not None else heuristic_cover(instance, regions=regions)
-        info = {"model_objective": cover.makespan, "model_unit": "mega-cells", "bound_for": bound_for,
-                "kept": "heuristic", "reason": meta["plan_error"]}
+    unit_name = f"route cost / {unit:g}" if used == "route" else "mega-cells"
+    if plan is None:  # the model's cover has no plan: the heuristic's, labelled, with the reason
+        rival = rival if rival is not None and rival.plan is not None else rival_plan(instance, regions)
+        if rival.plan is None:
+            raise NoPathError(f"{meta['plan_error']}; the heuristic has no plan either: {rival.error}")
+        heur = rival.plan
+        theirs, figure = judged_makespan(instance, heur, rival.report)
+        info = {"model_objective": cover.makespan, "model_unit": unit_name, "model_estimate": cover.makespan * unit,
+                "bound_for": bound_for, "figure": figure, "checked": None, "heuristic": theirs, "kept": "heuristic",
+                "reason": meta["plan_error"]}
         return replace(heur, method="milp", solver=solver,
                        meta={**heur.meta, **{k: v for k, v in meta.items() if k != "timings"},
                              "source": "heuristic", "model_vs_checked": info})
     plan = replace(plan, solver=solver)
     if keep_better:
         plan = _keep_better(instance, plan, objective=cover.makespan, unit=unit,
-                            unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for,
+                            unit_name=unit_name, bound_for=bound_for,
                             regions=regions, rival=rival)
     return plan
+
+
+def _milp_by_region(instance: Instance, *, keep_better: bool, regions: str, **options) -> Plan:
+    """:func:`milp_cover` on free space in several regions: each region's tree cover on its own map, the
+    robots shared as the heuristic shares them (:func:`~sweepopt.coverage.tree_plans.by_region`).
+
+    The joined result's objective is the heaviest region's; its bound, the largest of the regions'
+    bounds, holds for every plan when the robots have starts (a robot cannot leave the region it starts
+    in), and for the heuristic's sharing of the robots otherwise, so only then can it prove optimality.
+    """
+    t_begin = time.perf_counter()
+    rival = rival_plan(instance, regions) if keep_better else None
+    limit = instance.time_limit
+    if limit is not None:
+        limit = reserve_after(rival, limit - (time.perf_counter() - t_begin))
+    plan, subs = by_region(instance, lambda sub: milp_cover(sub, keep_better=False, **options), regions=regions,
+                           time_limit=limit, heuristic=None if rival is None else rival.plan)
+    results = [p.solver for _, p in subs]
+    rooted = plan.meta.get("rooted", False)
+    bounds = [r.bound for r in results if r.bound is not None]
+    bound = max(bounds) if bounds else None
+    solved = all(r.has_solution for r in results)
+    objective = max(p.meta["makespan_mcpp"] for _, p in subs) if solved else None
+    proven = (rooted and objective is not None and bound is not None
+              and relative_gap(objective, bound) <= (instance.gap or 0.0) + 1e-9)
+    status = "optimal" if proven else "feasible" if solved else next(r.status for r in results if not r.has_solution)
+    costs = {p.meta.get("costs") for _, p in subs}
+    used = costs.pop() if len(costs) == 1 else "mixed"
+    named = {name: max(vals) for name in BOUND_NAMES
+             if (vals := [r.bounds[name] for r in results if r.bounds.get(name) is not None])}
+    scope = ("the bound holds for every plan: a robot stays in the region it starts in" if rooted else
+             "the bound holds for that sharing of the robots")
+    if bound is not None and objective is not None:
+        bound = min(bound, objective)
+    solver = SolveResult(status, objective=objective, bound=bound, time=float(sum(r.time for r in results)),
+                         backend="highs", model=results[0].model, limit=next((r.limit for r in results if r.limit), None),
+                         message=f"{len(subs)} region(s) solved one by one, robots shared among them as the heuristic "
+                                 f"shares them; {scope}; region statuses: {', '.join(r.status for r in results)}",
+                         bounds=named)
+    unit = 4.0 * (2 * instance.sensor.range + 1)
+    meta = {**plan.meta, "costs": used, "source": "milp"}
+    plan = replace(plan, method="milp", solver=solver, meta=meta)
+    if not keep_better:
+        return plan
+    bound_for = (f"the model objective: the heaviest tree's route cost estimate (fine-grid steps / {unit:g}), "
+                 "not the checked makespan" if used == "route" else
+                 f"the model objective: the heaviest tree's mega-cells (x {unit:g} steps on whole free mega-cells)")
+    bound_for += f"; {len(subs)} regions one by one, {scope}"
+    return _keep_better(instance, plan, objective=objective, unit=unit,
+                        unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for,
+                        regions=regions, rival=rival)
