@@ -295,3 +295,10 @@ def test_load_refuses_missing_and_foreign_files(tmp_path: Path) -> None:
 def test_an_unwritable_output_is_refused(tmp_path: Path) -> None:
     with pytest.raises(BatchError, match="cannot write"):
         bench.run_cases(bench.cases([OPEN]), out=tmp_path / "no" / "such" / "dir.csv")
+
+
+def test_the_summary_groups_a_resumed_rows_empty_variant_with_a_fresh_rows_none():
+    rows = [dict(case="a", job="sweep", method="milp", status="ok", variant=""),  # read back from the CSV
+            dict(case="b", job="sweep", method="milp", status="ok", variant=None)]  # run now
+    s = bench.summary(bench.to_frame(rows))
+    assert len(s) == 1 and int(s.loc[0, "cases"]) == 2

@@ -335,3 +335,39 @@ def test_cover_best_lists_every_candidate_with_its_share_of_the_time_limit(capsy
     rows = [line for line in out.splitlines() if line.startswith("candidate ")]
     assert [r.split(":")[0] for r in rows] == ["candidate heuristic", "candidate split-milp", "candidate milp"]
     assert all(" of its " in r for r in rows) and sum("<- chosen" in r for r in rows) == 1
+
+
+def test_negative_seed(capsys):
+    rc, _, err = run(capsys, "cover", OPEN4, "--seed", "-1")
+    assert_one_line_error(rc, err, "seed must be a whole number >= 0, got -1")
+
+
+@pytest.mark.parametrize("flag", ["--plot", "--out"])
+def test_a_figure_extension_matplotlib_cannot_write_is_refused_before_planning(capsys, tmp_path, flag):
+    out = tmp_path / "p.json"
+    args = ["--plot", tmp_path / "p.txt", "--out", out] if flag == "--plot" else ["--out", tmp_path]
+    rc, _, err = run(capsys, "cover", OPEN4, *args)
+    assert_one_line_error(rc, err, *(["--plot", "p.txt", ".png"] if flag == "--plot" else ["it is a folder"]))
+    assert not out.exists()  # refused before any planning: nothing half-written
+
+
+def test_robots_that_the_starts_do_not_fit_drop_them_with_a_note(capsys, tmp_path):
+    m = tmp_path / "m.txt"
+    m.write_text("....\n....\n")
+    inst = tmp_path / "i.toml"
+    inst.write_text(f'map = "{m}"\nrobots = 2\nstarts = [[0, 0], [1, 3]]\n')
+    rc, out, err = run(capsys, "cover", inst, "--robots", "3", "--json")
+    assert rc == 0 and json.loads(out)["robots"] == 3
+    assert "note: the instance gives 2 starts and --robots is 3: planned without starts" in err
+    rc, _, err = run(capsys, "cover", inst, "--robots", "2")
+    assert rc == 0 and err == ""
+
+
+def test_check_a_stored_report_of_the_other_kind_does_not_match(capsys, tmp_path):
+    p = tmp_path / "p.json"
+    assert run(capsys, "cover", OPEN4, "--out", p, "--json")[0] == 0
+    d = json.loads(p.read_text())
+    d["report"] = {"kind": "sweep", "valid": True, "secure": True, "mission_time": 4, "violations": []}
+    p.write_text(json.dumps(d))
+    rc, out, _ = run(capsys, "check", p, "--json")
+    assert rc == 0 and json.loads(out)["matches_stored_report"] is False

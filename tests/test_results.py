@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -160,3 +161,45 @@ def test_a_range_far_beyond_the_map_costs_no_more_than_the_map(shape):
         plan = sweepopt.cover(Instance(grid=GridMap(np.zeros((3, 2), bool)), sensor=Sensor(R, shape), robots=1))
         assert plan.report.valid and plan.report["coverage"] == 1.0
     assert time.perf_counter() - t < 10
+
+
+def test_a_result_stopped_at_a_loose_gap_target_is_not_called_optimal():
+    from sweepopt.results import OPTIMAL_GAP, SolveResult
+
+    loose = SolveResult("optimal", objective=16.1458, bound=12.3538, message="HiGHS Optimal")
+    assert loose.status == "feasible" and loose.limit == "gap" and not loose.proven_optimal
+    assert "not proven optimal" in loose.message and loose.message.startswith("HiGHS Optimal")
+    tight = SolveResult("optimal", objective=25.1944, bound=25.1933)  # within HiGHS's default 1e-4
+    assert tight.status == "optimal" and tight.gap < OPTIMAL_GAP
+
+
+def test_a_known_bound_within_a_loose_gap_target_does_not_prove_optimality():
+    from sweepopt.coverage.treecover import _with_known_bound
+
+    res = SolveResult("feasible", objective=10.0, bound=None, limit="time")
+    out = _with_known_bound(res, {"trivial": 8.0}, 0.0, 0.3, whole=True)
+    assert out.bound == 8.0 and out.gap == pytest.approx(0.2) and out.status == "feasible"
+    assert _with_known_bound(res, {"trivial": 10.0}, 0.0, 0.3, whole=True).status == "optimal"
+
+
+def test_report_figures_are_attributes_too():
+    plan = sweepopt.cover(sweepopt.load_instance(sweepopt.bundled_instance("open-4x4")))
+    assert plan.report.makespan == plan.report["makespan"] and plan.report.coverage == 1.0
+    with pytest.raises(AttributeError, match="has no figure 'makspan'; figures: .*makespan"):
+        plan.report.makspan
+
+
+def test_cover_sweep_and_check_take_paths(tmp_path):
+    from sweepopt import PlanFormatError, InstanceError
+
+    root = Path(__file__).resolve().parents[1] / "instances"
+    plan = sweepopt.cover(root / "open-4x4.toml")
+    assert plan.report.valid
+    f = tmp_path / "p.json"
+    sweepopt.write_plan(plan, f)
+    assert sweepopt.check(str(f)) == plan.report
+    assert sweepopt.sweep(str(root / "room-two-doors.toml")).report["secure"]
+    with pytest.raises(InstanceError, match="cover needs an Instance .* got int"):
+        sweepopt.cover(3)
+    with pytest.raises(PlanFormatError, match="check needs the map as a GridMap"):
+        sweepopt.check(plan, "map.txt")

@@ -232,7 +232,7 @@ def test_direction_best_for_every_method():
         plan = sweepopt.sweep(i, method, direction="best")
         assert plan.meta["direction"] == "left-to-right" and plan.n_robots == 4, method
         assert plan.report["secure"], method
-    assert sweepopt.sweep(i, "heuristic", direction="best").meta["direction_chosen_by"] == "row_scan"
+    assert sweepopt.sweep(i, "heuristic", direction="best").meta["direction_chosen_by"].startswith("row_scan")
     assert sweepopt.sweep(i, "milp", direction="best").meta["direction_chosen_by"] == "assignment"
 
 
@@ -342,3 +342,23 @@ def test_holding_a_robot_back_breaks_the_line_after_the_change_where_the_checker
                 assert first is not None and first["step"] > step and first["cells"]
                 assert {tuple(c) for c in rep["contaminated_cells"]} == hand[-1] != set()
     assert broke > 0
+
+
+def test_heuristic_direction_best_plans_every_direction_of_the_least_count_and_keeps_the_best():
+    # an open 6 x 6 room: every direction needs the same team, so all four are planned and compared
+    i = Instance(grid=GridMap(np.zeros((6, 6), bool)), sensor=Sensor(1))
+    plan = sweepopt.sweep(i, "heuristic", direction="best")
+    tried = plan.meta["directions_tried"]
+    assert [t["direction"] for t in tried] == ["top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left"]
+    assert plan.meta["direction_chosen_by"] == "row_scan, then the checker"
+    best = min((not t["secure"], t["robots"], t["mission_time"]) for t in tried)
+    assert (not plan.report["secure"], plan.n_robots, plan.report["mission_time"]) == best
+    assert plan.meta["direction"] == next(t["direction"] for t in tried
+                                          if (not t["secure"], t["robots"], t["mission_time"]) == best)
+
+
+@pytest.mark.parametrize("method", ["milp", "heuristic", "best"])
+def test_more_robots_than_free_cells_is_refused_by_every_method(method):
+    i = Instance(grid=GridMap(np.zeros((3, 3), bool)), sensor=Sensor(1))
+    with pytest.raises(InstanceError, match="robots: 10 robots for 9 free cells"):
+        sweepopt.sweep(i, method, robots=10)

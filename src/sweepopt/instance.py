@@ -36,6 +36,7 @@ from __future__ import annotations
 import numbers
 import tomllib
 from dataclasses import dataclass, field, fields, replace
+from os import PathLike
 from pathlib import Path
 from typing import Any
 
@@ -52,6 +53,7 @@ from .types import Cell
 __all__ = [
     "Instance",
     "load_instance",
+    "as_instance",
     "INSTANCE_LOADERS",
     "VARIANTS",
     "PREFERENCES",
@@ -126,8 +128,8 @@ class Instance:
         for name, choices in (("variant", VARIANTS), ("prefer", PREFERENCES), ("direction", DIRECTIONS)):
             if getattr(self, name) not in choices:
                 raise InstanceError(f"unknown {name} {getattr(self, name)!r}; valid: {', '.join(choices)}")
-        if not isinstance(self.seed, int) or isinstance(self.seed, bool):
-            raise InstanceError(f"seed must be an integer, got {self.seed!r}")
+        if not isinstance(self.seed, int) or isinstance(self.seed, bool) or self.seed < 0:
+            raise InstanceError(f"seed must be a whole number >= 0, got {self.seed!r}")
         if not isinstance(self.max_rounds, int) or isinstance(self.max_rounds, bool) or self.max_rounds < 0:
             raise InstanceError(f"max_rounds must be a whole number >= 0, got {self.max_rounds!r}")
         if not _is_number(self.time_limit) or not (self.time_limit > 0):
@@ -271,3 +273,14 @@ def bundled_instance(name: str = "default") -> Path:
         names = sorted(q.stem for q in bundled_instances_dir().glob("*.toml"))
         raise InstanceError(f"no bundled instance {name!r}; available: {', '.join(names)}")
     return p
+
+
+def as_instance(instance: Any, what: str) -> Instance:
+    """``instance`` itself, or the instance file (or bare map) at that path; anything else is an
+    :class:`~sweepopt.errors.InstanceError` that names what ``what`` needs."""
+    if isinstance(instance, (str, PathLike)):
+        return load_instance(instance)
+    if not isinstance(instance, Instance):
+        raise InstanceError(f"{what} needs an Instance (see sweepopt.load_instance) or an instance file's path, "
+                            f"got {type(instance).__name__}")
+    return instance

@@ -22,7 +22,7 @@ import numpy as np
 
 from .errors import ResultFormatError
 
-__all__ = ["Report", "Violation", "SolveResult", "STATUSES", "BOUND_NAMES", "relative_gap", "json_ready", "json_default"]
+__all__ = ["Report", "Violation", "SolveResult", "OPTIMAL_GAP", "STATUSES", "BOUND_NAMES", "relative_gap", "json_ready", "json_default"]
 
 
 def json_ready(o: Any) -> Any:
@@ -101,8 +101,8 @@ class Report(Mapping):
     are equal when their JSON forms are: a report read back from a plan file equals the one written.
 
     >>> r = Report("coverage", True, {"makespan": 3})
-    >>> r.valid, r["makespan"], dict(r)
-    (True, 3, {'kind': 'coverage', 'valid': True, 'makespan': 3, 'violations': []})
+    >>> r.valid, r["makespan"], r.makespan, dict(r)
+    (True, 3, 3, {'kind': 'coverage', 'valid': True, 'makespan': 3, 'violations': []})
     >>> Report.from_dict(r.to_dict()) == r
     True
     """
@@ -120,6 +120,16 @@ class Report(Mapping):
             raise ResultFormatError(f"report: metric name(s) {', '.join(sorted(clash))} are reserved")
         object.__setattr__(self, "valid", bool(self.valid))
         object.__setattr__(self, "violations", tuple(self.violations))
+
+    def __getattr__(self, name: str) -> Any:
+        """The figures as attributes too (``report.makespan``), as in a notebook one would type them."""
+        metrics = self.__dict__.get("metrics")
+        if name.startswith("_") or metrics is None:
+            raise AttributeError(name)
+        if name in metrics:
+            return metrics[name]
+        raise AttributeError(f"this {self.__dict__.get('kind', '')} report has no figure {name!r}; "
+                             f"figures: {', '.join(sorted(metrics))}")
 
     # -- mapping view (the JSON form) --
     def __getitem__(self, key: str) -> Any:
@@ -191,9 +201,15 @@ the bound probes' (levels of the objective proven infeasible, :mod:`sweepopt.cov
 solver's best bound."""
 
 
+OPTIMAL_GAP = 1e-4 + 1e-9
+"""The largest relative gap a result may have and still be called ``optimal`` (HiGHS's default
+``mip_rel_gap``); one stopped at a looser gap target is ``feasible`` with ``limit="gap"``."""
+
+
 @dataclass(frozen=True)
 class SolveResult:
-    """Outcome of one solve.  A time-limited incumbent has status ``feasible``, never ``optimal``.
+    """Outcome of one solve.  A time-limited incumbent has status ``feasible``, never ``optimal``, and
+    so has one whose gap is above :data:`OPTIMAL_GAP` (a run stopped at a looser gap target).
 
     ``objective`` and ``bound`` are in the model's unit; ``bound`` is the best lower bound the method
     proves (for minimisation) and ``bounds`` names where bounds came from (:data:`BOUND_NAMES`: ``lp``,
@@ -226,6 +242,12 @@ class SolveResult:
                                     f"valid: {', '.join(BOUND_NAMES)}")
         if self.gap is None and self.objective is not None and self.bound is not None:
             object.__setattr__(self, "gap", relative_gap(self.objective, self.bound))
+        if self.status == "optimal" and self.gap is not None and self.gap > OPTIMAL_GAP:
+            # a run stopped at a looser gap target (``gap=0.3``) has an incumbent, not a proven optimum
+            object.__setattr__(self, "status", "feasible")
+            object.__setattr__(self, "limit", self.limit or "gap")
+            object.__setattr__(self, "message", "; ".join(filter(None, [
+                self.message, f"stopped at the gap target with a gap of {100 * self.gap:.2f} %: not proven optimal"])))
 
     @property
     def proven_optimal(self) -> bool:

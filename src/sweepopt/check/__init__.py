@@ -6,6 +6,7 @@ bad plan (violations are data).  It imports no planner and no solver.
 
 from __future__ import annotations
 
+from os import PathLike
 from pathlib import Path
 
 from ..errors import PlanFormatError
@@ -24,8 +25,9 @@ CHECKERS.add("coverage", check_coverage)
 CHECKERS.add("sweep", check_sweep)
 
 
-def check(plan: Plan, grid: GridMap | None = None) -> Report:
-    """Check ``plan`` on ``grid`` (default: the map named in the plan's ``map.source``).
+def check(plan: Plan | str | PathLike, grid: GridMap | None = None) -> Report:
+    """Check ``plan`` (or the plan file at that path) on ``grid`` (default: the map named in the plan's
+    ``map.source``).
 
     >>> import numpy as np
     >>> from sweepopt import GridMap, Plan, Sensor
@@ -35,6 +37,14 @@ def check(plan: Plan, grid: GridMap | None = None) -> Report:
     >>> r.valid, r["coverage"], r["makespan"]
     (True, 1.0, 2)
     """
+    if isinstance(plan, (str, PathLike)):  # a plan file, as `sweepopt check` takes it
+        from ..plan import read_plan
+
+        plan = read_plan(plan)
+    if not isinstance(plan, Plan):
+        raise PlanFormatError(f"check needs a Plan (or a plan file's path), got {type(plan).__name__}")
+    if grid is not None and not isinstance(grid, GridMap):
+        raise PlanFormatError(f"check needs the map as a GridMap (sweepopt.load_map), got {type(grid).__name__}")
     if grid is None:
         if not plan.map_source:
             raise PlanFormatError("plan names no map source: pass the map to check against")

@@ -33,8 +33,9 @@ def run(args: argparse.Namespace) -> int:
     stored = plan.report
     agrees = None
     if stored is not None:
-        keys = [k for k in ("valid", "makespan", "coverage", "secure", "mission_time") if k in stored and k in d]
-        agrees = all(stored[k] == d[k] for k in keys)
+        figures = ("makespan", "coverage") if plan.kind == "coverage" else ("secure", "mission_time")
+        # a stored report of the other kind (or of none of its figures) cannot agree with this check
+        agrees = all(k in stored and stored[k] == d.get(k) for k in ("valid",) + figures)
         d["matches_stored_report"] = agrees
     text = format_report(d, title=f"{args.plan}: {plan.kind} plan, {plan.n_robots} robots, method {plan.method}")
     if agrees is False:

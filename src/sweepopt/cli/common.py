@@ -49,9 +49,20 @@ def add_instance_args(p: argparse.ArgumentParser, *, robots_help: str = "team si
 
 
 def instance_from_args(args: argparse.Namespace, **more: Any) -> Instance:
-    over = dict(robots=args.robots, range=args.range, shape=args.shape, occlusion=args.occlusion, seed=args.seed)
+    """The instance with the command line's options; a ``--robots`` that the instance's starts or goals
+    do not fit drops them, and a note on stderr says so."""
+    over = dict(range=args.range, shape=args.shape, occlusion=args.occlusion, seed=args.seed)
     over.update(more)
-    return load_instance(args.instance, **over)
+    inst = load_instance(args.instance, **over)
+    if args.robots is None:
+        return inst
+    out = inst.replace(robots=args.robots)
+    for what in ("starts", "goals"):
+        given = getattr(inst, what)
+        if given is not None and getattr(out, what) is None:
+            print(f"note: the instance gives {len(given)} {what} and --robots is {args.robots}: planned without "
+                  f"{what} (give {args.robots} in the file to keep them)", file=sys.stderr)
+    return out
 
 
 class _Bar:
@@ -101,6 +112,37 @@ def emit(args: argparse.Namespace, payload: dict, text: str) -> None:
         print(json.dumps(payload, default=_jsonable))
     else:
         print(text)
+
+
+def check_outputs(args: argparse.Namespace, *, figures: tuple[str, ...] = ("plot",),
+                  animations: tuple[str, ...] = ()) -> None:
+    """Before any planning: each output's folder exists, and each figure (animation) has an extension
+    that matplotlib (Pillow, for frames) can write, so that a long run is not lost to a typo."""
+    for flag in ("out",) + figures + animations:
+        path = getattr(args, flag, None)
+        if path is None:
+            continue
+        path = Path(path)
+        if path.is_dir():
+            raise SweepoptError(f"cannot write {path}: it is a folder; give a file name")
+        if not path.parent.is_dir():
+            raise SweepoptError(f"cannot write {path}: No such file or directory")
+        ext = path.suffix.lower().lstrip(".")
+        if flag in figures:
+            from matplotlib.backend_bases import FigureCanvasBase
+
+            known = sorted(FigureCanvasBase.get_supported_filetypes())
+            if ext not in known:
+                raise SweepoptError(f"--{flag.replace('_', '-')} {path}: a figure is written as one of "
+                                    f"{', '.join('.' + k for k in known)}; give one of these extensions")
+        elif flag in animations:
+            from PIL import Image
+
+            formats = Image.registered_extensions()
+            known = sorted(e.lstrip(".") for e, f in formats.items() if f in Image.SAVE_ALL)
+            if ext not in known:
+                raise SweepoptError(f"--{flag.replace('_', '-')} {path}: an animation is written as one of "
+                                    f"{', '.join('.' + k for k in known)} (.gif plays everywhere)")
 
 
 def write_outputs(args: argparse.Namespace, plan: Plan, plot: Any = None) -> list[str]:

@@ -7,7 +7,7 @@ import argparse
 from ..registry import COVER_METHODS as METHODS, methods
 from ..instance import PREFERENCES, VARIANTS
 from ..io.mcpp import mcpp_summary
-from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
+from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:
@@ -103,6 +103,7 @@ def run(args: argparse.Namespace) -> int:
     inst = instance_from_args(args, variant=args.variant, prefer=args.prefer, method=args.method,
                               time_limit=args.time_limit, gap=args.gap)
     METHODS.check(inst.method)
+    check_outputs(args)
     bar = progress_bar(args)
     try:
         plan = cover(inst, progress=bar, regions=args.regions)
@@ -117,7 +118,8 @@ def run(args: argparse.Namespace) -> int:
     lines = [f"{inst.name}: {plan.n_robots} robots, R = {inst.sensor.range}, method {plan.method}"]
     if solver is not None:
         lines.append(f"solver ({solver.model or 'model'}): {solver.status}"
-                     + (f" (stopped by {solver.limit} limit)" if solver.limit else "")
+                     + (" (stopped at the gap target)" if solver.limit == "gap" else
+                        f" (stopped by {solver.limit} limit)" if solver.limit else "")
                      + (f", objective {solver.objective:.6g}" if solver.objective is not None else "")
                      + (f", bound {solver.bound:.6g}" if solver.bound is not None else "")
                      + (f", gap {100 * solver.gap:.2f} %" if solver.gap is not None else "")
@@ -125,6 +127,8 @@ def run(args: argparse.Namespace) -> int:
         from ..solve.highs import OVERRUN_PREFIX
 
         lines.extend(f"note: {part}" for part in solver.message.split("; ") if part.startswith(OVERRUN_PREFIX))
+        if solver.status in ("no-solution", "error", "infeasible") and solver.message:
+            lines.append(f"note: {solver.message}")
     mvc = plan.meta.get("model_vs_checked")
     if mvc:
         payload["model_vs_checked"] = mvc

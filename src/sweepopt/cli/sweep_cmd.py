@@ -7,7 +7,7 @@ from pathlib import Path
 
 from ..instance import DIRECTIONS
 from ..registry import SWEEP_DEFAULT as DEFAULT_METHOD, SWEEP_METHODS as METHODS
-from .common import footer, add_instance_args, emit, format_report, instance_from_args, progress_bar, write_outputs
+from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 __all__ = ["add_parser", "run", "report_lines"]
 
@@ -83,6 +83,14 @@ def report_lines(plan, inst) -> list[str]:
     if ranked and len(ranked) < 4:
         lines.append(f"  direction best: {len(ranked)} of the 4 directions ranked within the time limit "
                      f"({', '.join(ranked)}); give more time to rank all four")
+    tried = meta.get("directions_tried")
+    if tried:
+        shown = [f"{t['direction']} (error: {t['error']})" if t.get("error") else
+                 f"{t['direction']} ({'secure' if t['secure'] else 'not secure'}, {t['robots']} robots, "
+                 f"mission time {t['mission_time']})" for t in tried]
+        lines.append(f"  direction best: the least row-scan count ({tried[0]['row_scan']}) in {len(tried)} "
+                     f"direction{'s' if len(tried) != 1 else ''}, each planned: {'; '.join(shown)}; kept "
+                     f"{meta.get('direction')}")
     a = meta.get("assignment")
     if a:
         lines.append(f"  assignment MILP{' (' + a['kind'] + ')' if a.get('kind') else ''}: "
@@ -175,6 +183,7 @@ def run(args: argparse.Namespace) -> int:
 
     inst = instance_from_args(args, max_rounds=args.max_rounds)  # the heuristic reads max_rounds from it
     METHODS.check(args.method)
+    check_outputs(args, figures=("plot", "plot_zones"), animations=("animate",))
     bar = progress_bar(args)
     try:
         plan = sweep(inst, args.method, robots=args.robots, direction=args.direction, time_limit=args.time_limit,
@@ -200,7 +209,7 @@ def run(args: argparse.Namespace) -> int:
     keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "stops", "lanes", "chain", "links",
             "compaction", "relay_skipped", "directions_ranked", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
-            "lookouts", "direction_chosen_by")
+            "lookouts", "direction_chosen_by", "directions_tried")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
                "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
                "direction": meta.get("direction"), "mission_time": rep.get("mission_time"),

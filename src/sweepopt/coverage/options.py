@@ -9,6 +9,7 @@ its function), else :class:`~sweepopt.errors.UnknownOptionError` names the valid
 from __future__ import annotations
 
 import inspect
+from os import PathLike
 import time
 from dataclasses import replace
 from typing import Any, Callable
@@ -16,7 +17,7 @@ from typing import Any, Callable
 from ..check import check
 from .complete import complete_plan
 from ..errors import InstanceError, UnknownOptionError
-from ..instance import Instance
+from ..instance import Instance, as_instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import COVER_METHODS
@@ -74,8 +75,9 @@ def run_method(name: str, instance: Instance, progress: Progress = no_progress, 
     return complete_plan(plan, instance)
 
 
-def cover(instance: Instance, method: str | None = None, *, progress: Progress | None = None, **opts: Any) -> Plan:
-    """Plan surveillance coverage with ``method`` (default: the instance's) and check the plan.
+def cover(instance: Instance | str | PathLike, method: str | None = None, *, progress: Progress | None = None, **opts: Any) -> Plan:
+    """Plan surveillance coverage with ``method`` (default: the instance's) and check the plan;
+    ``instance`` may be an instance file's (or a map's) path.
 
     ``variant``, ``prefer``, ``seed``, ``time_limit`` and ``gap`` override the instance's; any other
     option goes to the method.  The returned plan carries ``plan.report`` (the checker's
@@ -89,6 +91,7 @@ def cover(instance: Instance, method: str | None = None, *, progress: Progress |
     >>> plan.report.valid, plan.report["coverage"], plan.report["makespan"], plan.solver
     (True, 1.0, 15, None)
     """
+    instance = as_instance(instance, "cover")
     name, instance, opts = resolve(instance, method, **opts)
     plan = run_method(name, instance, progress or no_progress, **opts)
     t = time.perf_counter()

@@ -31,7 +31,7 @@ from ..errors import InfeasibleError, InstanceError, NoPathError, SolverError
 from ..instance import Instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
-from ..results import BOUND_NAMES, relative_gap
+from ..results import BOUND_NAMES, OPTIMAL_GAP, relative_gap
 from ..solve import LinearModel, SolveResult, solve
 from .bounds import Bottleneck, all_whole, bottleneck_bound, cover_lower_bound, trivial_bound, whole_bound
 from .keep import judged_makespan, keep_better as _keep_better, reserve_after, rival_plan
@@ -714,7 +714,8 @@ def _with_known_bound(res: SolveResult, bounds: dict, lower: float, gap: float |
     status, limit = res.status, res.limit
     how = f"bound from the {'model lower bound' if name == 'model' else name + ' bound'} (HiGHS's " + (
         "was lower)" if res.bound is not None else "had none)")
-    if g <= (gap if gap is not None else 1e-4) + 1e-12 and res.status in ("feasible", "no-solution"):
+    # proven only within HiGHS's own tolerance: a looser gap target stops a run, it proves nothing
+    if g <= min(gap if gap is not None else 1e-4, OPTIMAL_GAP) + 1e-12 and res.status in ("feasible", "no-solution"):
         status, limit = "optimal", None
         how = "optimality proven with the " + how[len("bound from the "):]
     return replace(res, status=status, limit=limit, bound=best, gap=g,
@@ -849,7 +850,8 @@ def _use_probe(pr, graph, roots, offsets, tcm, best, source, res: SolveResult, b
     bound = max(pr.bound, res.bound if res.bound is not None else -math.inf)
     g = relative_gap(objective, bound)
     status, limit, message = res.status, res.limit, res.message
-    if g <= (gap if gap is not None else 1e-4) + 1e-12 and res.status in ("feasible", "no-solution"):
+    # proven only within HiGHS's own tolerance: a looser gap target stops a run, it proves nothing
+    if g <= min(gap if gap is not None else 1e-4, OPTIMAL_GAP) + 1e-12 and res.status in ("feasible", "no-solution"):
         status, limit = "optimal", None
         message = (message + "; " if message else "") + "optimality proven with the bound probe's bound"
     return best, source, replace(res, status=status, limit=limit, objective=objective, bound=bound, gap=g,

@@ -57,8 +57,8 @@ def check_solve_options(*, time_limit: Any = None, gap: Any = None, threads: Any
             raise InstanceError(f"gap must be a relative MIP gap in [0, 1), e.g. 0.01, got {gap!r}")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int) or threads < 1):
         raise InstanceError(f"threads must be a whole number >= 1, got {threads!r}")
-    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
-        raise InstanceError(f"seed must be an integer, got {seed!r}")
+    if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0):
+        raise InstanceError(f"seed must be a whole number >= 0, got {seed!r}")
 
 
 def solve(model: Any, backend: str = "highs", *, time_limit: float | None = None, gap: float | None = None,

@@ -10,7 +10,7 @@ import inspect
 from typing import Any
 
 from ..errors import InstanceError, UnknownOptionError
-from ..instance import Instance
+from ..instance import Instance, as_instance
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import SWEEP_DEFAULT
@@ -78,11 +78,14 @@ def sweep(instance: Instance, method: str = DEFAULT_METHOD, *, progress: Progres
     ...
     sweepopt.errors.UnknownOptionError: unknown sweep method 'fastest'; valid: best, heuristic, milp
     """
-    if not isinstance(instance, Instance):
-        raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
+    instance = as_instance(instance, "sweep")
     fn = METHODS[method]
     opts = {k: v for k, v in options.items() if v is not None}
     _options(method, fn, opts)
     if "direction" in opts:
         check_sweep_direction(opts["direction"])
+    k, free = opts.get("robots", instance.robots), instance.grid.n_free
+    if isinstance(k, int) and not isinstance(k, bool) and k > free:  # every method refuses, none caps silently
+        raise InstanceError(f"robots: {k} robots for {free} free cells; a sweep has at most one robot per cell, "
+                            f"so use at most {free} robots")
     return fn(instance, progress=progress or no_progress, **opts)

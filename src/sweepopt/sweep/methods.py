@@ -27,7 +27,7 @@ from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import SWEEP_METHODS
 from .pipeline import heuristic_sweep
-from .solver import plan_bounds, sweep_milp
+from .solver import _better, plan_bounds, sweep_milp
 from .zones import min_robots
 
 __all__ = ["METHODS", "BEST_CANDIDATES", "row_scan_direction", "heuristic_method", "milp_method", "best_method",
@@ -59,16 +59,39 @@ def heuristic_method(instance: Instance, *, robots: int | None = None, direction
                      time_limit: float | None = None, progress: Progress = no_progress,
                      max_rounds: int | None = None, spacing: int | None = None, lines_at: str = "zones",
                      batch: int = 1) -> Plan:
-    """The paper's pipeline; ``direction="best"`` takes the direction with the smallest row-scan count.
+    """The paper's pipeline; ``direction="best"``: the directions with the smallest row-scan count, each
+    planned while time is left, and the checker's best kept (secure, fewer robots, shorter mission;
+    ``meta["directions_tried"]``).
 
     ``time_limit`` stops the repair loop from starting a new round (a round under way, and the first
-    plan, run to their end).
+    plan, run to their end), and ``direction="best"`` from starting another direction.
     """
-    chosen_by = None
+    chosen_by, tried = None, None
     if direction == "best":
-        direction, chosen_by = row_scan_direction(instance), "row_scan"
-    plan = heuristic_sweep(instance, robots=robots, direction=direction, max_rounds=max_rounds, spacing=spacing,
-                           lines_at=lines_at, time_limit=time_limit, batch=batch, progress=progress)
+        t0 = time.perf_counter()
+        counts = {d: min_robots(instance.grid, instance.sensor, d).count for d in DIRECTIONS}
+        tied = [d for d in DIRECTIONS if counts[d] == min(counts.values())]
+        plan, tried = None, []
+        for d in tied:
+            spent = time.perf_counter() - t0
+            if plan is not None and time_limit is not None and spent + spent / len(tried) > time_limit:
+                break  # another direction would likely not end in time
+            try:
+                p = heuristic_sweep(instance, robots=robots, direction=d, max_rounds=max_rounds, spacing=spacing,
+                                    lines_at=lines_at, batch=batch, progress=progress,
+                                    time_limit=None if time_limit is None else max(time_limit - spent, 0.1))
+            except SweepoptError as e:
+                if plan is None and d == tied[-1]:
+                    raise
+                tried.append({"direction": d, "row_scan": counts[d], "error": str(e)})
+                continue
+            tried.append({"direction": d, "row_scan": counts[d], "secure": bool(p.report["secure"]),
+                          "robots": p.report["robots"], "mission_time": p.report["mission_time"]})
+            plan = p if plan is None else _better(plan, p)
+        chosen_by = "row_scan" if len(tried) == 1 else "row_scan, then the checker"
+    else:
+        plan = heuristic_sweep(instance, robots=robots, direction=direction, max_rounds=max_rounds, spacing=spacing,
+                               lines_at=lines_at, time_limit=time_limit, batch=batch, progress=progress)
     t = time.perf_counter()
     bounds = plan_bounds(instance, plan.meta["direction"], instance.starts)
     timings = {**plan.meta.get("timings", {}), "bounds": round(time.perf_counter() - t, 4)}
@@ -77,6 +100,7 @@ def heuristic_method(instance: Instance, *, robots: int | None = None, direction
             "timings": timings}
     if chosen_by:
         more["direction_chosen_by"] = chosen_by
+        more["directions_tried"] = tried
     return _with_meta(plan, **more)
 
 
