@@ -113,8 +113,10 @@ def test_ctrl_c_stops_the_batch_and_says_how_to_resume(tmp_path: Path) -> None:
     ([OPEN, "--variants", "improved,full"], "unknown variant 'full'"),
     ([OPEN, "--job", "sweep", "--variants", "complete"], "variant is an option of the cover job"),
     ([OPEN, "--variants", " , "], "--variants names no variant"),
+    ([OPEN, "--robots", ",,"], "expected comma-separated integers, got ',,'"),
 ], ids=["missing", "method", "robots-text", "robots-zero", "seeds", "case-limit", "time-limit", "workers", "job",
-        "direction-cover", "direction-unknown", "resume-and-overwrite", "variant-unknown", "variant-sweep", "variant-empty"])
+        "direction-cover", "direction-unknown", "resume-and-overwrite", "variant-unknown", "variant-sweep", "variant-empty",
+        "robots-empty"])
 def test_bad_input_is_one_line_and_exit_2(argv: list[str], says: str, tmp_path: Path,
                                           capsys: pytest.CaptureFixture) -> None:
     out = tmp_path / "never.csv"

@@ -110,6 +110,7 @@ def test_not_json(tmp_path):
     (lambda d: d.update(paths=[[["a", "b"]]]), r"path of robot 0 must hold whole-number"),
     (lambda d: d.update(paths=[[[0, 0]], [[0.5, 1]]]), r"path of robot 1 must hold whole-number"),
     (lambda d: d.update(paths=[[[True, False]]]), r"path of robot 0 must hold whole-number"),
+    (lambda d: d.update(paths=[[[0, 0], [True, 1]]]), r"path of robot 0 must hold whole-number"),
     (lambda d: d["sensor"].update(range=-1), r"sensor.range must be >= 0"),
     (lambda d: d["sensor"].update(fov=3), r"plan: "),
 ])

@@ -109,6 +109,13 @@ def test_min_robots_certify(capsys):
     assert d["certify"]["robots"] == 5 and d["certify"]["stopped"] == "found" and d["certify"]["cap"] == 8
 
 
+def test_min_robots_certify_says_when_the_cap_is_below_the_assignment_bound(capsys):
+    assert main(["min-robots", ROOM, "--range", "1", "--certify", "--max-robots", "2"]) == 1
+    text = capsys.readouterr().out
+    assert "not certified: no secure milp plan up to the cap of 2 robots, which is below the assignment bound of 5" in text
+    assert "give --max-robots 5 or more" in text
+
+
 def test_min_robots_certify_bad_input(capsys):
     assert main(["min-robots", TEE, "--range", "0", "--certify"]) == 2
     err = capsys.readouterr().err.strip()

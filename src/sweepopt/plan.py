@@ -31,7 +31,10 @@ def _as_path(p: Any, i: int) -> PathArray:
     except ValueError:  # ragged nesting
         raise PlanFormatError(f"plan: path of robot {i} must be a list of [row, col] pairs") from None
     # cells are whole numbers: refuse 0.5 or true rather than truncating them into some other cell
-    if raw.size and (raw.dtype == bool or not np.issubdtype(raw.dtype, np.number)
+    # ([true, 2] reads as an integer array, so booleans are looked for in the lists themselves)
+    mixed = isinstance(p, (list, tuple)) and any(
+        isinstance(v, bool) for cell in p for v in (cell if isinstance(cell, (list, tuple)) else (cell,)))
+    if raw.size and (mixed or raw.dtype == bool or not np.issubdtype(raw.dtype, np.number)
                      or not np.all(np.isfinite(raw)) or not np.all(raw == np.round(raw))):
         raise PlanFormatError(f"plan: path of robot {i} must hold whole-number [row, col] cells")
     a = np.asarray(p, dtype=np.int64)

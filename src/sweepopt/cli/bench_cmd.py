@@ -14,9 +14,12 @@ from ..errors import InstanceError
 
 def _ints(text: str) -> list[int]:
     try:
-        return [int(x) for x in text.split(",") if x.strip()]
+        out = [int(x) for x in text.split(",") if x.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+        out = []
+    if not out:  # ",," gives no value at all: a usage error, not a batch of failing cases
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}")
+    return out
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

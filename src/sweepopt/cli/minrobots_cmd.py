@@ -60,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     zones = ", ".join(f"{z.start}{'' if z.end == z.start else f'-{z.end}'} (width {z.width}, needs {z.need})"
                       for z in m.zones)
     along = "cols" if m.axis == "row" else "rows"
-    lines = [f"{inst.grid.name}: {m.count} robots at R = {m.radius} for a {b.direction} sweep (row scan)"
+    lines = [f"{inst.name}: {m.count} robots at R = {m.radius} for a {b.direction} sweep (row scan)"
              + (" (direction best: the smallest assignment bound)" if direction == "best" else ""),
              f"  set by {m.axis} {m.line}: {len(m.zones)} zone{'s' if len(m.zones) != 1 else ''} ({along}) {zones}",
              f"assignment bound: {b.assignment} robots over {len(b.waves)} clearing stages"]
@@ -82,6 +82,9 @@ def run(args: argparse.Namespace) -> int:
                          f"{p.report['total_waiting']}) in {cert.seconds:.1f} s")
         else:
             why = {"cap": f"up to the cap of {cert.cap} robots", "time": f"within {args.time_limit:g} s"}[cert.stopped]
+            if cert.stopped == "cap" and cert.cap < b.assignment:
+                why += (f", which is below the assignment bound of {b.assignment} (no smaller team can be secure): "
+                        f"give --max-robots {b.assignment} or more")
             lines.append(f"not certified: no secure milp plan {why}")
             code = 1
         lines.append(f"  tried: {tried or 'none'}")
