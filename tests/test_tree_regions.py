@@ -75,17 +75,19 @@ def test_too_few_robots_for_the_regions_is_a_typed_error():
 
 @settings(max_examples=25, deadline=None)
 @given(grids(max_side=12, max_density=0.4, connected=False), st.integers(1, 4), st.integers(0, 1),
-       st.sampled_from(["forest", "milp"]))
-def test_tree_methods_plan_every_region_or_say_too_few(grid, k, r, method):
-    inst = Instance(grid=grid, sensor=Sensor(r), robots=min(k, grid.n_free), time_limit=2.0)
-    try:
-        plan = sweepopt.cover(inst, method)
-    except TooFewRobotsError as e:
-        assert "--regions" in str(e)
-        return
+       st.sampled_from(["forest", "milp"]), st.sampled_from(["improved", "complete"]))
+def test_tree_methods_plan_every_region(grid, k, r, method, variant):
+    regions = ndimage.label(grid.free)[1]
+    inst = Instance(grid=grid, sensor=Sensor(r), robots=min(regions + k - 1, grid.n_free), time_limit=2.0,
+                    variant=variant)
+    plan = sweepopt.cover(inst, method)
     assert plan.report["valid"], plan.report["violations"][:3]
+    if variant == "improved" and r == 0:  # at R = 0 every free cell is on some tree's tour
+        assert plan.report["coverage"] == 1.0
     if plan.meta.get("source") != "heuristic":
         assert _one_region_each(grid, plan)
+    if variant == "complete":
+        assert plan.report["coverage_visible"] == 1.0
 
 
 def test_cli_says_why_the_models_plan_was_not_walked(capsys, monkeypatch):
