@@ -371,3 +371,15 @@ def test_check_a_stored_report_of_the_other_kind_does_not_match(capsys, tmp_path
     p.write_text(json.dumps(d))
     rc, out, _ = run(capsys, "check", p, "--json")
     assert rc == 0 and json.loads(out)["matches_stored_report"] is False
+
+
+def test_check_says_when_the_map_is_not_the_one_the_plan_was_made_on(capsys, tmp_path):
+    m = tmp_path / "m.txt"
+    m.write_text("....\n....\n....\n")
+    p = tmp_path / "p.json"
+    assert run(capsys, "cover", m, "--robots", "1", "--range", "0", "--out", p)[0] == 0
+    rc, out, _ = run(capsys, "check", p, "--json")
+    assert rc == 0 and json.loads(out)["map_matches"] is True
+    m.write_text("....\n..#.\n....\n")  # the map edited after the plan was made
+    rc, out, _ = run(capsys, "check", p)
+    assert "map_matches: False" in out and "is not the one the plan was made on" in out

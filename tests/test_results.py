@@ -203,3 +203,16 @@ def test_cover_sweep_and_check_take_paths(tmp_path):
         sweepopt.cover(3)
     with pytest.raises(PlanFormatError, match="check needs the map as a GridMap"):
         sweepopt.check(plan, "map.txt")
+
+
+def test_plans_record_the_digest_of_their_map():
+    root = Path(__file__).resolve().parents[1] / "instances"
+    inst = sweepopt.load_instance(root / "open-4x4.toml")
+    assert sweepopt.cover(inst).meta["map_digest"] == inst.grid.digest
+    room = sweepopt.load_instance(root / "room-two-doors.toml")
+    assert sweepopt.sweep(room).meta["map_digest"] == room.grid.digest
+    other = GridMap(np.array(inst.grid.obstacles), name="a copy", source=None)
+    assert other.digest == inst.grid.digest  # the same terrain, whatever its name or source
+    blocked = np.array(inst.grid.obstacles)
+    blocked[0, 0] = True
+    assert GridMap(blocked).digest != inst.grid.digest

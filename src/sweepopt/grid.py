@@ -7,6 +7,7 @@ a move between two cells costs the mean of their weights; unweighted maps have w
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -54,6 +55,21 @@ class GridMap:
             w = w.copy()
             w.setflags(write=False)
             object.__setattr__(self, "weights", w)
+
+    @cached_property
+    def digest(self) -> str:
+        """A short fingerprint of the terrain (size, obstacles, weights).  The plans that ``cover`` and
+        ``sweep`` return record it (``meta["map_digest"]``), so ``sweepopt check`` can say when the
+        map a plan is checked on is not the one it was made on.
+
+        >>> GridMap(np.zeros((2, 2), bool)).digest == GridMap(np.zeros((2, 2), bool), name="other").digest
+        True
+        """
+        h = hashlib.sha256(f"{self.height}x{self.width}".encode())
+        h.update(np.packbits(self.obstacles).tobytes())
+        if self.weights is not None:
+            h.update(np.ascontiguousarray(self.weights, dtype=np.float64).tobytes())
+        return h.hexdigest()[:16]
 
     # -- sizes ---------------------------------------------------------------------------------
     @property

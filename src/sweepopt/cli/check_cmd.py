@@ -8,6 +8,7 @@ from pathlib import Path
 from ..check import check
 from ..errors import PlanFormatError
 from ..instance import load_instance
+from ..io.maps import load_grid
 from ..plan import read_plan
 from .common import emit, format_report
 
@@ -27,7 +28,8 @@ def run(args: argparse.Namespace) -> int:
     if not args.map and not (plan.map_source and Path(plan.map_source).exists()):
         where = f"its map {plan.map_source} is not found" if plan.map_source else "it names no map"
         raise PlanFormatError(f"{args.plan}: {where}: give the map to check against with --map MAP")
-    grid = load_instance(args.map).grid if args.map else None
+    # the map loaded once: the checker judges on it, and its digest is compared with the plan's
+    grid = load_instance(args.map).grid if args.map else load_grid(Path(plan.map_source))
     report = check(plan, grid)
     d = report.to_dict()
     stored = plan.report
@@ -37,8 +39,15 @@ def run(args: argparse.Namespace) -> int:
         # a stored report of the other kind (or of none of its figures) cannot agree with this check
         agrees = all(k in stored and stored[k] == d.get(k) for k in ("valid",) + figures)
         d["matches_stored_report"] = agrees
+    made_on = plan.meta.get("map_digest") if isinstance(plan.meta, dict) else None
+    checked_on = grid.digest
+    if made_on is not None:
+        d["map_matches"] = made_on == checked_on
     text = format_report(d, title=f"{args.plan}: {plan.kind} plan, {plan.n_robots} robots, method {plan.method}")
     if agrees is False:
         text += "\n  note: the report stored in the file differs from this check"
+    if made_on is not None and made_on != checked_on:
+        text += (f"\n  note: the map checked on (digest {checked_on}) is not the one the plan was made on "
+                 f"({made_on}): it was edited, or another map was given")
     emit(args, d, text)
     return 0 if report.valid else 1

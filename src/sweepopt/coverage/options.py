@@ -99,4 +99,4 @@ def cover(instance: Instance | str | PathLike, method: str | None = None, *, pro
     report = plan.report if plan.report is not None else check(plan, instance.grid)
     timings = dict(plan.meta.get("timings", {}))
     timings["check"] = timings.get("check", 0.0) + time.perf_counter() - t
-    return replace(plan, meta={**plan.meta, "timings": timings}, report=report)
+    return replace(plan, meta={**plan.meta, "timings": timings, "map_digest": instance.grid.digest}, report=report)

@@ -7,6 +7,7 @@ method returns a plan that the checker has judged (``plan.report``).
 from __future__ import annotations
 
 import inspect
+from dataclasses import replace
 from typing import Any
 
 from ..errors import InstanceError, UnknownOptionError
@@ -88,4 +89,5 @@ def sweep(instance: Instance, method: str = DEFAULT_METHOD, *, progress: Progres
     if isinstance(k, int) and not isinstance(k, bool) and k > free:  # every method refuses, none caps silently
         raise InstanceError(f"robots: {k} robots for {free} free cells; a sweep has at most one robot per cell, "
                             f"so use at most {free} robots")
-    return fn(instance, progress=progress or no_progress, **opts)
+    plan = fn(instance, progress=progress or no_progress, **opts)
+    return replace(plan, meta={**plan.meta, "map_digest": instance.grid.digest})  # `check` compares it
