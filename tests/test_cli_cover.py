@@ -75,7 +75,7 @@ def test_check_json_is_one_parseable_object(capsys, default_plan):
     assert len(out.strip().splitlines()) == 1
     d = json.loads(out)
     assert d["valid"] is True and d["kind"] == "coverage" and d["matches_stored_report"] is True
-    assert d == {**read_plan(default_plan["dir"] / "p.json").report, "matches_stored_report": True}
+    assert d == {**read_plan(default_plan["dir"] / "p.json").report, "matches_stored_report": True, "map_matches": True}
 
 
 def test_cover_json_is_one_parseable_object(capsys, tmp_path):
@@ -334,7 +334,8 @@ def test_cover_best_lists_every_candidate_with_its_share_of_the_time_limit(capsy
     assert "candidates: time limit 6 s shared out" in out
     rows = [line for line in out.splitlines() if line.startswith("candidate ")]
     assert [r.split(":")[0] for r in rows] == ["candidate heuristic", "candidate split-milp", "candidate milp"]
-    assert all(" of its " in r for r in rows) and sum("<- chosen" in r for r in rows) == 1
+    # the heuristic takes no time limit, so it has no share of it
+    assert [" of its " in r for r in rows] == [False, True, True] and sum("<- chosen" in r for r in rows) == 1
 
 
 def test_negative_seed(capsys):

@@ -54,6 +54,15 @@ def test_a_mega_cell_shared_by_two_regions_gets_a_walkable_plan(method):
         assert mvc["checked"] is not None  # the model's own plan was walked and checked
         assert "2 region(s) solved one by one" in plan.solver.message
         assert "sharing of the robots" in mvc["bound_for"]
+        # no starts: the regions' bounds hold for the heuristic's sharing only, so the joined bound is the
+        # one that holds for any: the regions' weights over both robots.  Each region's one tree holds all
+        # of it (5.5 and 1.5 route units), so that is (5.5 + 1.5) / 2
+        s = plan.solver
+        model = sweepopt.cover(Instance(grid=grid, sensor=Sensor(0), robots=2, time_limit=5.0), method,
+                               keep_better=False)
+        assert [r["objective"] for r in model.meta["regions"]] == [5.5, 1.5] == model.meta["tree_weights"]
+        assert s.status == "feasible" and s.bounds["trivial"] == pytest.approx(3.5)
+        assert s.bound == max(s.bounds.values()) == 3.5 and s.objective == 5.5
 
 
 def test_milp_with_starts_has_a_bound_for_every_plan():
@@ -64,7 +73,7 @@ def test_milp_with_starts_has_a_bound_for_every_plan():
     assert [tuple(p[0]) for p in plan.paths] == [(0, 0), (5, 5)]
     assert "every plan" in plan.meta["model_vs_checked"]["bound_for"]
     # the region of robot 0 (21 cells, 6 mega-cells) is the heavier one; its optimum is the objective
-    assert plan.solver.status == "optimal" and plan.solver.gap <= 1e-4
+    assert plan.solver.status == "optimal" and plan.solver.gap <= 1e-4 and plan.solver.limit is None
     assert plan.solver.objective == max(plan.meta["tree_weights"])
 
 
@@ -102,3 +111,47 @@ def test_cli_says_why_the_models_plan_was_not_walked(capsys, monkeypatch):
     assert rc == 0
     assert "checked makespan of the model's plan - (no path from [0, 0] to [3, 3]" in out
     assert "plan kept: heuristic's" in out
+
+
+WALLED = "......#....\n" * 4  # two regions: 4 x 6 and 4 x 4
+
+
+def test_joined_tree_weights_follow_the_robots_and_bounds_are_the_largest():
+    grid = GridMap(np.array([[ch == "#" for ch in row] for row in WALLED.splitlines()]))
+    inst = Instance(grid=grid, sensor=Sensor(0), robots=3, starts=((0, 10), (0, 0), (1, 0)), time_limit=5.0)
+    plan = sweepopt.cover(inst, "forest")
+    sizes = [len(t) for t in plan.meta["tree_nodes"]]
+    weights = plan.meta["tree_weights"]
+    # robot 0 alone holds the 4 x 4 region; robots 1 and 2 share the 4 x 6 one: each weight is its robot's tree's
+    assert all((sizes[i] > sizes[j]) <= (weights[i] >= weights[j]) for i in range(3) for j in range(3))
+    assert plan.meta["makespan_mcpp"] == max(weights)
+    assert plan.meta["trivial_bound"] == max(r["trivial_bound"] for r in plan.meta["regions"])
+
+
+def test_a_region_with_no_model_leaves_the_source_with_the_local_search():
+    grid = GridMap(np.array([[ch == "#" for ch in row] for row in WALLED.splitlines()]))
+    inst = Instance(grid=grid, sensor=Sensor(0), robots=3, starts=((0, 10), (0, 0), (1, 0)), time_limit=3.0)
+    plan = sweepopt.cover(inst, "milp", max_columns=5, keep_better=False)
+    assert plan.meta["source"] == "local-search"
+    assert [r["status"] for r in plan.meta["regions"]] == ["no-solution", "no-solution"]
+    assert plan.solver.objective == plan.meta["makespan_mcpp"]  # the covers exist, solved or not
+
+
+def test_forest_takes_the_regions_policy_its_error_offers():
+    grid = GridMap(np.array([[ch == "#" for ch in row] for row in ("..#..#..\n" * 2).splitlines()]))
+    inst = Instance(grid=grid, sensor=Sensor(0), robots=2, time_limit=2.0)
+    with pytest.raises(TooFewRobotsError, match="--regions largest"):
+        sweepopt.cover(inst, "forest")
+    plan = sweepopt.cover(inst, "forest", regions="largest")
+    assert plan.report["valid"] and len(plan.meta["regions"]) == 2
+
+
+def test_a_kept_heuristic_plan_carries_the_heuristics_regions():
+    grid = GridMap(np.array([[ch == "#" for ch in row] for row in ("......#...#.\n" * 4).splitlines()]))
+    inst = Instance(grid=grid, sensor=Sensor(0), robots=2, time_limit=3.0)
+    plan = sweepopt.cover(inst, "milp", regions="largest")
+    heur = sweepopt.cover(inst, "heuristic", regions="largest")
+    # the model's closed tours (24 steps) lose to the heuristic's open paths (23): its plan is kept
+    assert plan.meta["source"] == "heuristic" and plan.report["makespan"] == heur.report["makespan"] == 23
+    assert plan.meta["regions"] == heur.meta["regions"]  # the paths' own regions, the one left out too
+    assert [r["robots"] for r in plan.meta["regions"]] == [1, 1, 0]

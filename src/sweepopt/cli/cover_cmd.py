@@ -144,6 +144,13 @@ def run(args: argparse.Namespace) -> int:
     budget = plan.meta.get("budget")
     if budget:
         lines.append(f"candidates: time limit {budget['time_limit']:g} s shared out, {budget['seconds']:.1f} s in all")
+    solved = [r for r in plan.meta.get("regions", []) if "status" in r]  # milp, region by region
+    if solved and plan.meta.get("source") != "heuristic":
+        lines.append(f"regions ({len(solved)}, each on its own map): " + "; ".join(
+            f"{r['robots']} robot{'s' if r['robots'] != 1 else ''}, {r['status']}"
+            + (f" {r['objective']:.6g}" if r.get("objective") is not None else "")
+            + (f", bound {r['bound']:.6g}" if r.get("bound") is not None else "") for r in solved)
+            + ("" if plan.meta.get("rooted") else " (bounds for that sharing of the robots)"))
     for c in plan.meta.get("candidates", []):
         share = f" of its {c['budget']:.1f}" if c.get("budget") is not None else ""
         if c.get("error"):

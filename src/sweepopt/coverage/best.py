@@ -41,7 +41,8 @@ COMPLETE_WEIGHT = 1.0
 """With ``variant="complete"``, each candidate's weight gains this much for its completion."""
 
 MIN_SHARE = 1.0
-"""Seconds a candidate gets at least, even when the candidates before it used up the time limit."""
+"""Seconds a candidate gets at least, even when the candidates before it used up the time limit (so a
+limit below about a second per candidate is overrun)."""
 
 
 def _weight(name: str, complete: bool) -> float:
@@ -97,7 +98,7 @@ def best_cover(instance: Instance, *, progress: Progress = no_progress,
             plan = _run_candidate(name, instance, share, progress, mine)
         except SweepoptError as e:
             last_error = e
-            results.append((None, {"method": name, "error": str(e), "budget": share,
+            results.append((None, {"method": name, "error": str(e), "budget": share if weights[i] else None,
                                    "seconds": time.perf_counter() - t}))
             continue
         rep = plan.report if plan.report is not None else check(plan, instance.grid)
@@ -107,7 +108,8 @@ def best_cover(instance: Instance, *, progress: Progress = no_progress,
                "coverage_visible": rep.get("coverage_visible"), "complete": rep["complete_visible"],
                "makespan": rep["makespan"], "viewpoints": None if added is None else len(added["viewpoints"]),
                "status": solver and solver.status, "bound": solver and solver.bound,
-               "gap": solver and solver.gap, "budget": share, "seconds": time.perf_counter() - t}
+               "gap": solver and solver.gap, "budget": share if weights[i] else None,  # none: it takes no limit
+               "seconds": time.perf_counter() - t}
         key = (not rep.valid, not rep["complete_visible"], -(rep.get("coverage_visible") or 0.0), rep["makespan"])
         results.append(((key, i, plan), row))
     progress("candidates", len(candidates), len(candidates))

@@ -8,7 +8,7 @@ import time
 import networkx as nx
 import numpy as np
 
-__all__ = ["trivial_bound", "cover_lower_bound", "bottleneck_bound", "Bottleneck", "all_whole", "whole_bound", "WHOLE_TOL"]
+__all__ = ["trivial_bound", "cover_lower_bound", "lower_weight_totals", "bottleneck_bound", "Bottleneck", "all_whole", "whole_bound", "WHOLE_TOL"]
 
 WHOLE_TOL = 1e-6
 """How far below a whole number a solver's bound on a whole-valued objective may fall and still prove it
@@ -67,9 +67,15 @@ def cover_lower_bound(graph: nx.Graph, k: int, offsets=None) -> float:
     >>> cover_lower_bound(g, 2)
     0.0
     """
+    positive, negative = lower_weight_totals(graph)
+    return max(0.0, (positive + k * negative) / k) + (min(offsets) if offsets is not None and len(offsets) else 0.0)
+
+
+def lower_weight_totals(graph: nx.Graph) -> tuple[float, float]:
+    """The positive and the negative lower weights' totals (:func:`cover_lower_bound`): ``k`` trees that
+    cover the graph weigh ``positive + k * negative`` or more together."""
     wl = _lower_weights(graph, list(graph.nodes))
-    total = float(np.maximum(wl, 0.0).sum() + k * np.minimum(wl, 0.0).sum())
-    return max(0.0, total / k) + (min(offsets) if offsets is not None and len(offsets) else 0.0)
+    return float(np.maximum(wl, 0.0).sum()), float(np.minimum(wl, 0.0).sum())
 
 
 def _lower_weights(graph: nx.Graph, nodes: list) -> np.ndarray:

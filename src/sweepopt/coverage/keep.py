@@ -119,7 +119,8 @@ def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit
     timings["compare"] = time.perf_counter() - t
     if info["kept"] == "model":
         return replace(plan, meta={**plan.meta, "timings": timings, "model_vs_checked": info}, report=rep)
-    keep = {k: v for k, v in plan.meta.items() if k not in ("trees", "tree_nodes", "patrol", "timings")}
+    # what describes the model's paths goes; the heuristic's own (its regions, its patrol) stays
+    keep = {k: v for k, v in plan.meta.items() if k not in ("trees", "tree_nodes", "patrol", "timings", "regions")}
     meta = {**heur.meta, **keep, "timings": {**timings, **{f"heuristic_{k}": v for k, v in heur.meta["timings"].items()}},
             "source": "heuristic", "model_vs_checked": info,
             "model_plan": {"makespan": mine, "valid": bool(rep.valid), "coverage": rep["coverage"]}}

@@ -17,12 +17,12 @@ from ..progress import Progress, no_progress
 from .decompose import Decomposition, decompose
 from .bounds import trivial_bound
 from .local_search import forest_cover
-from .stc import tree_options
+from .stc import REGION_POLICIES, tree_options
 from .tour import circumnavigate, tour_cells
 from .trees import TreeCover
 
 __all__ = ["tree_setup", "roots_of", "cover_plan", "forest_method", "local_search_time", "separate_regions",
-           "by_region"]
+           "by_region", "JOINED_MAX"]
 
 
 def tree_setup(instance: Instance, rooted: bool | None) -> tuple[Decomposition, list, dict[str, float]]:
@@ -96,6 +96,8 @@ def cover_plan(instance: Instance, decomp: Decomposition, cover: TreeCover, meth
         patrol.append([r, join])
     # one cycle per robot, in robot order
     meta = dict(meta)
+    if meta.get("tree_weights") is not None:  # robot order, as the trees
+        meta["tree_weights"] = [meta["tree_weights"][j] for j in order]
     meta["trees"] = [cover.edge_lists()[j] for j in order]
     meta["tree_nodes"] = [[list(v) for v in sorted(cover.trees[j].nodes)] for j in order]
     meta["patrol"] = {"cycles": cycles, "robots": patrol}
@@ -104,17 +106,21 @@ def cover_plan(instance: Instance, decomp: Decomposition, cover: TreeCover, meth
 
 
 def forest_method(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
-                  rounds: int = 200, ls_time: float | None = None) -> Plan:
+                  rounds: int = 200, ls_time: float | None = None, regions: str = "all") -> Plan:
     """Local search over N rooted trees (greedy, Voronoi and split starts), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at robot ``i``'s start
     mega-cell.  ``ls_time`` caps the search (default: the instance's time limit, at most 10 s).
     ``meta["makespan_mcpp"]`` is the heaviest tree's node weight (MIP-MCPP unit) and
     ``meta["trivial_bound"]`` the total weight over robots in that unit.  Free space in several regions
-    is covered region by region (:func:`by_region`).
+    is covered region by region (:func:`by_region`; ``regions="largest"``: as many of the largest as
+    there are robots, the heuristic's policy).
     """
+    if regions not in REGION_POLICIES:
+        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
     if separate_regions(instance):
-        plan, _ = by_region(instance, lambda sub: forest_method(sub, rooted=rooted, rounds=rounds, ls_time=ls_time))
+        plan, _ = by_region(instance, lambda sub: forest_method(sub, rooted=rooted, rounds=rounds, ls_time=ls_time),
+                            regions=regions)
         return plan
     decomp, roots, timings = tree_setup(instance, rooted)
     t = time.perf_counter()
@@ -137,6 +143,11 @@ def local_search_time(time_limit: float | None, ls_time: float | None, share: fl
     return max(min(10.0, share * time_limit) if time_limit else 10.0, 0.05)
 
 
+JOINED_MAX = ("makespan_mcpp", "trivial_bound", "initial_makespan", "local_search_makespan")
+"""Figures of a plan joined from its regions that are the largest of the regions' (the makespan is the
+heaviest region's, and so is each bound for the sharing)."""
+
+
 def separate_regions(instance: Instance) -> bool:
     """Whether a tree method must plan region by region: the free space falls into several 4-connected
     regions and the decomposition keeps mega-cells with obstacles, so one mega-cell may hold cells of
@@ -150,12 +161,15 @@ def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: s
     """Plan each separate region on its own map with ``run``, and join the plans.
 
     The robots are shared among the regions as the paper's heuristic shares them (a robot with a
-    start goes to the region it starts in; without starts, by tour length), and robots it leaves idle
+    start goes to the region it starts in; without starts, by tour cost), and robots it leaves idle
     stay where it leaves them.  Each region's instance is the region's own map (the other regions
     blocked), its robots and their starts, and a share of ``time_limit`` (default: the instance's) by
     tour length.  ``heuristic`` is the heuristic's plan when it was made already.  ``meta["regions"]``
-    gives each region's tour moves, robots and tree weights; the second value lists
-    ``(global robot indices, region plan)``.
+    gives each region's tour moves, robots, tree weights and figures; the second value lists
+    ``(global robot indices, region plan)``.  Per-robot keys (``trees``, ``tree_nodes``, ``tree_weights``,
+    ``patrol``) are joined in robot order, the makespans and bounds (:data:`JOINED_MAX`) are the
+    largest over the regions, and the other keys (``model``, ``stopped``, ...) are the first region's,
+    the largest.
     """
     from .stc import heuristic_cover, stc_tours
 
@@ -166,13 +180,15 @@ def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: s
     n = len(heur.paths)
     idle = set(heur.meta.get("idle_robots", []))
     used = [tr for tr, reg in zip(tours, heur.meta["regions"]) if reg["robots"] > 0]
+    if not used:  # pragma: no cover - the heuristic gives every region it keeps a tour and a robot
+        raise InfeasibleError("no region of the free space has a tour for the robots")
     groups: list[list[int]] = [[] for _ in used]
     for r, (ci, _cut) in zip([r for r in range(n) if r not in idle], heur.meta["patrol"]["robots"]):
         groups[ci].append(r)
     limit = instance.time_limit if time_limit is None else time_limit
     total = float(sum(tr.length for tr in used)) or 1.0
     starts = instance.starts
-    paths, entry, cycles, trees, nodes, weights, per_region, subs = list(heur.paths), {}, [], {}, {}, [], [], []
+    paths, entry, cycles, trees, nodes, weights, per_region, subs = list(heur.paths), {}, [], {}, {}, {}, [], []
     timings = {"heuristic": time.perf_counter() - t}
     for tr, robots in zip(used, groups):
         sub = replace(instance, grid=tr.grid, robots=len(robots), goals=None,
@@ -182,19 +198,22 @@ def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: s
         subs.append((robots, plan))
         base = len(cycles)
         cycles.extend(plan.meta["patrol"]["cycles"])
-        for r, path, (ci, off), edges, held in zip(robots, plan.paths, plan.meta["patrol"]["robots"],
-                                                   plan.meta["trees"], plan.meta["tree_nodes"]):
-            paths[r], entry[r], trees[r], nodes[r] = path, [base + ci, off], edges, held
-        weights.extend(plan.meta.get("tree_weights", []))
+        own = plan.meta.get("tree_weights") or [None] * len(robots)
+        for r, path, (ci, off), edges, held, w in zip(robots, plan.paths, plan.meta["patrol"]["robots"],
+                                                      plan.meta["trees"], plan.meta["tree_nodes"], own):
+            paths[r], entry[r], trees[r], nodes[r], weights[r] = path, [base + ci, off], edges, held, w
         per_region.append({"moves": tr.length, "robots": len(robots), "tree_weights": plan.meta.get("tree_weights"),
-                           "makespan_mcpp": plan.meta.get("makespan_mcpp")})
+                           **{k: plan.meta.get(k) for k in JOINED_MAX + ("source", "stopped", "model")
+                              if k in plan.meta}})
         for key, v in plan.meta.get("timings", {}).items():
             timings[key] = timings.get(key, 0.0) + v
     first = subs[0][1]
     covering = sorted(entry)
-    meta = {**{k: v for k, v in first.meta.items() if k not in ("timings", "tree_weights", "regions")},
-            "timings": timings, "regions": per_region, "tree_weights": weights,
-            "makespan_mcpp": max((w for w in weights), default=0.0),
+    joined = {k: max(vals) for k in JOINED_MAX
+              if (vals := [p.meta[k] for _, p in subs if p.meta.get(k) is not None])}
+    meta = {**{k: v for k, v in first.meta.items() if k not in ("timings", "tree_weights", "regions") + JOINED_MAX},
+            **joined, "timings": timings, "regions": per_region,
+            "tree_weights": [weights[r] for r in covering],
             "trees": [trees[r] for r in covering], "tree_nodes": [nodes[r] for r in covering],
             "patrol": {"cycles": cycles, "robots": [entry[r] for r in covering]}}
     if idle:

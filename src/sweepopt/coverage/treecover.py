@@ -33,7 +33,8 @@ from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..results import BOUND_NAMES, OPTIMAL_GAP, relative_gap
 from ..solve import LinearModel, SolveResult, solve
-from .bounds import Bottleneck, all_whole, bottleneck_bound, cover_lower_bound, trivial_bound, whole_bound
+from .bounds import (Bottleneck, all_whole, bottleneck_bound, cover_lower_bound, lower_weight_totals,
+                     trivial_bound, whole_bound)
 from .keep import judged_makespan, keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
@@ -974,6 +975,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
         "source": res.source, "model": res.model_info, "costs": used,
         "local_search_makespan": res.heuristic.makespan if res.heuristic is not None else None,
         "tree_weights": list(cover.weights), "makespan_mcpp": cover.makespan, "timings": timings,
+        "lower_weights": dict(zip(("positive", "negative"), lower_weight_totals(graph))),  # a region's, joined
     }
     if note:
         meta["costs_note"] = note
@@ -1014,9 +1016,11 @@ def _milp_by_region(instance: Instance, *, keep_better: bool, regions: str, **op
     """:func:`milp_cover` on free space in several regions: each region's tree cover on its own map, the
     robots shared as the heuristic shares them (:func:`~sweepopt.coverage.tree_plans.by_region`).
 
-    The joined result's objective is the heaviest region's; its bound, the largest of the regions'
-    bounds, holds for every plan when the robots have starts (a robot cannot leave the region it starts
-    in), and for the heuristic's sharing of the robots otherwise, so only then can it prove optimality.
+    The joined objective is the heaviest region's.  With starts the sharing is forced (a robot cannot
+    leave the region it starts in), so the regions' bounds hold for every plan and the largest is the
+    joined bound.  Without starts they hold for the heuristic's sharing only: the joined bound is then
+    the largest vertex bound (a region's heaviest mega-cell needs a tree whatever the sharing), and the
+    sharing's bounds are in ``meta["regions"]`` and the message.
     """
     t_begin = time.perf_counter()
     rival = rival_plan(instance, regions) if keep_better else None
@@ -1027,28 +1031,41 @@ def _milp_by_region(instance: Instance, *, keep_better: bool, regions: str, **op
                            time_limit=limit, heuristic=None if rival is None else rival.plan)
     results = [p.solver for _, p in subs]
     rooted = plan.meta.get("rooted", False)
-    bounds = [r.bound for r in results if r.bound is not None]
-    bound = max(bounds) if bounds else None
-    solved = all(r.has_solution for r in results)
-    objective = max(p.meta["makespan_mcpp"] for _, p in subs) if solved else None
-    proven = (rooted and objective is not None and bound is not None
-              and relative_gap(objective, bound) <= (instance.gap or 0.0) + 1e-9)
-    status = "optimal" if proven else "feasible" if solved else next(r.status for r in results if not r.has_solution)
+    objective = max(p.meta["makespan_mcpp"] for _, p in subs)  # every region has a cover, solved or not
+    valid = BOUND_NAMES if rooted else ("vertex",)  # the names whose figures hold for every sharing
+    named = {name: max(vals) for name in valid
+             if (vals := [r.bounds[name] for r in results if r.bounds.get(name) is not None])}
+    if not rooted and options.get("objective", "makespan") == "makespan":
+        # whatever the sharing, region r holds at most n - R + 1 of the n robots' trees, which weigh
+        # positive_r + (their number) * negative_r or more there: the heaviest tree is at least the total / n
+        n, far = instance.require_robots(), len(subs) - 1
+        lw = [p.meta["lower_weights"] for _, p in subs]
+        named["trivial"] = max(0.0, sum(w["positive"] + (n - far) * w["negative"] for w in lw) / n)
+    bounds = [r.bound for r in results if r.bound is not None] if rooted else list(named.values())
+    bound = min(max(bounds), objective) if bounds else None
+    tol = min(instance.gap if instance.gap is not None else 1e-4, OPTIMAL_GAP)
+    proven = bound is not None and relative_gap(objective, bound) <= tol + 1e-12
+    status = ("optimal" if proven else "feasible" if any(r.has_solution for r in results)
+              else next(r.status for r in results))
     costs = {p.meta.get("costs") for _, p in subs}
     used = costs.pop() if len(costs) == 1 else "mixed"
-    named = {name: max(vals) for name in BOUND_NAMES
-             if (vals := [r.bounds[name] for r in results if r.bounds.get(name) is not None])}
     scope = ("the bound holds for every plan: a robot stays in the region it starts in" if rooted else
-             "the bound holds for that sharing of the robots")
-    if bound is not None and objective is not None:
-        bound = min(bound, objective)
+             "each region's bound holds for that sharing of the robots, the joined bound (vertex, or the total "
+             "over the robots) for any")
+    shared = "" if rooted else f" (for that sharing: {', '.join(_fmt_bound(r.bound) for r in results)})"
     solver = SolveResult(status, objective=objective, bound=bound, time=float(sum(r.time for r in results)),
-                         backend="highs", model=results[0].model, limit=next((r.limit for r in results if r.limit), None),
+                         backend="highs", model=results[0].model,
+                         limit=None if proven else next((r.limit for r in results if r.limit), None),
                          message=f"{len(subs)} region(s) solved one by one, robots shared among them as the heuristic "
-                                 f"shares them; {scope}; region statuses: {', '.join(r.status for r in results)}",
+                                 f"shares them; {scope}; region statuses: {', '.join(r.status for r in results)}"
+                                 + shared,
                          bounds=named)
+    for row, r in zip(plan.meta["regions"], results):
+        row.update(status=r.status, objective=r.objective, bound=r.bound)
+    sources = [p.meta.get("source") for _, p in subs]
+    source = next((x for x in ("milp", "regroup") if x in sources), sources[0])
     unit = 4.0 * (2 * instance.sensor.range + 1)
-    meta = {**plan.meta, "costs": used, "source": "milp"}
+    meta = {**plan.meta, "costs": used, "source": source}
     plan = replace(plan, method="milp", solver=solver, meta=meta)
     if not keep_better:
         return plan
@@ -1059,3 +1076,7 @@ def _milp_by_region(instance: Instance, *, keep_better: bool, regions: str, **op
     return _keep_better(instance, plan, objective=objective, unit=unit,
                         unit_name=f"route cost / {unit:g}" if used == "route" else "mega-cells", bound_for=bound_for,
                         regions=regions, rival=rival)
+
+
+def _fmt_bound(b: float | None) -> str:
+    return "-" if b is None else f"{b:.6g}"
