@@ -362,3 +362,11 @@ def test_more_robots_than_free_cells_is_refused_by_every_method(method):
     i = Instance(grid=GridMap(np.zeros((3, 3), bool)), sensor=Sensor(1))
     with pytest.raises(InstanceError, match="robots: 10 robots for 9 free cells"):
         sweepopt.sweep(i, method, robots=10)
+
+
+def test_a_team_the_plan_cannot_use_whole_is_reported():
+    # two regions; the sweep covers the larger (21 cells), the other is sealed: 26 robots cannot all be placed
+    rows = ["......", "......", ".....#", "....#.", "####..", "####.."]
+    plan = sweepopt.sweep(inst_of(rows), "milp", robots=26)
+    assert plan.report["secure"] and plan.n_robots < 26 and plan.meta["robots_asked"] == 26
+    assert "robots_asked" not in sweepopt.sweep(inst_of(rows), "milp", robots=3).meta

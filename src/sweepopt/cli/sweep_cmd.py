@@ -74,7 +74,9 @@ def report_lines(plan, inst) -> list[str]:
     lines = [
         f"{inst.name}: {'SECURE' if secure else 'NOT SECURE'} sweep {meta.get('direction')}, R = {inst.sensor.range}, "
         f"method {plan.method}",
-        f"  robots: {plan.n_robots} (row-scan bound {bounds.get('row_scan', meta.get('min_robots'))}, assignment "
+        f"  robots: {plan.n_robots}"
+        + (f" of the {meta['robots_asked']} asked, all the plan could use" if meta.get("robots_asked") else "")
+        + f" (row-scan bound {bounds.get('row_scan', meta.get('min_robots'))}, assignment "
         f"bound {_fmt(bounds.get('assignment'))}{_set_by(bounds.get('assignment_set_by') or {})})",
         f"  mission time: {rep.get('mission_time')}, distance: {rep.get('total_distance')}, "
         f"waiting: {rep.get('total_waiting')}",

@@ -90,4 +90,7 @@ def sweep(instance: Instance, method: str = DEFAULT_METHOD, *, progress: Progres
         raise InstanceError(f"robots: {k} robots for {free} free cells; a sweep has at most one robot per cell, "
                             f"so use at most {free} robots")
     plan = fn(instance, progress=progress or no_progress, **opts)
-    return replace(plan, meta={**plan.meta, "map_digest": instance.grid.digest})  # `check` compares it
+    more = {"map_digest": instance.grid.digest}  # `check` compares it
+    if isinstance(opts.get("robots"), int) and plan.n_robots != opts["robots"]:
+        more["robots_asked"] = opts["robots"]  # a team the plan could not use whole: the report says so
+    return replace(plan, meta={**plan.meta, **more})
