@@ -171,6 +171,8 @@ def test_a_result_stopped_at_a_loose_gap_target_is_not_called_optimal():
     assert "not proven optimal" in loose.message and loose.message.startswith("HiGHS Optimal")
     tight = SolveResult("optimal", objective=25.1944, bound=25.1933)  # within HiGHS's default 1e-4
     assert tight.status == "optimal" and tight.gap < OPTIMAL_GAP
+    near_zero = SolveResult("optimal", objective=2e-7, bound=0.0)  # HiGHS's absolute gap, 1e-6, proves it
+    assert near_zero.status == "optimal" and near_zero.gap == 1.0
 
 
 def test_a_known_bound_within_a_loose_gap_target_does_not_prove_optimality():

@@ -205,6 +205,10 @@ OPTIMAL_GAP = 1e-4 + 1e-9
 """The largest relative gap a result may have and still be called ``optimal`` (HiGHS's default
 ``mip_rel_gap``); one stopped at a looser gap target is ``feasible`` with ``limit="gap"``."""
 
+OPTIMAL_ABS_GAP = 1e-6
+"""An absolute gap that proves optimality whatever the relative one (HiGHS's ``mip_abs_gap``: near an
+objective of 0 the relative gap says little)."""
+
 
 @dataclass(frozen=True)
 class SolveResult:
@@ -242,7 +246,8 @@ class SolveResult:
                                     f"valid: {', '.join(BOUND_NAMES)}")
         if self.gap is None and self.objective is not None and self.bound is not None:
             object.__setattr__(self, "gap", relative_gap(self.objective, self.bound))
-        if self.status == "optimal" and self.gap is not None and self.gap > OPTIMAL_GAP:
+        if (self.status == "optimal" and self.gap is not None and self.gap > OPTIMAL_GAP
+                and not abs(self.objective - self.bound) <= OPTIMAL_ABS_GAP):
             # a run stopped at a looser gap target (``gap=0.3``) has an incumbent, not a proven optimum
             object.__setattr__(self, "status", "feasible")
             object.__setattr__(self, "limit", self.limit or "gap")
