@@ -92,3 +92,13 @@ def test_unknown_direction_is_a_usage_error():
     with pytest.raises(SystemExit) as e:
         main(["min-robots", TEE, "--direction", "up"])
     assert e.value.code == 2
+
+
+def test_an_instance_team_the_sweep_does_not_take_is_noted(capsys, tmp_path):
+    inst = tmp_path / "i.toml"
+    inst.write_text(f'map = "{ROOM}"\nrobots = 9\n[sensor]\nrange = 1\n')
+    assert main(["sweep", str(inst)]) == 0
+    out = capsys.readouterr().out
+    assert "note: the instance's robots = 9 is its coverage team; the sweep took the team it needs (5)" in out
+    assert main(["sweep", str(inst), "--robots", "9"]) == 0
+    assert "coverage team" not in capsys.readouterr().out

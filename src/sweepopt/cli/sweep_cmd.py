@@ -218,7 +218,12 @@ def run(args: argparse.Namespace) -> int:
                "total_distance": rep.get("total_distance"), "total_waiting": rep.get("total_waiting"),
                **{k: meta[k] for k in keep if k in meta}, "sync": list(plan.sync), "report": rep,
                "timings": meta.get("timings", {}), "written": written}
-    text = "\n".join(report_lines(plan, inst)) + "\n" + format_report(rep)
+    lines = report_lines(plan, inst)
+    if args.robots is None and inst.robots is not None and inst.starts is None and plan.n_robots != inst.robots:
+        # one instance file serves both jobs: its team is the coverage's, the sweep sizes its own line
+        lines.append(f"  note: the instance's robots = {inst.robots} is its coverage team; the sweep took the team it "
+                     f"needs ({plan.n_robots}); give --robots {inst.robots} to sweep with that many")
+    text = "\n".join(lines) + "\n" + format_report(rep)
     text += footer(meta.get("timings", {}), written)
     emit(args, payload, text)
     return 0 if rep.get("valid") else 1
