@@ -54,6 +54,7 @@ __all__ = [
     "Instance",
     "load_instance",
     "as_instance",
+    "require_team_fits",
     "INSTANCE_LOADERS",
     "VARIANTS",
     "PREFERENCES",
@@ -284,3 +285,11 @@ def as_instance(instance: Any, what: str) -> Instance:
         raise InstanceError(f"{what} needs an Instance (see sweepopt.load_instance) or an instance file's path, "
                             f"got {type(instance).__name__}")
     return instance
+
+
+def require_team_fits(grid: GridMap, robots: int | None, plan: str) -> None:
+    """A team larger than the free cells is an :class:`~sweepopt.errors.InstanceError` (a ``plan``,
+    "coverage plan" or "sweep", has at most one robot per cell); no method caps it silently."""
+    if isinstance(robots, int) and not isinstance(robots, bool) and robots > grid.n_free:
+        raise InstanceError(f"robots: {robots} robots for {grid.n_free} free cells; a {plan} has at most one robot "
+                            f"per cell, so use at most {grid.n_free} robots")

@@ -152,7 +152,7 @@ def _typed(df):
         elif t in ("Int64", "Float64"):
             col = pd.to_numeric(col, errors="coerce")
         elif t == "string":  # a resumed row's empty cell is "not given", as a fresh row's None is
-            col = col.where(col.astype(object).map(lambda v: v != ""), None)
+            col = col.mask(col.astype(object) == "")
         df[c] = col.astype(t)
     return df
 

@@ -16,8 +16,8 @@ from typing import Any, Callable
 
 from ..check import check
 from .complete import complete_plan
-from ..errors import InstanceError, UnknownOptionError
-from ..instance import Instance, as_instance
+from ..errors import UnknownOptionError
+from ..instance import Instance, as_instance, require_team_fits
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import COVER_METHODS
@@ -57,10 +57,7 @@ def resolve(instance: Instance, method: str | None = None, **opts: Any) -> tuple
     shared = {k: opts.pop(k) for k in INSTANCE_OPTIONS if k in opts}
     check_options(name, fn, opts)
     instance = instance.replace(method=name, **shared)
-    free = instance.grid.n_free
-    if instance.robots is not None and instance.robots > free:
-        raise InstanceError(f"robots: {instance.robots} robots for {free} free cells; a coverage plan has at "
-                            f"most one robot per cell, so use at most {free} robots")
+    require_team_fits(instance.grid, instance.robots, "coverage plan")
     return name, instance, opts
 
 

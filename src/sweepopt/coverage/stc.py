@@ -25,7 +25,7 @@ from .decompose import Decomposition, decompose
 from .split import assign_parts, build_paths, equal_cuts, parts_of, step_costs
 from .tour import circumnavigate, tour_cells
 
-__all__ = ["Tour", "stc_tours", "stc_tour", "spanning_tree", "allocate", "heuristic_cover", "REGION_POLICIES"]
+__all__ = ["Tour", "region_grids", "stc_tours", "stc_tour", "spanning_tree", "allocate", "heuristic_cover", "REGION_POLICIES"]
 
 REGION_POLICIES = ("all", "largest")
 
@@ -60,7 +60,8 @@ def spanning_tree(graph: nx.Graph) -> nx.Graph:
     return nx.minimum_spanning_tree(graph, weight="weight", algorithm="prim")
 
 
-def _components(grid: GridMap) -> list[GridMap]:
+def region_grids(grid: GridMap) -> list[GridMap]:
+    """One map per 4-connected region of the free space (the others blocked), largest first."""
     lab, n = ndimage.label(grid.free)
     if n <= 1:
         return [grid]
@@ -79,7 +80,7 @@ def stc_tours(instance: Instance, *, timings: dict | None = None, progress: Prog
     variant, prefer, seed = instance.variant, instance.prefer, instance.seed
     tours: list[Tour] = []
     t = time.perf_counter()
-    comps = _components(instance.grid)
+    comps = region_grids(instance.grid)
     decomps = [decompose(g, instance.sensor, variant, prefer, seed) for g in comps]
     timings["decompose"] = timings.get("decompose", 0.0) + time.perf_counter() - t
     total = sum(d.graph.number_of_nodes() for d in decomps)

@@ -171,29 +171,33 @@ def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: s
     largest over the regions, and the other keys (``model``, ``stopped``, ...) are the first region's,
     the largest.
     """
-    from .stc import heuristic_cover, stc_tours
+    from .stc import heuristic_cover, region_grids
 
     t = time.perf_counter()
     heur = heuristic if heuristic is not None else heuristic_cover(instance, regions=regions)  # raises the
     # typed error when the robots are too few for the regions
-    tours = stc_tours(instance)
+    # outside the basic variant each region has one tour, in the same order (largest first): its map and
+    # tour length are all that is needed here, so the heuristic's tours are not built again
     n = len(heur.paths)
     idle = set(heur.meta.get("idle_robots", []))
-    used = [tr for tr, reg in zip(tours, heur.meta["regions"]) if reg["robots"] > 0]
+    grids = region_grids(instance.grid)
+    if len(grids) != len(heur.meta["regions"]):  # pragma: no cover - a region without a tour (basic variant)
+        raise InstanceError(f"{len(grids)} regions but {len(heur.meta['regions'])} tours: plan with variant improved")
+    used = [(g, reg["moves"]) for g, reg in zip(grids, heur.meta["regions"]) if reg["robots"] > 0]
     if not used:  # pragma: no cover - the heuristic gives every region it keeps a tour and a robot
         raise InfeasibleError("no region of the free space has a tour for the robots")
     groups: list[list[int]] = [[] for _ in used]
     for r, (ci, _cut) in zip([r for r in range(n) if r not in idle], heur.meta["patrol"]["robots"]):
         groups[ci].append(r)
     limit = instance.time_limit if time_limit is None else time_limit
-    total = float(sum(tr.length for tr in used)) or 1.0
+    total = float(sum(moves for _, moves in used)) or 1.0
     starts = instance.starts
     paths, entry, cycles, trees, nodes, weights, per_region, subs = list(heur.paths), {}, [], {}, {}, {}, [], []
     timings = {"heuristic": time.perf_counter() - t}
-    for tr, robots in zip(used, groups):
-        sub = replace(instance, grid=tr.grid, robots=len(robots), goals=None,
+    for (grid, moves), robots in zip(used, groups):
+        sub = replace(instance, grid=grid, robots=len(robots), goals=None,
                       starts=None if starts is None else tuple(starts[r] for r in robots),
-                      time_limit=max(0.5, limit * tr.length / total))
+                      time_limit=max(0.5, limit * moves / total))
         plan = run(sub)
         subs.append((robots, plan))
         base = len(cycles)
@@ -202,7 +206,7 @@ def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: s
         for r, path, (ci, off), edges, held, w in zip(robots, plan.paths, plan.meta["patrol"]["robots"],
                                                       plan.meta["trees"], plan.meta["tree_nodes"], own):
             paths[r], entry[r], trees[r], nodes[r], weights[r] = path, [base + ci, off], edges, held, w
-        per_region.append({"moves": tr.length, "robots": len(robots), "tree_weights": plan.meta.get("tree_weights"),
+        per_region.append({"moves": moves, "robots": len(robots), "tree_weights": plan.meta.get("tree_weights"),
                            **{k: plan.meta.get(k) for k in JOINED_MAX + ("source", "stopped", "model")
                               if k in plan.meta}})
         for key, v in plan.meta.get("timings", {}).items():

@@ -10,8 +10,8 @@ import inspect
 from dataclasses import replace
 from typing import Any
 
-from ..errors import InstanceError, UnknownOptionError
-from ..instance import Instance, as_instance
+from ..errors import UnknownOptionError
+from ..instance import Instance, as_instance, require_team_fits
 from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import SWEEP_DEFAULT
@@ -85,10 +85,7 @@ def sweep(instance: Instance, method: str = DEFAULT_METHOD, *, progress: Progres
     _options(method, fn, opts)
     if "direction" in opts:
         check_sweep_direction(opts["direction"])
-    k, free = opts.get("robots", instance.robots), instance.grid.n_free
-    if isinstance(k, int) and not isinstance(k, bool) and k > free:  # every method refuses, none caps silently
-        raise InstanceError(f"robots: {k} robots for {free} free cells; a sweep has at most one robot per cell, "
-                            f"so use at most {free} robots")
+    require_team_fits(instance.grid, opts.get("robots", instance.robots), "sweep")
     plan = fn(instance, progress=progress or no_progress, **opts)
     more = {"map_digest": instance.grid.digest}  # `check` compares it
     if isinstance(opts.get("robots"), int) and plan.n_robots != opts["robots"]:

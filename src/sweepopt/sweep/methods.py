@@ -27,7 +27,7 @@ from ..plan import Plan
 from ..progress import Progress, no_progress
 from ..registry import SWEEP_METHODS
 from .pipeline import heuristic_sweep
-from .solver import _better, plan_bounds, sweep_milp
+from .solver import better_plan, plan_bounds, sweep_milp
 from .zones import min_robots
 
 __all__ = ["METHODS", "BEST_CANDIDATES", "row_scan_direction", "heuristic_method", "milp_method", "best_method",
@@ -43,10 +43,15 @@ MILP_SHARE = 0.5
 """Share of ``best``'s time limit the first candidate may use; the second gets what is left."""
 
 
+def row_scan_counts(instance: Instance) -> dict[str, int]:
+    """The row-scan count of each direction, in the order of ``DIRECTIONS``."""
+    return {d: min_robots(instance.grid, instance.sensor, d).count for d in DIRECTIONS}
+
+
 def row_scan_direction(instance: Instance) -> str:
     """The direction (of four) with the smallest row-scan count (ties: the order of ``DIRECTIONS``)."""
-    counts = [min_robots(instance.grid, instance.sensor, d).count for d in DIRECTIONS]
-    return DIRECTIONS[counts.index(min(counts))]
+    counts = row_scan_counts(instance)
+    return min(counts, key=counts.get)
 
 
 def _with_meta(plan: Plan, **more) -> Plan:
@@ -69,7 +74,7 @@ def heuristic_method(instance: Instance, *, robots: int | None = None, direction
     chosen_by, tried = None, None
     if direction == "best":
         t0 = time.perf_counter()
-        counts = {d: min_robots(instance.grid, instance.sensor, d).count for d in DIRECTIONS}
+        counts = row_scan_counts(instance)
         tied = [d for d in DIRECTIONS if counts[d] == min(counts.values())]
         plan, tried = None, []
         for d in tied:
@@ -87,7 +92,7 @@ def heuristic_method(instance: Instance, *, robots: int | None = None, direction
                 continue
             tried.append({"direction": d, "row_scan": counts[d], "secure": bool(p.report["secure"]),
                           "robots": p.report["robots"], "mission_time": p.report["mission_time"]})
-            plan = p if plan is None else _better(plan, p)
+            plan = p if plan is None else better_plan(plan, p)
         chosen_by = "row_scan" if len(tried) == 1 else "row_scan, then the checker"
     else:
         plan = heuristic_sweep(instance, robots=robots, direction=direction, max_rounds=max_rounds, spacing=spacing,

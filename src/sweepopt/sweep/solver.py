@@ -250,7 +250,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
                             time_limit=cap, ordered=ordered, lanes=lanes)
             last = time.perf_counter() - t1
             tried.append({**_team_row(p), "direction": b.direction})
-            out = p if out is None else _better(out, p)
+            out = p if out is None else better_plan(out, p)
         return out
 
     best = orders(first)
@@ -260,7 +260,7 @@ def sweep_milp(instance: Instance, *, robots: int | None = None, direction: str 
     for b in (ranked or ())[1:]:
         if not best.report["secure"] or b.assignment > best.n_robots or not time_for(OTHER_DIRECTION_AFTER * last):
             break
-        best = _better(best, orders(b))
+        best = better_plan(best, orders(b))
     def done(plan: Plan) -> Plan:
         """``plan``, compacted when secure, with every try of this call, the directions ranked and the
         whole time in its meta."""
@@ -345,7 +345,7 @@ def _rank(report) -> tuple:
             report["total_waiting"])
 
 
-def _better(a: Plan, b: Plan) -> Plan:
+def better_plan(a: Plan, b: Plan) -> Plan:
     """The better of two checked plans by :func:`_rank` (the first on a tie)."""
     return a if _rank(a.report) <= _rank(b.report) else b
 
