@@ -77,7 +77,7 @@ def test_a_sealed_pocket_is_reported_and_does_not_make_the_sweep_insecure(tmp_pa
 def test_sweep_bad_input_exits_2_with_one_line(capsys):
     assert main(["sweep", TEE, "--range", "0"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err.count("\n") == 0 and "R = 0 a moving robot never blocks" in err
+    assert err.count("\n") == 0 and "R = 0 a robot blocks only the cell it stands on" in err
     assert main(["sweep", TEE, "--range", "1", "--robots", "2", "--method", "heuristic"]) == 2
     err = capsys.readouterr().err
     assert "too few" in err and "row 1" in err and "--robots 5" in err

@@ -145,7 +145,7 @@ def test_more_robots_than_the_bound_still_secure():
 # -- errors ----------------------------------------------------------------------------------------
 
 def test_range_zero_is_infeasible_with_a_reason():
-    with pytest.raises(InfeasibleError, match=r"R = 0 a moving robot never blocks.*R >= 1"):
+    with pytest.raises(InfeasibleError, match=r"R = 0 a robot blocks only the cell it stands on.*R >= 1"):
         sweep(inst("sweep-corridor-3.txt", radius=0))
 
 

@@ -147,3 +147,16 @@ def test_report_survives_write_then_read(tmp_path):
     back = read_plan(out)
     assert back.report["first_recontamination"] == json.loads(json.dumps(rep.to_dict()))["first_recontamination"]
     assert check(back, g).to_dict() == rep.to_dict()
+
+
+def test_range_zero_train_is_secure_and_one_walker_is_not():
+    """At R = 0 a cell blocks when it is seen at both ends of a step, so a robot that steps onto the cell
+    the one ahead of it leaves holds that cell: two robots in a train sweep a corridor (the planners
+    refuse R = 0, the checker judges such plans)."""
+    g = GridMap(np.zeros((4, 1), bool))
+    one = check(sweep_plan([[[r, 0] for r in range(4)]], 0, g.shape), g)
+    assert not one["secure"] and one["recontaminations"] > 0
+    head = [[r, 0] for r in (1, 2, 3)]
+    tail = [[r, 0] for r in (0, 1, 2)]
+    two = check(sweep_plan([head, tail], 0, g.shape), g)
+    assert two.valid and two["secure"] and two["recontaminations"] == 0

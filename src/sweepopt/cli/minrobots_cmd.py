@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 
-from ..errors import InstanceError
 from ..instance import DIRECTIONS, load_instance
 from .common import emit
 
@@ -47,11 +46,11 @@ def _where(set_by: dict) -> str:
 
 def run(args: argparse.Namespace) -> int:
     from ..sweep import best_direction, certify_team, plan_bounds  # loaded on use, as in `sweep`
+    from ..sweep.setup import require_range
 
     inst = load_instance(args.instance, range=args.range)
-    if args.certify and inst.sensor.range < 1:
-        raise InstanceError("sensor.range is 0: at R = 0 no sweep is secure (a moving robot never blocks); "
-                            "use a range of 1 or more")
+    if args.certify:
+        require_range(inst.sensor.range)
     direction = args.direction or inst.direction
     b = best_direction(inst) if direction == "best" else plan_bounds(inst, direction, inst.starts)
     m = b.row_scan

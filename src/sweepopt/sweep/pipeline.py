@@ -50,7 +50,7 @@ from ..progress import Progress, no_progress
 from ..sensor import footprints
 from .frame import Frame, check_direction
 from .repair import line_positions
-from .setup import SweepSetup, make_setup
+from .setup import SweepSetup, make_setup, require_range
 from .zones import MinRobots, min_robots, row_zones
 
 __all__ = ["heuristic_sweep", "SyncLine"]
@@ -97,10 +97,7 @@ def _validated(instance: Instance, robots: int | None, direction: str | None, ma
         raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
     direction = check_direction(instance.direction if direction is None else direction)
     radius = instance.sensor.range
-    if radius == 0:
-        raise InfeasibleError(
-            "sensor.range is 0: at R = 0 a moving robot never blocks the intruder (a cell blocks only if it is "
-            "seen at both ends of a step), so no sweep is secure; use R >= 1 (--range 1)")
+    require_range(radius)
     rounds = instance.max_rounds if max_rounds is None else max_rounds
     if isinstance(rounds, bool) or not isinstance(rounds, (int, np.integer)) or rounds < 0:
         raise InstanceError(f"max_rounds must be a whole number >= 0, got {rounds!r}")

@@ -14,11 +14,21 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from ..errors import InstanceError
+from ..errors import InfeasibleError, InstanceError
 from ..grid import GridMap
 from ..types import Cell
 
-__all__ = ["SweepSetup", "swept_component", "lane_cells", "make_setup"]
+__all__ = ["SweepSetup", "swept_component", "lane_cells", "make_setup", "require_range"]
+
+
+def require_range(radius: int) -> None:
+    """Refuse R = 0, which no sweep planner here can serve (one message for every entry point)."""
+    if radius < 1:
+        raise InfeasibleError(
+            "sensor.range is 0: at R = 0 a robot blocks only the cell it stands on (a cell blocks if it is "
+            "seen at both ends of a step), so a moving line of robots opens a gap at every step unless a "
+            "second line follows on its heels; the sweep planners need R >= 1 (--range 1), and "
+            "`sweepopt check` judges a plan made by other means")
 
 
 @dataclass(frozen=True, eq=False)

@@ -42,7 +42,7 @@ from .assign import assign_robots
 from ..check.contamination import sealed_cells
 from .executor import execute
 from .lookout import lookout_phases, lookouts
-from .setup import swept_component
+from .setup import require_range, swept_component
 from .stops import look_ahead, wave_stops
 from .traffic import WalkLengths
 from .waves import STEPS, Waves, clearing_waves, least_team, row_waves
@@ -356,10 +356,7 @@ def _check_request(instance: Instance, robots, time_limit, pacing: str) -> None:
         raise UnknownOptionError(f"unknown pacing {pacing!r}; valid: {', '.join(PACINGS)}")
     if not isinstance(instance, Instance):
         raise InstanceError(f"sweep needs an Instance (see sweepopt.load_instance), got {type(instance).__name__}")
-    if instance.sensor.range == 0:
-        raise InfeasibleError(
-            "sensor.range is 0: at R = 0 a moving robot never blocks the intruder (a cell blocks only if it is "
-            "seen at both ends of a step), so no sweep is secure; use a range of 1 or more")
+    require_range(instance.sensor.range)
     if time_limit is not None and not time_limit > 0:
         raise InstanceError(f"time_limit must be > 0 seconds, got {time_limit!r}")
     if robots is not None and (isinstance(robots, bool) or not isinstance(robots, (int, np.integer)) or robots < 1):
