@@ -109,7 +109,7 @@ def test_too_few_robots_for_the_regions():
     obs = np.zeros((4, 13), bool)
     obs[:, 8] = True
     inst = Instance(grid=GridMap(obs), sensor=Sensor(0), robots=1)
-    with pytest.raises(TooFewRobotsError, match=r"2 separate regions .* --robots 2 or more, or --regions largest"):
+    with pytest.raises(TooFewRobotsError, match=r"2 separate regions .* --robots 2 or more, --regions largest to cover the 1 largest, or --regions 1 to put every robot in the largest \(66\.7 % of the tour cells\)"):
         cover(inst)
     plan = cover(inst, regions="largest")
     assert plan.report["valid"] and plan.report["coverage"] == pytest.approx(32 / 48)
@@ -276,8 +276,14 @@ def test_unknown_option_of_a_method():
 
 
 def test_unknown_regions_policy():
-    with pytest.raises(InstanceError, match=r"unknown regions policy 'some'; valid: all, largest"):
+    with pytest.raises(InstanceError, match=r"unknown regions policy 'some'; valid: all, largest, or a whole number"):
         cover(open_instance(4, 4, robots=1), regions="some")
+
+
+@pytest.mark.parametrize("bad", [0, -1, True, 1.5, "2"])
+def test_region_count_must_be_a_whole_number_of_at_least_one(bad):
+    with pytest.raises(InstanceError, match="unknown regions policy"):
+        cover(open_instance(4, 4, robots=1), regions=bad)
 
 
 def test_unknown_variant_and_preference_as_options():

@@ -15,7 +15,9 @@ Definitions (DESIGN.md, "Exact semantics"):
 * visible cells: the free cells that some free cell a robot can reach senses (a robot's 4-connected
   region of free space, and whatever its sensor sees beyond it); ``coverage_visible`` is the covered
   share of them, ``unseeable`` lists the free cells outside them (no route can sense those), and
-  ``complete_visible`` says that every visible cell is covered;
+  ``complete_visible`` says that every visible cell is covered; ``regions`` counts the 4-connected
+  regions of free space and ``regions_reached`` those some robot stands in (a plan that leaves regions
+  without a robot, by its region policy, says so here);
 * ``worst_revisit``: with ``meta["patrol"]`` (closed cycles that the robots keep following), the
   longest time between two sensings of a covered cell, in steady state.
 """
@@ -168,7 +170,11 @@ def check_coverage(plan: Plan, grid: GridMap) -> Report:
         )
         visible = visible_cells(grid, plan.sensor, all_cells).ravel()
         n_vis = int(visible.sum())
+        lab, n_regions = ndimage.label(grid.free)
+        reached = np.unique(lab[all_cells[:, 0], all_cells[:, 1]])
         metrics.update(
+            regions=int(n_regions),
+            regions_reached=int((reached > 0).sum()),
             visible_cells=n_vis,
             coverage_visible=int((covered & visible).sum()) / max(n_vis, 1),
             unseeable=[list(divmod(int(k), grid.width)) for k in np.flatnonzero(free & ~visible)],

@@ -10,6 +10,19 @@ from ..io.mcpp import mcpp_summary
 from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
 
 
+def region_policy(text: str) -> str | int:
+    """``--regions``: all, largest or a whole number M >= 1 (the M largest regions)."""
+    if text in ("all", "largest"):
+        return text
+    try:
+        m = int(text)
+    except ValueError:
+        m = 0
+    if m < 1:
+        raise argparse.ArgumentTypeError(f"invalid regions policy {text!r}: give all, largest or a whole number >= 1")
+    return m
+
+
 def add_parser(sub: argparse._SubParsersAction) -> None:
     listing = "\n".join(f"  {name:<12} {about}" for name, about in methods("cover").items())
     p = sub.add_parser("cover", help="plan surveillance coverage paths and check them",
@@ -21,7 +34,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--variant", choices=VARIANTS, help="basic: obstacle-free mega-cells only; improved: every mega-cell with free space; "
                         "complete: improved, plus viewpoints so that every visible free cell is sensed")
     p.add_argument("--prefer", choices=PREFERENCES, help="edge preference of the spanning tree (fewer turns)")
-    p.add_argument("--regions", choices=["all", "largest"], help="heuristic, split-milp, milp: cover every separate region (default) or only as many of the largest as there are robots")
+    p.add_argument("--regions", type=region_policy, metavar="all|largest|M",
+                   help="maps whose free space falls into separate regions: cover every region (all, the default), "
+                        "as many of the largest as there are robots (largest), or the M largest with the whole team "
+                        "shared among them (1: every robot in the largest region)")
     p.add_argument("--time-limit", type=float,
                    help="solver methods: time limit in seconds (best: for all its candidates together)")
     p.add_argument("--gap", type=float, help="solver methods: relative MIP gap to stop at")

@@ -37,7 +37,7 @@ _RIVALS: "OrderedDict[bytes, Rival]" = OrderedDict()
 instance, and the heuristic's plan is the same for both."""
 
 
-def _rival_key(instance: Instance, regions: str) -> bytes | None:
+def _rival_key(instance: Instance, regions: str | int) -> bytes | None:
     try:  # the heuristic does not depend on the method asked for, the time limit or the gap
         same = replace(instance, method="heuristic", time_limit=1.0, gap=0.0)
         return hashlib.sha1(pickle.dumps((same, regions))).digest()
@@ -45,7 +45,7 @@ def _rival_key(instance: Instance, regions: str) -> bytes | None:
         return None
 
 
-def rival_plan(instance: Instance, regions: str = "all") -> Rival:
+def rival_plan(instance: Instance, regions: str | int = "all") -> Rival:
     """The paper's heuristic plan for ``instance``, checked (or the error that stopped it); made once
     per instance content (``seconds`` is what it took when it was made)."""
     from .stc import heuristic_cover  # the pipeline imports the methods' modules: import when used
@@ -90,13 +90,14 @@ def judged_makespan(instance: Instance, plan: Plan, report) -> tuple[float, str]
 
 
 def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit: float, unit_name: str,
-                bound_for: str, regions: str = "all", rival: Rival | None = None) -> Plan:
+                bound_for: str, regions: str | int = "all", rival: Rival | None = None) -> Plan:
     """``plan`` (a solver method's, unchecked) or the heuristic's paths, whichever the checker finds shorter.
 
     ``objective`` is the model's objective in its unit, ``unit`` the fine steps (or terrain cost) of one
     model unit, ``unit_name`` its name and ``bound_for`` what the solver's bound bounds.  Ties keep the
     model's plan.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
-    region policy (``"largest"``: as many of the largest regions as there are robots); ``rival`` the
+    region policy (``"largest"``: as many of the largest regions as there are robots; ``m``: the ``m``
+    largest); ``rival`` the
     heuristic's plan when it was made already (:func:`rival_plan`).
     """
     t = time.perf_counter()

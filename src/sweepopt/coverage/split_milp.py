@@ -36,7 +36,7 @@ from ..types import Cell
 from .split import build_paths, equal_cuts, part_costs, parts_of, split_makespan, step_costs
 from .bounds import all_whole, whole_bound
 from .keep import keep_better as _keep_better, reserve_after, rival_plan
-from .stc import REGION_POLICIES, stc_tours, tree_options
+from .stc import check_regions, stc_tours, tree_options
 
 __all__ = ["FORMULATIONS", "SplitModel", "build_split_model", "greedy_split", "improve_order", "split_cycle", "split_milp_cover", "OBJECTIVES", "travel_costs"]
 
@@ -520,7 +520,7 @@ def _evaluate(move: np.ndarray, d_all: np.ndarray | None, cuts: np.ndarray, assi
 
 def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, objective: str | None = None,
                      candidates: int = 240, refine: int = 2, formulation: str = "assign",
-                     keep_better: bool = True, regions: str = "all") -> Plan:
+                     keep_better: bool = True, regions: str | int = "all") -> Plan:
     """The heuristic's tour, cut by the balanced-split MILP (cut points and robot-to-part assignment).
 
     ``objective`` is ``"cost"`` (weighted makespan) on weighted maps and ``"steps"`` otherwise, unless
@@ -534,10 +534,10 @@ def split_milp_cover(instance: Instance, *, progress: Progress = no_progress, ob
     then ``feasible`` at best, with the bound of that sharing.  With ``keep_better`` the heuristic's paths
     are returned when the checker finds them shorter (labelled, ``meta["model_vs_checked"]``).
     ``regions="largest"`` covers only as many of the largest regions as there are robots (the heuristic's
-    policy), for maps with more regions than robots.
+    policy), for maps with more regions than robots; a whole number ``m`` the ``m`` largest, with every
+    robot shared among them (``regions=1``: all in the largest).
     """
-    if regions not in REGION_POLICIES:
-        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    regions = check_regions(regions)
     n = instance.require_robots()
     if objective is None:
         objective = "cost" if instance.grid.weighted else "steps"
@@ -607,7 +607,7 @@ def _split_one(instance: Instance, tour, n: int, objective: str, candidates: int
 
 
 def _split_regions(instance: Instance, tours: list, objective: str, candidates: int, refine: int, formulation: str,
-                   progress: Progress, timings: dict, regions: str = "all") -> Plan:
+                   progress: Progress, timings: dict, regions: str | int = "all") -> Plan:
     """Several regions (or more robots than tour cells): the heuristic's sharing of robots among tours (robots
     it leaves idle stay idle), each tour split by :func:`split_cycle`."""
     from .stc import heuristic_cover

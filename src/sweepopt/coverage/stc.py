@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import heapq
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import networkx as nx
@@ -25,9 +26,38 @@ from .decompose import Decomposition, decompose
 from .split import assign_parts, build_paths, equal_cuts, parts_of, step_costs
 from .tour import circumnavigate, tour_cells
 
-__all__ = ["Tour", "region_grids", "stc_tours", "stc_tour", "spanning_tree", "allocate", "heuristic_cover", "REGION_POLICIES"]
+__all__ = ["Tour", "region_grids", "stc_tours", "stc_tour", "spanning_tree", "allocate", "heuristic_cover",
+           "REGION_POLICIES", "check_regions", "kept_regions"]
 
 REGION_POLICIES = ("all", "largest")
+"""The named region policies; a whole number ``m >= 1`` is a policy too: the ``m`` largest regions."""
+
+
+def check_regions(regions) -> str | int:
+    """A valid region policy (``"all"``, ``"largest"`` or a whole number ``m >= 1``), else :class:`InstanceError`."""
+    if regions in REGION_POLICIES:
+        return regions
+    if isinstance(regions, (int, np.integer)) and not isinstance(regions, bool) and regions >= 1:
+        return int(regions)
+    raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}, or a whole "
+                        "number m >= 1 (the m largest regions)")
+
+
+def kept_regions(lengths: Sequence[float], n: int, regions: str | int) -> list[int] | None:
+    """The regions a policy covers with ``n`` robots: ``None`` for every region (``"all"``, or a count no
+    smaller than the regions), else their indices, largest first (ties to the earlier region).
+
+    ``"largest"``: as many of the largest as there are robots; ``m``: the ``m`` largest (all of them when
+    there are no more), which needs a robot each (:class:`TooFewRobotsError`).  ``"all"`` with too few robots is the caller's error
+    to raise (it knows what to suggest).
+    """
+    if regions == "all":
+        return None
+    want = min(n if regions == "largest" else regions, len(lengths))
+    if want > n:
+        raise TooFewRobotsError(f"--regions {regions} needs at least {want} robots (one a region), got {n}: "
+                                f"give --robots {want} or more, or a smaller --regions")
+    return None if want == len(lengths) else sorted(range(len(lengths)), key=lambda i: (-lengths[i], i))[:want]
 
 
 @dataclass(frozen=True, eq=False)
@@ -141,14 +171,16 @@ def allocate(n: int, sizes: list[float], caps: list[int]) -> list[int]:
 
 def _too_few(n: int, tours: list[Tour]) -> TooFewRobotsError:
     lens = sorted((t.length for t in tours), reverse=True)
+    cells = sorted((len(t.cells) for t in tours), reverse=True)
+    share = 100.0 * cells[0] / sum(cells)
     return TooFewRobotsError(
         f"the free space forms {len(tours)} separate regions (tours of {lens[0]} .. {lens[-1]} moves) and "
-        f"{n} robots cannot reach them all: use --robots {len(tours)} or more, or --regions largest "
-        "to cover only the largest regions"
+        f"{n} robots cannot reach them all: use --robots {len(tours)} or more, --regions largest to cover "
+        f"the {n} largest, or --regions 1 to put every robot in the largest ({share:.1f} % of the tour cells)"
     )
 
 
-def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, regions: str = "all") -> Plan:
+def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, regions: str | int = "all") -> Plan:
     """The paper's pipeline: one spanning tree and tour per region, cut into near-equal parts.
 
     Variant, edge preference and seed are the instance's (:func:`~sweepopt.coverage.cover` writes
@@ -156,10 +188,11 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
 
     ``regions="all"`` covers every region (error when there are fewer robots than regions);
     ``"largest"`` covers as many of the largest regions as there are robots (with given starts: the
-    regions the robots start in).
+    regions the robots start in); a whole number ``m`` covers the ``m`` largest regions (by tour length)
+    and shares every robot among them, so ``regions=1`` puts the whole team in the largest region (with
+    given starts: robots that start elsewhere stay idle).
     """
-    if regions not in REGION_POLICIES:
-        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    regions = check_regions(regions)
     n = instance.require_robots()
     timings: dict[str, float] = {}
     tours = stc_tours(instance, timings=timings, progress=progress)
@@ -173,13 +206,11 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
     starts = list(instance.starts) if instance.starts is not None else None
     # which robots go to which region
     groups: list[list[int]] = [[] for _ in tours]
+    chosen = kept_regions([tr.length for tr in tours], n, regions)
     if starts is None:
-        if n < len(tours):
-            if regions == "all":
-                raise _too_few(n, tours)
-            keep = sorted(range(len(tours)), key=lambda i: -tours[i].length)[:n]
-        else:
-            keep = list(range(len(tours)))
+        if regions == "all" and n < len(tours):
+            raise _too_few(n, tours)
+        keep = list(range(len(tours))) if chosen is None else chosen
         counts = allocate(n, [tours[i].cost for i in keep], [tours[i].length for i in keep])
         r = 0
         for i, c in zip(keep, counts):
@@ -197,6 +228,8 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
                 by_comp.setdefault(comp, []).append(ri)
         for comp, idx in comp_of.items():
             robots = by_comp.get(comp, [])
+            if chosen is not None and regions != "largest":
+                idx = [i for i in idx if i in chosen]
             if len(robots) < len(idx):
                 if regions == "all":
                     raise TooFewRobotsError(

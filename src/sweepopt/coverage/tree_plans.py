@@ -17,7 +17,7 @@ from ..progress import Progress, no_progress
 from .decompose import Decomposition, decompose
 from .bounds import trivial_bound
 from .local_search import forest_cover
-from .stc import REGION_POLICIES, tree_options
+from .stc import check_regions, tree_options
 from .tour import circumnavigate, tour_cells
 from .trees import TreeCover
 
@@ -106,7 +106,7 @@ def cover_plan(instance: Instance, decomp: Decomposition, cover: TreeCover, meth
 
 
 def forest_method(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
-                  rounds: int = 200, ls_time: float | None = None, regions: str = "all") -> Plan:
+                  rounds: int = 200, ls_time: float | None = None, regions: str | int = "all") -> Plan:
     """Local search over N rooted trees (greedy, Voronoi and split starts), one closed tour per robot.
 
     ``rooted`` (default: when the instance gives starts) roots tree ``i`` at robot ``i``'s start
@@ -114,10 +114,9 @@ def forest_method(instance: Instance, *, progress: Progress = no_progress, roote
     ``meta["makespan_mcpp"]`` is the heaviest tree's node weight (MIP-MCPP unit) and
     ``meta["trivial_bound"]`` the total weight over robots in that unit.  Free space in several regions
     is covered region by region (:func:`by_region`; ``regions="largest"``: as many of the largest as
-    there are robots, the heuristic's policy).
+    there are robots, the heuristic's policy; a whole number ``m``: the ``m`` largest, with every robot).
     """
-    if regions not in REGION_POLICIES:
-        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    regions = check_regions(regions)
     if separate_regions(instance):
         plan, _ = by_region(instance, lambda sub: forest_method(sub, rooted=rooted, rounds=rounds, ls_time=ls_time),
                             regions=regions)
@@ -155,7 +154,7 @@ def separate_regions(instance: Instance) -> bool:
     return instance.variant != "basic" and ndimage.label(instance.grid.free)[1] > 1
 
 
-def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: str = "all",
+def by_region(instance: Instance, run: Callable[[Instance], Plan], *, regions: str | int = "all",
               time_limit: float | None = None, heuristic: Plan | None = None
               ) -> tuple[Plan, list[tuple[list[int], Plan]]]:
     """Plan each separate region on its own map with ``run``, and join the plans.

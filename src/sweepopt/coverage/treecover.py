@@ -38,7 +38,7 @@ from .bounds import (Bottleneck, all_whole, bottleneck_bound, cover_lower_bound,
 from .keep import judged_makespan, keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
-from .stc import REGION_POLICIES, tree_options
+from .stc import check_regions, kept_regions, tree_options
 from .tree_plans import by_region, cover_plan, local_search_time, separate_regions, tree_setup
 from .trees import TreeCover, check_request, cover_from_sets
 
@@ -893,7 +893,7 @@ def _with_model_weights(graph: nx.Graph, cover: TreeCover, offsets: Sequence[flo
 def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: bool | None = None,
                objective: str = "makespan", ls_rounds: int = 200, ls_time: float | None = None,
                warm_start: bool = True, threads: int | None = None, costs: str = "route",
-               keep_better: bool = True, max_columns: int | None = 150_000, regions: str = "all",
+               keep_better: bool = True, max_columns: int | None = 150_000, regions: str | int = "all",
                probe: bool | None = None, regroup: bool | None = None) -> Plan:
     """Min-max tree cover of the mega-cell graph (MILP, warm start from ``forest``), one closed tour per robot.
 
@@ -912,7 +912,8 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     ``max_columns`` caps the model's size; a larger model is not built and the local search's cover is
     used (status ``no-solution``; the published instances need at most about 40 000 columns).
     ``regions="largest"`` (unrooted) covers only as many of the mega-cell graph's largest components as
-    there are robots, for maps with more separate regions than robots (the heuristic's policy).
+    there are robots, for maps with more separate regions than robots (the heuristic's policy); a whole
+    number ``m`` the ``m`` largest, with every robot shared among them (``regions=1``: all in the largest).
     ``probe`` (default: when it can help, see :func:`solve_treecover`) proves lower bounds on a second core;
     ``regroup`` (default: budgets of 20 s or more) re-solves groups of trees exactly before the main MIP.
 
@@ -928,17 +929,18 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     for name, value in (("probe", probe), ("regroup", regroup)):
         if value is not None and not isinstance(value, bool):
             raise InstanceError(f"{name} must be true, false or None (automatic), got {value!r}")
-    if regions not in REGION_POLICIES:
-        raise InstanceError(f"unknown regions policy {regions!r}; valid: {', '.join(REGION_POLICIES)}")
+    regions = check_regions(regions)
     if separate_regions(instance):
         return _milp_by_region(instance, keep_better=keep_better, regions=regions, progress=progress, rooted=rooted,
                                objective=objective, ls_rounds=ls_rounds, ls_time=ls_time, warm_start=warm_start,
                                threads=threads, costs=costs, max_columns=max_columns, probe=probe, regroup=regroup)
     t_begin = time.perf_counter()
     decomp, roots, timings = tree_setup(instance, rooted)
-    if regions == "largest" and roots[0] is None and nx.number_connected_components(decomp.graph) > len(roots):
-        comps = sorted(nx.connected_components(decomp.graph), key=lambda c: (-len(c), min(c)))[:len(roots)]
-        decomp = replace(decomp, graph=decomp.graph.subgraph(set().union(*comps)).copy())
+    if regions != "all" and roots[0] is None:
+        comps = list(nx.connected_components(decomp.graph))
+        chosen = kept_regions([len(c) for c in comps], len(roots), regions)
+        if chosen is not None:
+            decomp = replace(decomp, graph=decomp.graph.subgraph(set().union(*(comps[i] for i in chosen))).copy())
     t = time.perf_counter()
     graph, offsets, note = decomp.graph, None, None
     if costs == "route":
@@ -1012,7 +1014,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
     return plan
 
 
-def _milp_by_region(instance: Instance, *, keep_better: bool, regions: str, **options) -> Plan:
+def _milp_by_region(instance: Instance, *, keep_better: bool, regions: str | int, **options) -> Plan:
     """:func:`milp_cover` on free space in several regions: each region's tree cover on its own map, the
     robots shared as the heuristic shares them (:func:`~sweepopt.coverage.tree_plans.by_region`).
 

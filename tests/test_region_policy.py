@@ -1,0 +1,90 @@
+"""Region policies on maps whose free space falls into separate regions: all, largest, the M largest."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from sweepopt import GridMap, Instance, Sensor, TooFewRobotsError, cover
+from sweepopt.coverage.stc import kept_regions
+
+from .test_cli_cover import assert_one_line_error, run
+
+
+def three_regions(robots: int, starts=None) -> Instance:
+    """Regions of 32, 16 and 12 free cells: columns 0-7, 9-12 and 14-16 of a 4 x 17 map."""
+    obs = np.zeros((4, 17), bool)
+    obs[:, [8, 13]] = True
+    return Instance(grid=GridMap(obs), sensor=Sensor(0), robots=robots, starts=starts)
+
+
+def region_of(cell) -> int:
+    return 0 if cell[1] < 8 else 1 if cell[1] < 13 else 2
+
+
+def test_kept_regions_orders_and_counts():
+    assert kept_regions([5, 9, 2], 3, "all") is None
+    assert kept_regions([5, 9, 2], 2, "largest") == [1, 0]
+    assert kept_regions([5, 9, 2], 3, "largest") is None
+    assert kept_regions([5, 9, 2], 4, 1) == [1]
+    assert kept_regions([5, 9, 2], 3, 5) is None  # no more regions than asked: every one
+    with pytest.raises(TooFewRobotsError, match="--regions 2 needs at least 2 robots"):
+        kept_regions([5, 9, 2], 1, 2)
+    with pytest.raises(TooFewRobotsError, match="--regions 5 needs at least 3 robots"):
+        kept_regions([5, 9, 2], 1, 5)
+
+
+def test_one_region_takes_the_whole_team():
+    plan = cover(three_regions(4), regions=1)
+    assert plan.report.valid and plan.report["regions"] == 3 and plan.report["regions_reached"] == 1
+    assert {region_of(p[0]) for p in plan.paths} == {0}
+    assert plan.report["covered_cells"] == 32 and [r["robots"] for r in plan.meta["regions"]] == [4, 0, 0]
+    # "largest" with four robots covers all three regions, so its makespan is the one robot's in region 1
+    every = cover(three_regions(4), regions="largest")
+    assert every.report["regions_reached"] == 3 and every.report["covered_cells"] == 60
+    assert plan.report.makespan < every.report.makespan
+
+
+def test_two_regions_share_the_team_by_tour_length():
+    plan = cover(three_regions(5), regions=2)
+    assert plan.report["regions_reached"] == 2 and plan.report["covered_cells"] == 48
+    assert sorted(region_of(p[0]) for p in plan.paths) == [0, 0, 0, 1, 1]
+
+
+def test_a_region_count_above_the_team_is_refused():
+    with pytest.raises(TooFewRobotsError, match="--regions 3 needs at least 3 robots .* give --robots 3 or more"):
+        cover(three_regions(2), regions=3)
+
+
+def test_with_starts_robots_outside_the_kept_regions_stay_idle():
+    plan = cover(three_regions(3, starts=((0, 0), (1, 10), (3, 3))), regions=1)
+    assert plan.report.valid and plan.report["regions_reached"] == 2  # the idle robot stands in its region
+    assert len(plan.paths[1]) == 1 and plan.meta["idle_robots"] == [1]
+    assert plan.report["covered_cells"] == 33  # region 0, and the idle robot's own cell
+
+
+@pytest.mark.parametrize("method", ["split-milp", "forest", "milp"])
+def test_every_method_takes_a_region_count_and_milp_stays_at_or_below_the_heuristic(method):
+    inst = three_regions(4).replace(time_limit=5)
+    heur = cover(inst, regions=1)
+    plan = cover(inst, method=method, regions=1)
+    assert plan.report.valid and plan.report["regions_reached"] == 1 and plan.report["covered_cells"] == 32
+    if method != "forest":
+        assert plan.report.makespan <= heur.report.makespan
+
+
+def test_cli_region_count_and_its_errors(capsys, tmp_path):
+    m = tmp_path / "split.txt"
+    m.write_text("........#....#...\n" * 4)
+    rc, out, _ = run(capsys, "cover", m, "--robots", "4", "--range", "0", "--regions", "1", "--json")
+    rep = json.loads(out)["report"]
+    assert rc == 0 and rep["regions"] == 3 and rep["regions_reached"] == 1
+    for bad in ("0", "two"):
+        rc, _, err = run(capsys, "cover", m, "--robots", "4", "--range", "0", "--regions", bad)
+        assert_one_line_error(rc, err, "give all, largest or a whole number >= 1")
+    rc, _, err = run(capsys, "cover", m, "--robots", "2", "--range", "0", "--regions", "3")
+    assert_one_line_error(rc, err, "--regions 3 needs at least 3 robots")
+    rc, _, err = run(capsys, "cover", m, "--robots", "2", "--range", "0")
+    assert_one_line_error(rc, err, "--regions 1 to put every robot in the largest (53.3 % of the tour cells)")
