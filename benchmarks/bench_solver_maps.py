@@ -6,10 +6,11 @@ every range R, runs ``cover`` with the three methods and prints the **checked** 
 each solver method kept (``model``: its own; ``heur``: the heuristic's paths, shorter), the model's
 objective as an estimate in fine steps (tree cover: route cost of the heaviest tree; split: its makespan)
 and the solver status.  ``ok`` when both solver makespans are at or below the heuristic's.  Maps with more
-separate regions than robots are planned by every method with ``regions="largest"`` (marked ``*``).
+separate regions than robots are planned by every method with ``regions="largest"`` (marked ``*``), or
+with the policy ``--regions`` gives (``1``: the whole team in the largest region).
 
     python benchmarks/bench_solver_maps.py MAPS_DIR [--ranges 1,2,3] [--robots 20] [--time-limit 20]
-                                                    [--maps den312d,room] [--max-side 256]
+                                                    [--maps den312d,room] [--max-side 256] [--regions largest]
 """
 
 from __future__ import annotations
@@ -24,13 +25,13 @@ from _maps import maps_in
 from sweepopt.errors import SweepoptError, TooFewRobotsError
 
 
-def run(path: Path, robots: int, r: int, limit: float) -> dict:
+def run(path: Path, robots: int, r: int, limit: float, fallback: str | int = "largest") -> dict:
     inst = sweepopt.load_instance(path, robots=robots, range=r, variant="improved")
     out = {"regions": "all"}
     try:
         sweepopt.cover(inst, method="heuristic")
     except TooFewRobotsError:  # more separate regions than robots: every method covers the largest ones
-        out["regions"] = "largest"
+        out["regions"] = fallback
     for m in ("heuristic", "split-milp", "milp"):
         t = time.perf_counter()
         plan = sweepopt.cover(inst, method=m, time_limit=limit, regions=out["regions"])
@@ -51,7 +52,10 @@ def main() -> int:
     ap.add_argument("--time-limit", type=float, default=20.0, help="seconds for each solver method")
     ap.add_argument("--maps", dest="only", help="comma-separated name parts to keep")
     ap.add_argument("--max-side", type=int, default=256)
+    ap.add_argument("--regions", default="largest",
+                    help="region policy where the robots are fewer than the regions: largest, or a count M")
     args = ap.parse_args()
+    fallback = int(args.regions) if args.regions.isdigit() else args.regions
     folder = Path(args.maps)
     parts = args.only.split(",") if args.only else None
     found = maps_in(folder, (lambda stem: any(s in stem for s in parts)) if parts else None, args.max_side)
@@ -65,7 +69,7 @@ def main() -> int:
     for _, p in paths:
         for r in ranges:
             try:
-                o = run(p, args.robots, r, args.time_limit)
+                o = run(p, args.robots, r, args.time_limit, fallback)
             except SweepoptError as e:
                 print(f"{p.stem:<24} {r:>1} error: {e}", flush=True)
                 bad += 1
@@ -77,7 +81,7 @@ def main() -> int:
             def est(x):
                 return f"{x['estimate']:7.1f}" if x["estimate"] is not None else f"{'-':>7}"
             cov = f"{100 * h['coverage']:.1f}/{100 * s['coverage']:.1f}/{100 * m['coverage']:.1f}"
-            name = p.stem + ("*" if o["regions"] == "largest" else "")
+            name = p.stem + ("*" if o["regions"] != "all" else "")
             print(f"{name:<24} {r:>1} {h['makespan']:>6} {s['makespan']:>6} {s['kept']:>5} {est(s)} {s['status']:>11} "
                   f"{m['makespan']:>6} {m['kept']:>5} {est(m)} {m['status']:>11} {cov:>17} "
                   f"{s['seconds']:5.1f}/{m['seconds']:5.1f} {'ok' if ok else 'ABOVE'}", flush=True)

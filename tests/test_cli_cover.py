@@ -384,3 +384,24 @@ def test_check_says_when_the_map_is_not_the_one_the_plan_was_made_on(capsys, tmp
     m.write_text("....\n..#.\n....\n")  # the map edited after the plan was made
     rc, out, _ = run(capsys, "check", p)
     assert "map_matches: False" in out and "is not the one the plan was made on" in out
+
+
+def test_outputs_never_overwrite_the_input_nor_each_other(capsys, tmp_path):
+    m = tmp_path / "mymap.map"
+    m.write_text("type octile\nheight 2\nwidth 3\nmap\n...\n...\n")
+    before = m.read_text()
+    rc, _, err = run(capsys, "cover", m, "--out", m)
+    assert_one_line_error(rc, err, f"--out {m} is the instance this command reads")
+    rc, _, err = run(capsys, "cover", m, "--out", tmp_path / "same.json", "--plot", tmp_path / "same.json")
+    assert_one_line_error(rc, err, "--plot and --out are the same file")
+    rc, _, err = run(capsys, "cover", m, "--out", tmp_path / "plan.png")
+    assert_one_line_error(rc, err, "a plan is written as sweepopt.plan/1 JSON; give a .json file name")
+    assert m.read_text() == before and not (tmp_path / "plan.png").exists() and not (tmp_path / "same.json").exists()
+
+
+def test_a_legal_plan_that_senses_little_says_so_beside_passed(capsys):
+    rc, out, _ = run(capsys, "cover", DEFAULT, "--variant", "basic", "--range", "1")
+    assert rc == 0
+    assert "checker: PASSED (every move legal; senses 16.7 % of the free cells, 16.7 % of those a robot can see)" in out
+    rc, out, _ = run(capsys, "cover", DEFAULT, "--variant", "complete")
+    assert rc == 0 and "\nchecker: PASSED\n" in out  # every visible cell sensed: nothing to add

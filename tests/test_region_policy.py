@@ -88,3 +88,20 @@ def test_cli_region_count_and_its_errors(capsys, tmp_path):
     assert_one_line_error(rc, err, "--regions 3 needs at least 3 robots")
     rc, _, err = run(capsys, "cover", m, "--robots", "2", "--range", "0")
     assert_one_line_error(rc, err, "--regions 1 to put every robot in the largest (53.3 % of the tour cells)")
+
+
+def test_keep_better_does_not_take_a_shorter_plan_that_senses_fewer_cells():
+    """A solver plan is kept only when it is no worse than the heuristic's on coverage and makespan."""
+    from sweepopt import Plan
+    from sweepopt.coverage.keep import keep_better
+
+    inst = Instance(grid=GridMap(np.zeros((4, 6), bool)), sensor=Sensor(0), robots=2)
+    still = Plan("coverage", (np.array([[0, 0]]), np.array([[3, 5]])), inst.sensor, inst.grid.shape)
+    kept = keep_better(inst, still, objective=0.0, unit=1.0, unit_name="steps", bound_for="steps")
+    assert kept.meta["source"] == "heuristic" and kept.report["covered_cells"] == 24
+    mvc = kept.meta["model_vs_checked"]
+    assert mvc["checked"] == 0 and mvc["covered"] == 2 and mvc["heuristic_covered"] == 24
+    assert mvc["reason"] == "the model's plan senses 22 fewer free cells"
+    same = cover(inst)  # the heuristic's own paths as the model's: a tie keeps the model's
+    assert keep_better(inst, same, objective=0.0, unit=1.0, unit_name="steps",
+                       bound_for="steps").meta["model_vs_checked"]["kept"] == "model"

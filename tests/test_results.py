@@ -218,3 +218,12 @@ def test_plans_record_the_digest_of_their_map():
     blocked = np.array(inst.grid.obstacles)
     blocked[0, 0] = True
     assert GridMap(blocked).digest != inst.grid.digest
+
+
+def test_reprs_are_short_and_say_the_verdict():
+    plan = sweepopt.cover(open_instance(robots=2))
+    text = repr(plan)
+    assert text.startswith("Plan('coverage', method='heuristic', robots=2") and "checked: valid" in text
+    assert "coverage=1" in text and len(text) < 300
+    rep = repr(plan.report)
+    assert rep.startswith("Report('coverage', valid=True, coverage=1") and "steps=<2>" in rep and "violations=<0>" in rep

@@ -82,6 +82,28 @@ class Plan:
         if self.solver is not None and not isinstance(self.solver, SolveResult):
             object.__setattr__(self, "solver", SolveResult.from_dict(self.solver))
 
+    def __repr__(self) -> str:
+        """One line: what the plan is and what the checker and the solver said (the paths by their size)."""
+        h, w = self.map_shape
+        text = (f"Plan({self.kind!r}, method={self.method!r}, robots={self.n_robots}, horizon={self.horizon}, "
+                f"map={h}x{w}" + (f" {self.map_source!r}" if self.map_source else ""))
+        r = self.report
+        if r is None:
+            text += ", unchecked"
+        else:
+            text += f", checked: {'valid' if r.valid else 'INVALID'}"
+            figures = ("coverage", "makespan") if self.kind == "coverage" else ("secure", "mission_time")
+            text += "".join(f", {k}={r.metrics[k]:.4g}" if isinstance(r.metrics.get(k), float)
+                            else f", {k}={r.metrics[k]}" for k in figures if k in r.metrics)
+        if self.solver is not None:
+            text += f", solver={self.solver.status}"
+            if self.solver.gap is not None:
+                text += f" gap {100 * self.solver.gap:.2f} %"
+        source = self.meta.get("source") if isinstance(self.meta, dict) else None
+        if source is not None:
+            text += f", paths from {source}"
+        return text + ")"
+
     @property
     def n_robots(self) -> int:
         return len(self.paths)

@@ -159,6 +159,19 @@ class Report(Mapping):
 
     __hash__ = None  # type: ignore[assignment]
 
+    def __repr__(self) -> str:
+        """The verdict and the scalar figures; lists and tables by their length (``to_dict()`` has all)."""
+        parts = []
+        for k, v in self.metrics.items():
+            if isinstance(v, (list, tuple, dict)):
+                parts.append(f"{k}=<{len(v)}>")
+            elif isinstance(v, float):
+                parts.append(f"{k}={v:.6g}")
+            else:
+                parts.append(f"{k}={v!r}")
+        return (f"Report({self.kind!r}, valid={self.valid}, {', '.join(parts)}"
+                f"{', ' if parts else ''}violations=<{len(self.violations)}>)")
+
     def to_dict(self) -> dict[str, Any]:
         """Flat JSON-ready dict: ``kind``, ``valid``, the metrics, then ``violations``."""
         return {"kind": self.kind, "valid": self.valid, **self.metrics,

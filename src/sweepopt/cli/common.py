@@ -116,13 +116,26 @@ def emit(args: argparse.Namespace, payload: dict, text: str) -> None:
 
 def check_outputs(args: argparse.Namespace, *, figures: tuple[str, ...] = ("plot",),
                   animations: tuple[str, ...] = ()) -> None:
-    """Before any planning: each output's folder exists, and each figure (animation) has an extension
-    that matplotlib (Pillow, for frames) can write, so that a long run is not lost to a typo."""
+    """Before any planning: each output's folder exists, no output is an input or another output, the
+    plan is written as JSON, and each figure (animation) has an extension that matplotlib (Pillow, for
+    frames) can write, so that a long run is not lost to a typo and no file is overwritten by mistake."""
+    inputs = {Path(p).resolve(): what for what, p in (("the instance", getattr(args, "instance", None)),
+                                                         ("the map", getattr(args, "map", None))) if p}
+    claimed: dict[Path, str] = {}
     for flag in ("out",) + figures + animations:
         path = getattr(args, flag, None)
         if path is None:
             continue
         path = Path(path)
+        name = "--" + flag.replace("_", "-")
+        real = path.resolve()
+        if real in inputs:
+            raise SweepoptError(f"{name} {path} is {inputs[real]} this command reads; give another file name")
+        if real in claimed:
+            raise SweepoptError(f"{name} and {claimed[real]} are the same file {path}; give each its own name")
+        claimed[real] = name
+        if flag == "out" and path.suffix.lower() != ".json":
+            raise SweepoptError(f"--out {path}: a plan is written as sweepopt.plan/1 JSON; give a .json file name")
         if path.is_dir():
             raise SweepoptError(f"cannot write {path}: it is a folder; give a file name")
         if not path.parent.is_dir():
@@ -178,6 +191,13 @@ def format_report(report: dict | Report, title: str = "") -> str:
     d = report.to_dict() if isinstance(report, Report) else report
     lines = [title] if title else []
     verdict = "PASSED" if d.get("valid") else "FAILED"
+    cov = d.get("coverage")
+    if d.get("kind") == "coverage" and d.get("valid") and isinstance(cov, float) and cov < 1.0:
+        # PASSED says the moves are legal; a reader must not take it for "covered"
+        verdict += f" (every move legal; senses {100 * cov:.1f} % of the free cells"
+        vis = d.get("coverage_visible")
+        verdict += (f", {100 * vis:.1f} % of those a robot can see)" if isinstance(vis, float) and vis < 1.0
+                    else ", all that a robot can see)")
     lines.append(f"checker: {verdict}")
     for k, v in d.items():
         if k in ("valid", "kind") or k in _SKIP or isinstance(v, (list, dict)):

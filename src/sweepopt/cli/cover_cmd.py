@@ -155,7 +155,8 @@ def run(args: argparse.Namespace) -> int:
                      + f"; checked {mvc.get('figure', 'makespan')} of the model's plan "
                      + (f"{mine:.6g}" if mine is not None else "-" + (f" ({mvc['reason']})" if mvc.get("reason") else ""))
                      + (f", of the heuristic's {mvc['heuristic']:.6g}" if mvc.get("heuristic") is not None else "")
-                     + f"; plan kept: {mvc['kept']}'s")
+                     + f"; plan kept: {mvc['kept']}'s"
+                     + (f" ({mvc['reason']})" if mvc.get("reason") and mine is not None else ""))
         lines.append(f"the bound is for {mvc['bound_for']}")
     budget = plan.meta.get("budget")
     if budget:

@@ -91,11 +91,14 @@ def judged_makespan(instance: Instance, plan: Plan, report) -> tuple[float, str]
 
 def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit: float, unit_name: str,
                 bound_for: str, regions: str | int = "all", rival: Rival | None = None) -> Plan:
-    """``plan`` (a solver method's, unchecked) or the heuristic's paths, whichever the checker finds shorter.
+    """``plan`` (a solver method's, unchecked) or the heuristic's paths, whichever the checker finds better.
 
-    ``objective`` is the model's objective in its unit, ``unit`` the fine steps (or terrain cost) of one
-    model unit, ``unit_name`` its name and ``bound_for`` what the solver's bound bounds.  Ties keep the
-    model's plan.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
+    The model's plan is kept when it is valid, senses at least as many free cells as the heuristic's and
+    its checked makespan is no longer (ties keep it); otherwise the heuristic's, so the result is never
+    worse than the heuristic's on either figure (a shorter plan that senses fewer cells is not better:
+    the comparison would not be like with like).  ``objective`` is the model's objective in its unit,
+    ``unit`` the fine steps (or terrain cost) of one model unit, ``unit_name`` its name and ``bound_for``
+    what the solver's bound bounds.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
     region policy (``"largest"``: as many of the largest regions as there are robots; ``m``: the ``m``
     largest); ``rival`` the
     heuristic's plan when it was made already (:func:`rival_plan`).
@@ -114,8 +117,13 @@ def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit
     else:
         theirs, _ = judged_makespan(instance, heur, hrep)
         info["heuristic"] = theirs
-        if hrep.valid and (not rep.valid or theirs < mine - 1e-9):
+        if rep.valid:
+            info["covered"], info["heuristic_covered"] = rep["covered_cells"], hrep["covered_cells"]
+        if hrep.valid and (not rep.valid or theirs < mine - 1e-9 or hrep["covered_cells"] > rep["covered_cells"]):
             info["kept"] = "heuristic"
+            if rep.valid and hrep["covered_cells"] > rep["covered_cells"]:
+                info["reason"] = (f"the model's plan senses {hrep['covered_cells'] - rep['covered_cells']} fewer "
+                                  "free cells")
     timings = dict(plan.meta.get("timings", {}))
     timings["compare"] = time.perf_counter() - t
     if info["kept"] == "model":
