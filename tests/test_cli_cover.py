@@ -405,3 +405,10 @@ def test_a_legal_plan_that_senses_little_says_so_beside_passed(capsys):
     assert "checker: PASSED (every move legal; senses 16.7 % of the free cells, 16.7 % of those a robot can see)" in out
     rc, out, _ = run(capsys, "cover", DEFAULT, "--variant", "complete")
     assert rc == 0 and "\nchecker: PASSED\n" in out  # every visible cell sensed: nothing to add
+
+
+def test_a_plan_file_given_as_the_instance_points_to_check(capsys, tmp_path):
+    p = tmp_path / "p.json"
+    assert run(capsys, "cover", OPEN4, "--out", p)[0] == 0
+    rc, _, err = run(capsys, "cover", p)
+    assert_one_line_error(rc, err, f"{p} is a sweepopt plan, not a map or an instance", f"sweepopt check {p}")

@@ -102,3 +102,12 @@ def test_an_instance_team_the_sweep_does_not_take_is_noted(capsys, tmp_path):
     assert "note: the instance's robots = 9 is its coverage team; the sweep took the team it needs (5)" in out
     assert main(["sweep", str(inst), "--robots", "9"]) == 0
     assert "coverage team" not in capsys.readouterr().out
+
+
+def test_a_team_the_heuristic_cannot_route_is_no_plan_with_exit_1(capsys, tmp_path):
+    m = tmp_path / "open.txt"
+    m.write_text("........\n" * 8)
+    assert main(["sweep", str(m), "--robots", "20", "--method", "heuristic"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and err.startswith("sweepopt sweep: no plan: cooperative A*")
+    assert err.endswith("try another team size (--robots), another --direction or --method milp")

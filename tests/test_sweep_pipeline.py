@@ -58,7 +58,7 @@ def test_straight_corridor_2r_plus_1_wide_is_swept_securely_by_one_robot():
 
 def test_corridor_2r_plus_2_wide_needs_two_robots_and_they_suffice():
     i = inst("sweep-corridor-4.txt")
-    with pytest.raises(TooFewRobotsError, match=r"row 1 has 1 zone needing 2 = 2 robots; use --robots 2"):
+    with pytest.raises(TooFewRobotsError, match=r"row 1 has 1 zone needing 2 = 2 robots; the heuristic needs that many: use --robots 2 or more, or --method milp"):
         sweep(i, robots=1)
     plan = sweep(i)
     assert plan.n_robots == 2 and plan.report["valid"]

@@ -82,7 +82,8 @@ def run(args: argparse.Namespace) -> int:
         else:
             why = {"cap": f"up to the cap of {cert.cap} robots", "time": f"within {args.time_limit:g} s"}[cert.stopped]
             if cert.stopped == "cap" and cert.cap < b.assignment:
-                why += (f", which is below the assignment bound of {b.assignment} (no smaller team can be secure): "
+                why += (f", which is below the assignment bound of {b.assignment} (the fewest robots the milp "
+                        f"method's clearing orders hold at once in this direction; another direction may need fewer): "
                         f"give --max-robots {b.assignment} or more")
             lines.append(f"not certified: no secure milp plan {why}")
             code = 1

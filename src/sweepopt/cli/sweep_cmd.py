@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
+from ..errors import NoPathError
 from ..instance import DIRECTIONS
 from ..registry import SWEEP_DEFAULT as DEFAULT_METHOD, SWEEP_METHODS as METHODS
 from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
@@ -190,6 +192,10 @@ def run(args: argparse.Namespace) -> int:
     try:
         plan = sweep(inst, args.method, robots=args.robots, direction=args.direction, time_limit=args.time_limit,
                      progress=bar)
+    except NoPathError as e:  # the input is fine, the planner found no way: no sweep, so exit 1 (not secure)
+        print(f"sweepopt sweep: no plan: {e}; try another team size (--robots), another --direction or "
+              f"--method milp", file=sys.stderr)
+        return 1
     finally:
         bar.close()
     written = write_outputs(args, plan, plot=lambda pl, path: _plot(pl, path, inst.grid))

@@ -113,7 +113,8 @@ def _validated(instance: Instance, robots: int | None, direction: str | None, ma
         raise TooFewRobotsError(
             f"{n} robots are too few for a {direction} sweep at R = {radius}: {bound.axis} {bound.line} has "
             f"{len(bound.zones)} zone{'s' if len(bound.zones) != 1 else ''} needing {needs} = {bound.count} robots; "
-            f"use --robots {bound.count} or more")
+            f"the heuristic needs that many: use --robots {bound.count} or more, or --method milp, whose clearing "
+            "orders often need fewer (see sweepopt min-robots)")
     for what in ("starts", "goals"):
         cells = getattr(instance, what)
         if cells is not None and len(cells) != n:
