@@ -111,3 +111,18 @@ def test_a_team_the_heuristic_cannot_route_is_no_plan_with_exit_1(capsys, tmp_pa
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and err.startswith("sweepopt sweep: no plan: cooperative A*")
     assert err.endswith("try another team size (--robots), another --direction or --method milp")
+
+
+def test_a_sweep_from_starts_at_the_far_side_says_which_way_the_line_went(capsys, tmp_path):
+    m = tmp_path / "open.txt"
+    m.write_text("................\n" * 16)
+    inst = tmp_path / "st.toml"
+    inst.write_text(f'map = "{m}"\nrobots = 4\nstarts = [[15, 0], [15, 5], [15, 10], [15, 15]]\n[sensor]\nrange = 2\n')
+    assert main(["sweep", str(inst)]) == 0
+    head = capsys.readouterr().out.splitlines()[0]
+    assert "SECURE sweep top-to-bottom (the line went bottom-to-top: the clearing starts from the given starts" in head
+    assert main(["sweep", str(inst), "--json"]) == 0
+    import json
+    assert json.loads(capsys.readouterr().out)["swept"] == "bottom-to-top"
+    assert main(["sweep", str(m), "--range", "2", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["swept"] == "top-to-bottom"

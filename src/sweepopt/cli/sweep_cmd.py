@@ -66,6 +66,23 @@ def _set_by(where: dict) -> str:
     return f" at {axis} {where[axis]} ({what}, stage {where.get('stage')})" if axis else ""
 
 
+OPPOSITE = {"top-to-bottom": "bottom-to-top", "bottom-to-top": "top-to-bottom",
+            "left-to-right": "right-to-left", "right-to-left": "left-to-right"}
+
+
+def swept_direction(plan) -> str | None:
+    """The way the robots went on average along the plan's frame: its direction, or the opposite one
+    when they went back (a sweep from given starts clears from where they stand, whatever the frame)."""
+    from ..frame import Frame
+
+    direction = plan.meta.get("direction")
+    if direction not in OPPOSITE:
+        return direction
+    frame = Frame(direction, plan.map_shape)
+    moved = [int(frame.to_frame_cells(p[-1])[0]) - int(frame.to_frame_cells(p[0])[0]) for p in plan.paths]
+    return OPPOSITE[direction] if sum(moved) < 0 else direction
+
+
 def report_lines(plan, inst) -> list[str]:
     """The sweep-specific lines of the text report (the checker's lines follow them)."""
     from ..sweep.executor import STALLS
@@ -73,9 +90,12 @@ def report_lines(plan, inst) -> list[str]:
     rep, meta = plan.report, plan.meta
     bounds = meta.get("bounds") or {}
     secure = bool(rep.get("valid"))
+    travel = swept_direction(plan)
     lines = [
-        f"{inst.name}: {'SECURE' if secure else 'NOT SECURE'} sweep {meta.get('direction')}, R = {inst.sensor.range}, "
-        f"method {plan.method}",
+        f"{inst.name}: {'SECURE' if secure else 'NOT SECURE'} sweep {meta.get('direction')}"
+        + (f" (the line went {travel}: the clearing starts from the given starts; its lines are "
+           f"those of the {meta.get('direction')} frame)" if travel != meta.get("direction") else "")
+        + f", R = {inst.sensor.range}, method {plan.method}",
         f"  robots: {plan.n_robots}"
         + (f" of the {meta['robots_asked']} asked, all the plan could use" if meta.get("robots_asked") else "")
         + f" (row-scan bound {bounds.get('row_scan', meta.get('min_robots'))}, assignment "
@@ -219,6 +239,7 @@ def run(args: argparse.Namespace) -> int:
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by", "directions_tried")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
+               "swept": swept_direction(plan),
                "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
                "direction": meta.get("direction"), "mission_time": rep.get("mission_time"),
                "total_distance": rep.get("total_distance"), "total_waiting": rep.get("total_waiting"),
