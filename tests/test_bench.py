@@ -35,6 +35,10 @@ def test_a_tiny_batch_gives_one_checked_row_per_case(tmp_path: Path) -> None:
     assert (df["makespan"] >= df["lower_bound"]).all()
     milp = df[df["method"] == "milp"]
     assert milp["solver_status"].notna().all() and milp["solve_time"].notna().all()
+    # whose paths each milp row holds (the solver columns are the model's either way); heuristics: none
+    assert milp["plan_source"].notna().all() and set(milp["plan_source"]) <= {"milp", "heuristic", "local-search",
+                                                                            "regroup", "probe"}
+    assert df[df["method"] == "heuristic"]["plan_source"].isna().all()
     assert (df["seconds"] > 0).all() and (df["peak_memory_mb"] >= df["base_memory_mb"]).all()
     # the file holds the same rows, read back with the same types
     back = bench.load(out)

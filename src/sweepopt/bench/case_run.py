@@ -65,7 +65,8 @@ def reset_peak_memory() -> bool:
 def _cover_figures(plan: Any, rep: Any) -> dict[str, Any]:
     return dict(coverage=rep.get("coverage"), coverage_visible=rep.get("coverage_visible"),
                 makespan=rep.get("makespan"), lower_bound=rep.get("lower_bound"),
-                ratio_to_bound=rep.get("ratio_to_bound"), weighted_makespan=rep.get("weighted_makespan"))
+                ratio_to_bound=rep.get("ratio_to_bound"), weighted_makespan=rep.get("weighted_makespan"),
+                plan_source=plan.meta.get("source"))
 
 
 def _sweep_figures(plan: Any, rep: Any) -> dict[str, Any]:

@@ -46,6 +46,9 @@ DTYPES: dict[str, str] = {
     "row_scan_bound": "Int64", "assignment_bound": "Int64",     # sweep: the two team bounds
     "weighted_makespan": "Float64",
     "solver_status": "string", "objective": "Float64", "bound": "Float64", "gap": "Float64",
+    "plan_source": "string",      # cover, solver methods: whose paths the plan is (meta["source"]: the model's,
+                                  # "heuristic" when its plan was shorter, "local-search", ...); the solver
+                                  # columns are the model's either way
     "solve_time": "Float64",      # seconds in the solver
     "seconds": "Float64",         # wall time of the case
     "peak_memory_mb": "Float64",  # peak resident memory of the worker process during the case
