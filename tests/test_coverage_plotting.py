@@ -51,3 +51,19 @@ def test_plot_coverage_marks_never_sensed_cells_red():
     assert all(tuple(px) == OBSTACLE for px in img[:, 5].reshape(-1, 3))
     assert all(tuple(px) == UNSENSED for px in img[:, 6:].reshape(-1, 3))
     plt.close(ax.figure)
+
+
+def test_the_legend_names_what_the_figure_shows():
+    obs = np.zeros((4, 9), bool)
+    obs[:, 5] = True
+    inst = Instance(grid=GridMap(obs), sensor=Sensor(0), robots=1)
+    ax = plot_coverage(cover(inst, regions="largest"), inst.grid)
+    names = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert names == ["obstacle", "sensed", "never sensed", "spanning tree (mega-cell centres)",
+                     "robot path (a colour each)", "start"]
+    plt.close(ax.figure)
+    full = sweepopt.load_instance(sweepopt.bundled_instance("open-4x4"), robots=2)
+    ax = plot_coverage(cover(full), full.grid, legend=True)
+    assert "never sensed" not in [t.get_text() for t in ax.get_legend().get_texts()]  # nothing red to explain
+    plt.close(ax.figure)
+    assert plot_coverage(cover(full), full.grid, legend=False).get_legend() is None

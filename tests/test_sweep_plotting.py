@@ -88,3 +88,15 @@ def test_plot_sweep_draws_each_stop_once_and_dense_stops_small():
     n = DENSE_MARKERS + 10
     dense = sync_line(plot_sweep(with_sync([free[:n], free[:n]]), grid))
     assert len(dense.get_xdata()) == n and dense.get_markersize() < few.get_markersize()
+
+
+def test_the_sweep_figure_has_a_key_and_the_direction_arrow(swept):
+    grid, plan = swept
+    ax = plot_sweep(plan, grid)
+    names = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert names[:4] == ["obstacle", "robot path (a colour each)", "start", "goal"]
+    assert "sync point (robots wait for each other)" in names
+    assert ax.get_title().startswith(f"sweep {plan.meta['direction']} \u2193")
+    step = plot_sweep_step(plan, grid, 0)
+    assert [t.get_text() for t in step.get_legend().get_texts()] == ["obstacle", "seen now", "contaminated", "clear",
+                                                                     "robot"]

@@ -9,7 +9,7 @@ import numpy as np
 from ..grid import GridMap
 
 __all__ = ["SENSED", "RED", "OBSTACLE", "FREE", "figure_axes", "robot_colours", "map_image", "frame_axes",
-           "line_width"]
+           "line_width", "legend_below", "patch", "line"]
 
 SENSED = (0.80, 0.95, 0.78)   # light green
 RED = (0.93, 0.25, 0.22)      # never sensed (coverage) / contaminated (sweep)
@@ -55,3 +55,23 @@ def frame_axes(ax: Any, grid: GridMap) -> None:
 
 def line_width(grid: GridMap) -> float:
     return max(0.4, min(2.0, 60.0 / max(grid.shape)))
+
+
+def patch(colour: Any, label: str) -> Any:
+    """A legend entry for an area of the map image (a filled square)."""
+    from matplotlib.patches import Patch
+
+    return Patch(facecolor=colour, edgecolor="0.5", linewidth=0.5, label=label)
+
+
+def line(label: str, colour: Any = "0.3", **style: Any) -> Any:
+    """A legend entry for a line or a marker (``style``: ``ls``, ``marker``, ``ms``, ...)."""
+    from matplotlib.lines import Line2D
+
+    return Line2D([], [], color=colour, label=label, **style)
+
+
+def legend_below(ax: Any, handles: list) -> Any:
+    """The key to a figure, below the map so that it hides nothing (saved with ``bbox_inches="tight"``)."""
+    return ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.01), ncol=min(4, len(handles)),
+                     fontsize=7, frameon=False, handlelength=1.6, columnspacing=1.2)

@@ -21,7 +21,8 @@ from ..check.contamination import iter_contamination
 from ..grid import GridMap
 from ..errors import InstanceError
 from ..plan import Plan
-from ._common import RED, figure_axes, frame_axes, line_width, map_image, robot_colours
+from ._common import (OBSTACLE, RED, SENSED, figure_axes, frame_axes, legend_below, line, line_width, map_image, patch,
+                      robot_colours)
 
 __all__ = ["plot_sweep", "plot_sweep_step", "animate_sweep", "save_sweep_figure", "SYNC", "WAYPOINT"]
 
@@ -51,19 +52,26 @@ def _left_contaminated(plan: Plan, grid: GridMap) -> np.ndarray | None:
     return mask
 
 
-def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None = None) -> Any:
-    """Map, paths (one colour per robot), sync points (blue), waypoints (orange), starts and goals.
+def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None = None, legend: bool = True) -> Any:
+    """Map, paths (one colour per robot), sync points (blue), waypoints (orange), starts and goals, the
+    direction with an arrow in the title; with ``legend`` a key below the map.
 
     Cells the checker left contaminated at the end (``plan.report["contaminated_cells"]``) are red.
     """
     ax = _figure_axes(grid) if ax is None else ax
-    ax.imshow(_image(grid, contaminated=_left_contaminated(plan, grid)), interpolation="nearest", origin="upper")
+    left = _left_contaminated(plan, grid)
+    ax.imshow(_image(grid, contaminated=left), interpolation="nearest", origin="upper")
     lw = _lw(grid)
     ms = 2.0 + 2.5 * lw
-    for p, col in zip(plan.paths, _colours(plan.n_robots)):
+    cols = _colours(plan.n_robots)
+    for p, col in zip(plan.paths, cols):
         ax.plot(p[:, 1], p[:, 0], color=col, lw=lw, zorder=3)
         ax.plot(p[0, 1], p[0, 0], "o", color=col, ms=ms, mec="k", mew=0.6, zorder=5)
         ax.plot(p[-1, 1], p[-1, 0], "s", color=col, ms=ms, mec="k", mew=0.6, zorder=5)
+    key = [patch(OBSTACLE, "obstacle"), line("robot path (a colour each)", cols[0], lw=lw),
+           line("start", cols[0], ls="none", marker="o", mec="k", mew=0.6, ms=5),
+           line("goal", cols[0], ls="none", marker="s", mec="k", mew=0.6, ms=5)]
+    labels = {"sync": "sync point (robots wait for each other)", "waypoint": "waypoint"}
     for kind, colour, marker in (("sync", SYNC, "D"), ("waypoint", WAYPOINT, "o")):
         cells = [c for s in plan.sync if s.get("kind") == kind for c in s.get("cells", [])]
         if cells:
@@ -74,16 +82,26 @@ def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None =
             ax.plot(a[:, 1], a[:, 0], marker, color=colour, ms=(0.35 if dense else 0.7) * ms,
                     mec="none" if dense else "white", mew=0.3, ls="none", alpha=0.55 if dense else 1.0,
                     zorder=4, label=f"{kind} points")
+            key.append(line(labels[kind], colour, ls="none", marker=marker, ms=5))
+    if left is not None:
+        key.append(patch(CONTAMINATED, "contaminated at the end"))
+    if legend:
+        legend_below(ax, key)
     if title is None:
         rep = plan.report or {}
         verdict = "secure" if rep.get("secure") else "NOT secure" if rep else "unchecked"
-        title = (f"sweep {plan.meta.get('direction', 'top-to-bottom')}: {plan.n_robots} robots, "
+        direction = plan.meta.get("direction", "top-to-bottom")
+        title = (f"sweep {direction} {ARROWS.get(direction, '')}: {plan.n_robots} robots, "
                  f"R = {plan.sensor.range}, {verdict}")
         if rep.get("mission_time") is not None:
             title += f", mission time {rep['mission_time']}"
     ax.set_title(title, fontsize=9)
     _frame_ax(ax, grid)
     return ax
+
+
+ARROWS = {"top-to-bottom": "\u2193", "bottom-to-top": "\u2191", "left-to-right": "\u2192", "right-to-left": "\u2190"}
+"""The arrow the sweep figure's title shows beside the direction."""
 
 
 def _state_at(plan: Plan, grid: GridMap, t: int) -> tuple[np.ndarray, np.ndarray]:
@@ -106,6 +124,9 @@ def _draw_step(ax: Any, plan: Plan, grid: GridMap, t: int, contaminated: np.ndar
     im = ax.imshow(img, interpolation="nearest", origin="upper")
     (pts,) = ax.plot(pos_t[:, 1], pos_t[:, 0], "o", color="k", ms=2.0 + 2.5 * _lw(grid), mfc="#333333",
                      mec="white", mew=0.6, ls="none", zorder=4)
+    legend_below(ax, [patch(OBSTACLE, "obstacle"), patch(SENSED, "seen now"), patch(CONTAMINATED, "contaminated"),
+                      patch((1.0, 1.0, 1.0), "clear"),
+                      line("robot", "k", ls="none", marker="o", mfc="#333333", mec="white", ms=5)])
     title = ax.set_title(_step_title(plan, t, contaminated), fontsize=9)
     _frame_ax(ax, grid)
     if artists is not None:
@@ -156,5 +177,5 @@ def save_sweep_figure(ax: Any, path: str | Path, dpi: int = 150) -> Path:
     """Save the figure that holds ``ax`` (no pyplot involved)."""
     fig = ax.figure
     fig.tight_layout()
-    fig.savefig(str(path), dpi=dpi)
+    fig.savefig(str(path), dpi=dpi, bbox_inches="tight")
     return Path(path)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..frame import Frame
 from ..grid import GridMap
-from ._common import figure_axes, frame_axes, line_width, map_image
+from ._common import figure_axes, frame_axes, legend_below, line_width, map_image
 
 __all__ = ["plot_zone_graph", "EVENT_COLOURS"]
 
@@ -94,6 +94,7 @@ def plot_zone_graph(zg_or_bounds: Any, grid: GridMap, ax: Any = None, *, directi
                  f"{g.number_of_edges()} edges, {n_pockets} in pockets")
     ax.set_title(title, fontsize=9)
     if g.number_of_nodes():
-        ax.legend(fontsize=6, loc="upper right", framealpha=0.8)
+        handles, _ = ax.get_legend_handles_labels()
+        legend_below(ax, handles)  # below the map: in a corner it hid zones
     frame_axes(ax, grid)
     return ax
