@@ -412,3 +412,10 @@ def test_a_plan_file_given_as_the_instance_points_to_check(capsys, tmp_path):
     assert run(capsys, "cover", OPEN4, "--out", p)[0] == 0
     rc, _, err = run(capsys, "cover", p)
     assert_one_line_error(rc, err, f"{p} is a sweepopt plan, not a map or an instance", f"sweepopt check {p}")
+
+
+def test_a_time_limit_given_to_the_heuristic_gets_a_note(capsys):
+    rc, out, _ = run(capsys, "cover", OPEN4, "--time-limit", "5", "--gap", "0.1")
+    assert rc == 0 and "note: --time-limit and --gap do not apply to the heuristic (it solves no model)" in out
+    rc, out, _ = run(capsys, "cover", OPEN4, "--time-limit", "5", "--method", "split-milp")
+    assert rc == 0 and "do not apply" not in out and "does not apply" not in out

@@ -126,3 +126,13 @@ def test_a_sweep_from_starts_at_the_far_side_says_which_way_the_line_went(capsys
     assert json.loads(capsys.readouterr().out)["swept"] == "bottom-to-top"
     assert main(["sweep", str(m), "--range", "2", "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["swept"] == "top-to-bottom"
+
+
+def test_an_option_of_another_subcommand_is_named_with_this_one(capsys):
+    import pytest as _pytest
+
+    with _pytest.raises(SystemExit) as e:
+        main(["sweep", "instances/default.toml", "--variant", "basic"])
+    err = capsys.readouterr().err.strip()
+    assert e.value.code == 2 and err == ("sweepopt sweep: error: unrecognized arguments: --variant basic "
+                                         "(see sweepopt sweep --help)")

@@ -234,3 +234,8 @@ def test_a_relay_whose_timing_lp_would_not_fit_leaves_the_time_to_the_stage_paci
     plan = sweepopt.sweep(inst)
     assert plan.meta["relay_skipped"] is None and plan.meta["paced"][0]["pacing"] == "relay"
     assert sweepopt.sweep(inst, time_limit=30, pacing="relay").meta["pacing"] == "relay"
+
+
+def test_min_robots_says_when_certify_options_are_given_without_it(capsys):
+    assert main(["min-robots", TEE, "--range", "1", "--time-limit", "5", "--max-robots", "3"]) == 0
+    assert "note: --max-robots and --time-limit apply only with --certify" in capsys.readouterr().out

@@ -34,7 +34,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, extra = parser.parse_known_args(argv)
+    if extra:  # name the subcommand whose options they are not, as its own usage errors do
+        sub = f"sweepopt {args.command}" if getattr(args, "command", None) else "sweepopt"
+        parser.exit(2, f"{sub}: error: unrecognized arguments: {' '.join(extra)} (see {sub} --help)\n")
     if not getattr(args, "command", None):
         parser.print_help(sys.stderr)
         return 2

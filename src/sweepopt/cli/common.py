@@ -134,12 +134,12 @@ def check_outputs(args: argparse.Namespace, *, figures: tuple[str, ...] = ("plot
         if real in claimed:
             raise SweepoptError(f"{name} and {claimed[real]} are the same file {path}; give each its own name")
         claimed[real] = name
-        if flag == "out" and path.suffix.lower() != ".json":
-            raise SweepoptError(f"--out {path}: a plan is written as sweepopt.plan/1 JSON; give a .json file name")
         if path.is_dir():
             raise SweepoptError(f"cannot write {path}: it is a folder; give a file name")
         if not path.parent.is_dir():
             raise SweepoptError(f"cannot write {path}: No such file or directory")
+        if flag == "out" and path.suffix.lower() != ".json":
+            raise SweepoptError(f"--out {path}: a plan is written as sweepopt.plan/1 JSON; give a .json file name")
         ext = path.suffix.lower().lstrip(".")
         if flag in figures:
             from matplotlib.backend_bases import FigureCanvasBase

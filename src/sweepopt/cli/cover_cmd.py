@@ -132,6 +132,10 @@ def run(args: argparse.Namespace) -> int:
                "range": inst.sensor.range, "report": rep, "timings": plan.meta.get("timings", {}),
                "solver": solver and solver.to_dict(), "written": written}
     lines = [f"{inst.name}: {plan.n_robots} robots, R = {inst.sensor.range}, method {plan.method}"]
+    unused = [flag for flag, value in (("--time-limit", args.time_limit), ("--gap", args.gap)) if value is not None]
+    if unused and inst.method == "heuristic" and inst.variant != "complete":
+        lines.append(f"note: {' and '.join(unused)} {'do' if len(unused) > 1 else 'does'} not apply to the heuristic "
+                     "(it solves no model); give a solver method (--method milp, split-milp, best)")
     if solver is not None:
         lines.append(f"solver ({solver.model or 'model'}): {solver.status}"
                      + (" (stopped at the gap target)" if solver.limit == "gap" else

@@ -29,7 +29,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="search the least team whose milp plan the checker accepts")
     p.add_argument("--max-robots", type=int, help="--certify: the largest team tried (default: 1.5 x the larger "
                                                   "bound)")
-    p.add_argument("--time-limit", type=float, default=300.0,
+    p.add_argument("--time-limit", type=float,
                    help="--certify: seconds for the whole search (default: 300)")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object on stdout")
     p.set_defaults(run=run)
@@ -42,6 +42,10 @@ def _where(set_by: dict) -> str:
     what = "the line" if set_by.get("kind") == "line" else "a pocket it opens"
     return (f"  set by {axis} {set_by[axis]} ({what}, stage {set_by['stage']}): {set_by['guards']} "
             f"zone{'s' if set_by['guards'] != 1 else ''} held at once")
+
+
+CERTIFY_SECONDS = 300.0
+"""The whole --certify search's default time limit."""
 
 
 def run(args: argparse.Namespace) -> int:
@@ -69,7 +73,13 @@ def run(args: argparse.Namespace) -> int:
         lines.append("  (below the row scan: the row scan counts pockets the line passes, and is not a true lower "
                      "bound)")
     code = 0
+    unused = [flag for flag, value in (("--max-robots", args.max_robots), ("--time-limit", args.time_limit))
+              if value is not None]
+    if unused and not args.certify:
+        lines.append(f"note: {' and '.join(unused)} {'apply' if len(unused) > 1 else 'applies'} only with --certify")
     if args.certify:
+        if args.time_limit is None:
+            args.time_limit = CERTIFY_SECONDS
         cert = certify_team(inst, b.direction, max_robots=args.max_robots, time_limit=args.time_limit)
         payload["certify"] = cert.to_dict()
         tried = ", ".join(f"{t['robots']} {'secure' if t['secure'] else 'not secure'}"
