@@ -59,9 +59,10 @@ def _probe_line(probe: dict) -> str:
 
 
 def _bound_lines(bounds: dict) -> list[str]:
-    """A line per bound the solver layer reports (six significant digits: PDLP's last ones are noise)."""
+    """A line per bound the solver layer reports (six significant digits: PDLP's last ones are noise);
+    a bound of 0 says nothing and is left to --json."""
     return [f"bound ({k}): {v:.6g}" if isinstance(v, float) else f"bound ({k}): {v}"
-            for k, v in bounds.items() if k != "solver"]
+            for k, v in bounds.items() if k != "solver" and v != 0]
 
 
 def _regroup_line(rg: dict) -> str:
