@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 
+import sweepopt
 from sweepopt import GridMap, Instance, Sensor, TooFewRobotsError, cover
 from sweepopt.coverage.stc import kept_regions
 
@@ -101,7 +102,54 @@ def test_keep_better_does_not_take_a_shorter_plan_that_senses_fewer_cells():
     assert kept.meta["source"] == "heuristic" and kept.report["covered_cells"] == 24
     mvc = kept.meta["model_vs_checked"]
     assert mvc["checked"] == 0 and mvc["covered"] == 2 and mvc["heuristic_covered"] == 24
-    assert mvc["reason"] == "the model's plan senses 22 fewer free cells"
+    assert mvc["reason"] == "the model's plan: it senses 22 fewer free cells (it is shorter by 11; it replaces the heuristic's only when no worse on both)"
     same = cover(inst)  # the heuristic's own paths as the model's: a tie keeps the model's
     assert keep_better(inst, same, objective=0.0, unit=1.0, unit_name="steps",
                        bound_for="steps").meta["model_vs_checked"]["kept"] == "model"
+
+
+@pytest.mark.parametrize("method", ["heuristic", "split-milp", "forest", "milp"])
+def test_a_count_with_starts_takes_the_largest_regions_the_robots_start_in(method):
+    # nobody starts in the largest region (columns 0-7): the largest region with a robot is the middle one
+    inst = three_regions(2, starts=((0, 10), (0, 15))).replace(time_limit=5)
+    plan = cover(inst, method=method, regions=1)
+    assert plan.report.valid and plan.report["covered_cells"] >= 16
+    mid = [i for i, p in enumerate(plan.paths) if region_of(p[0]) == 1]
+    assert mid == [0] and len(plan.paths[0]) > 1  # robot 0 covers the middle region, robot 1 waits
+
+
+CORRIDOR = "....#....\n....#....\n....#....\n....#....\n.........\n"
+"""One free region whose basic-variant mega-cells (2 x 2 at R = 0) fall into two components."""
+
+
+@pytest.mark.parametrize("method", ["heuristic", "split-milp", "forest", "milp"])
+def test_basic_variant_counts_the_mega_cell_regions_for_every_method(method, tmp_path):
+    m = tmp_path / "corr.txt"
+    m.write_text(CORRIDOR)
+    inst = sweepopt.load_instance(m, robots=2, range=0, variant="basic").replace(time_limit=5)
+    opts = {"keep_better": False} if method in ("milp", "split-milp") else {}
+    one = cover(inst, method=method, regions=1, **opts)
+    every = cover(inst, method=method, **opts)
+    assert one.report.valid and every.report.valid
+    assert one.report["covered_cells"] == 16 and every.report["covered_cells"] == 24  # 4 x 4 left, 2 x 4 right
+
+
+def test_milp_itself_honours_a_region_count():
+    inst = three_regions(4).replace(time_limit=5)
+    plan = cover(inst, method="milp", regions=1, keep_better=False)
+    assert plan.meta.get("source") != "heuristic"
+    assert plan.report["regions_reached"] == 1 and plan.report["covered_cells"] == 32
+
+
+def test_keep_better_keeps_the_baseline_when_the_model_is_longer_at_equal_coverage():
+    from sweepopt import Plan
+    from sweepopt.coverage.keep import keep_better
+
+    inst = Instance(grid=GridMap(np.zeros((4, 6), bool)), sensor=Sensor(0), robots=2)
+    heur = cover(inst)
+    # the heuristic's paths with a detour added at the end: as many cells, 6 steps longer
+    longer = Plan("coverage", (np.vstack([heur.paths[0], heur.paths[0][-2::-1][:6]]), heur.paths[1]), inst.sensor,
+                  inst.grid.shape)
+    kept = keep_better(inst, longer, objective=0.0, unit=1.0, unit_name="steps", bound_for="steps")
+    mvc = kept.meta["model_vs_checked"]
+    assert mvc["kept"] == "heuristic" and mvc["reason"] == "the model's plan: its makespan is longer by 6"

@@ -89,14 +89,33 @@ def judged_makespan(instance: Instance, plan: Plan, report) -> tuple[float, str]
     return float(report["makespan"]), "makespan"
 
 
+def _why_not(mine: float, theirs: float, covered: int, their_covered: int, figure: str) -> str:
+    """Why the model's valid plan gave way: every figure it is worse on, and what it was better on."""
+    worse, better = [], []
+    if mine > theirs + 1e-9:
+        worse.append(f"its {figure} is longer by {mine - theirs:.6g}")
+    if covered < their_covered:
+        worse.append(f"it senses {their_covered - covered} fewer free cells")
+    if covered > their_covered:
+        better.append(f"it senses {covered - their_covered} more")
+    if mine < theirs - 1e-9:
+        better.append(f"it is shorter by {theirs - mine:.6g}")
+    text = "the model's plan: " + " and ".join(worse)
+    if better:
+        text += f" ({' and '.join(better)}; it replaces the heuristic's only when no worse on both)"
+    return text
+
+
 def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit: float, unit_name: str,
                 bound_for: str, regions: str | int = "all", rival: Rival | None = None) -> Plan:
     """``plan`` (a solver method's, unchecked) or the heuristic's paths, whichever the checker finds better.
 
     The model's plan is kept when it is valid, senses at least as many free cells as the heuristic's and
     its checked makespan is no longer (ties keep it); otherwise the heuristic's, so the result is never
-    worse than the heuristic's on either figure (a shorter plan that senses fewer cells is not better:
-    the comparison would not be like with like).  ``objective`` is the model's objective in its unit,
+    worse than the heuristic's on either figure.  Where neither plan is better on both (shorter but
+    sensing fewer cells, or sensing more but longer) the heuristic's, the baseline, is kept, and
+    ``meta["model_vs_checked"]["reason"]`` says on what the model's lost and on what it was better;
+    method ``best`` ranks candidates lexicographically instead (coverage, then makespan).  ``objective`` is the model's objective in its unit,
     ``unit`` the fine steps (or terrain cost) of one model unit, ``unit_name`` its name and ``bound_for``
     what the solver's bound bounds.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
     region policy (``"largest"``: as many of the largest regions as there are robots; ``m``: the ``m``
@@ -121,9 +140,8 @@ def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit
             info["covered"], info["heuristic_covered"] = rep["covered_cells"], hrep["covered_cells"]
         if hrep.valid and (not rep.valid or theirs < mine - 1e-9 or hrep["covered_cells"] > rep["covered_cells"]):
             info["kept"] = "heuristic"
-            if rep.valid and hrep["covered_cells"] > rep["covered_cells"]:
-                info["reason"] = (f"the model's plan senses {hrep['covered_cells'] - rep['covered_cells']} fewer "
-                                  "free cells")
+            if rep.valid:
+                info["reason"] = _why_not(mine, theirs, rep["covered_cells"], hrep["covered_cells"], figure)
     timings = dict(plan.meta.get("timings", {}))
     timings["compare"] = time.perf_counter() - t
     if info["kept"] == "model":

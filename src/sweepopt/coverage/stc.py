@@ -206,10 +206,10 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
     starts = list(instance.starts) if instance.starts is not None else None
     # which robots go to which region
     groups: list[list[int]] = [[] for _ in tours]
-    chosen = kept_regions([tr.length for tr in tours], n, regions)
     if starts is None:
         if regions == "all" and n < len(tours):
             raise _too_few(n, tours)
+        chosen = kept_regions([tr.length for tr in tours], n, regions)
         keep = list(range(len(tours))) if chosen is None else chosen
         counts = allocate(n, [tours[i].cost for i in keep], [tours[i].length for i in keep])
         r = 0
@@ -226,9 +226,17 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
             comp = next((c for c, g in comp_grids.items() if g.is_free(s)), None)
             if comp is not None:
                 by_comp.setdefault(comp, []).append(ri)
+        chosen = None
+        if isinstance(regions, int):  # the M largest of the regions some robot starts in
+            open_tours = [i for c, idx in comp_of.items() if by_comp.get(c) for i in idx]
+            if not open_tours:
+                raise TooFewRobotsError("no robot starts in a region with a tour: give starts in the free space "
+                                        "the tours cover")
+            pick = kept_regions([tours[i].length for i in open_tours], len(open_tours), min(regions, len(open_tours)))
+            chosen = set(open_tours) if pick is None else {open_tours[j] for j in pick}
         for comp, idx in comp_of.items():
             robots = by_comp.get(comp, [])
-            if chosen is not None and regions != "largest":
+            if chosen is not None:
                 idx = [i for i in idx if i in chosen]
             if len(robots) < len(idx):
                 if regions == "all":

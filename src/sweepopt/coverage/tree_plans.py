@@ -6,6 +6,7 @@ import time
 from dataclasses import replace
 from typing import Callable
 
+import networkx as nx
 import numpy as np
 from scipy import ndimage
 
@@ -17,7 +18,7 @@ from ..progress import Progress, no_progress
 from .decompose import Decomposition, decompose
 from .bounds import trivial_bound
 from .local_search import forest_cover
-from .stc import check_regions, tree_options
+from .stc import check_regions, kept_regions, tree_options
 from .tour import circumnavigate, tour_cells
 from .trees import TreeCover
 
@@ -32,6 +33,32 @@ def tree_setup(instance: Instance, rooted: bool | None) -> tuple[Decomposition, 
     decomp = decompose(instance.grid, instance.sensor, instance.variant, instance.prefer, instance.seed)
     timings = {"decompose": time.perf_counter() - t}
     return decomp, roots_of(instance, decomp, rooted), timings
+
+
+def kept_components(decomp: Decomposition, roots: list, regions: str | int) -> Decomposition:
+    """The decomposition with only the components of its mega-cell graph that a region policy covers
+    (they are the regions of the basic variant, whose mega-cells avoid obstacles).
+
+    Unrooted: :func:`~sweepopt.coverage.stc.kept_regions` by vertex count.  Rooted (``"largest"`` or a
+    count): the components a root lies in, as the heuristic keeps the regions the robots start in; a
+    count smaller than those is refused, since a robot cannot leave the region it starts in.
+    """
+    if regions == "all":
+        return decomp
+    comps = list(nx.connected_components(decomp.graph))
+    if roots[0] is None:
+        chosen = kept_regions([len(c) for c in comps], len(roots), regions)
+    else:
+        chosen = [i for i, c in enumerate(comps) if any(r in c for r in roots)]
+        if isinstance(regions, int) and regions < len(chosen):
+            raise InstanceError(f"the robots start in {len(chosen)} separate regions of the mega-cell graph, and "
+                                f"--regions {regions} would leave robots where nothing is covered: give "
+                                f"--regions largest, or starts in fewer regions")
+        if len(chosen) == len(comps):
+            chosen = None
+    if chosen is None:
+        return decomp
+    return replace(decomp, graph=decomp.graph.subgraph(set().union(*(comps[i] for i in chosen))).copy())
 
 
 def roots_of(instance: Instance, decomp: Decomposition, rooted: bool | None) -> list:
@@ -122,6 +149,7 @@ def forest_method(instance: Instance, *, progress: Progress = no_progress, roote
                             regions=regions)
         return plan
     decomp, roots, timings = tree_setup(instance, rooted)
+    decomp = kept_components(decomp, roots, regions)
     t = time.perf_counter()
     cap = local_search_time(instance.time_limit, ls_time, share=1.0)
     cover = forest_cover(decomp.graph, roots, seed=instance.seed, rounds=rounds, time_limit=cap, progress=progress)

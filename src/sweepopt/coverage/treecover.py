@@ -38,8 +38,8 @@ from .bounds import (Bottleneck, all_whole, bottleneck_bound, cover_lower_bound,
 from .keep import judged_makespan, keep_better as _keep_better, reserve_after, rival_plan
 from .realcost import model_value, route_graph
 from .local_search import forest_cover, prune_sets
-from .stc import check_regions, kept_regions, tree_options
-from .tree_plans import by_region, cover_plan, local_search_time, separate_regions, tree_setup
+from .stc import check_regions, tree_options
+from .tree_plans import by_region, cover_plan, kept_components, local_search_time, separate_regions, tree_setup
 from .trees import TreeCover, check_request, cover_from_sets
 
 __all__ = ["OBJECTIVES", "TreeCoverModel", "TreeCoverResult", "build_treecover", "solve_treecover",
@@ -936,11 +936,7 @@ def milp_cover(instance: Instance, *, progress: Progress = no_progress, rooted: 
                                threads=threads, costs=costs, max_columns=max_columns, probe=probe, regroup=regroup)
     t_begin = time.perf_counter()
     decomp, roots, timings = tree_setup(instance, rooted)
-    if regions != "all" and roots[0] is None:
-        comps = list(nx.connected_components(decomp.graph))
-        chosen = kept_regions([len(c) for c in comps], len(roots), regions)
-        if chosen is not None:
-            decomp = replace(decomp, graph=decomp.graph.subgraph(set().union(*(comps[i] for i in chosen))).copy())
+    decomp = kept_components(decomp, roots, regions)
     t = time.perf_counter()
     graph, offsets, note = decomp.graph, None, None
     if costs == "route":
