@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -419,3 +420,16 @@ def test_a_time_limit_given_to_the_heuristic_gets_a_note(capsys):
     assert rc == 0 and "note: --time-limit and --gap do not apply to the heuristic (it solves no model)" in out
     rc, out, _ = run(capsys, "cover", OPEN4, "--time-limit", "5", "--method", "split-milp")
     assert rc == 0 and "do not apply" not in out and "does not apply" not in out
+
+
+def test_outputs_never_overwrite_the_map_an_instance_names(capsys, tmp_path):
+    m = tmp_path / "m.txt"
+    m.write_text("....\n....\n")
+    inst = tmp_path / "p.toml"
+    inst.write_text(f'map = "{m.name}"\nrobots = 1\n')
+    rc, _, err = run(capsys, "cover", inst, "--out", tmp_path / "p.json", "--plot", m)
+    assert_one_line_error(rc, err, f"--plot {m} is the map the instance names this command reads")
+    os.link(m, tmp_path / "hard.txt")
+    rc, _, err = run(capsys, "cover", inst, "--plot", tmp_path / "hard.txt")
+    assert_one_line_error(rc, err, "is the map the instance names")
+    assert m.read_text() == "....\n....\n" and not (tmp_path / "p.json").exists()

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from sweepopt import GridMap, InstanceError, NoPathError, UnknownOptionError
+from sweepopt import GridMap, InstanceError, NoPathError, RoutingError, UnknownOptionError
 from sweepopt.check.moves import conflicts, step_violations
 from sweepopt.paths import astar_length, bfs_distances
 from sweepopt.paths.cooperative import ORDERS, cooperative_astar, plan_mapf, sum_of_costs
@@ -120,16 +120,17 @@ def test_goal_on_the_only_way_is_resolved_by_reordering():
 
 def test_impossible_swap_in_a_corridor_fails_clearly():
     g = GridMap(np.zeros((1, 3), bool))
-    with pytest.raises(NoPathError, match=r"cooperative A\*: robot \d, leg \[0, \d\] -> \[0, \d\] \(goal\)"):
-        plan_mapf(g, [(0, 0), (0, 2)], [(0, 2), (0, 0)])
+    with pytest.raises(RoutingError, match=r"cooperative A\*: robot \d, leg \[0, \d\] -> \[0, \d\] \(goal\)"):
+        plan_mapf(g, [(0, 0), (0, 2)], [(0, 2), (0, 0)])  # the robots block each other: a routing failure
 
 
 def test_unreachable_goal_names_robot_and_leg():
     obs = np.zeros((3, 5), bool)
     obs[:, 2] = True
     g = GridMap(obs)
-    with pytest.raises(NoPathError, match=r"robot 1, leg \[0, 4\] -> \[2, 0\] \(goal\): the target is not connected"):
+    with pytest.raises(NoPathError, match=r"robot 1, leg \[0, 4\] -> \[2, 0\] \(goal\): the target is not connected") as e:
         plan_mapf(g, [(0, 0), (0, 4)], [(2, 1), (2, 0)])
+    assert not isinstance(e.value, RoutingError)  # no way at all: the input's fault, not the planner's
 
 
 def test_too_small_horizon_names_robot_and_leg():

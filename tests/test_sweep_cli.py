@@ -111,6 +111,10 @@ def test_a_team_the_heuristic_cannot_route_is_no_plan_with_exit_1(capsys, tmp_pa
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0 and err.startswith("sweepopt sweep: no plan: cooperative A*")
     assert err.endswith("try another team size (--robots), another --direction or --method milp")
+    assert main(["sweep", str(m), "--robots", "20", "--method", "heuristic", "--json"]) == 1
+    import json
+    out = json.loads(capsys.readouterr().out)
+    assert out["secure"] is False and out["plan"] is None and out["error"].startswith("cooperative A*")
 
 
 def test_a_sweep_from_starts_at_the_far_side_says_which_way_the_line_went(capsys, tmp_path):

@@ -13,6 +13,7 @@ __all__ = [
     "UnknownOptionError",
     "PlanFormatError",
     "NoPathError",
+    "RoutingError",
     "InfeasibleError",
     "TooFewRobotsError",
     "SolverError",
@@ -55,6 +56,11 @@ class ResultFormatError(PlanFormatError):
 
 class NoPathError(SweepoptError):
     """No path exists between two cells (or none within the search horizon)."""
+
+
+class RoutingError(NoPathError):
+    """Cooperative A* could not route a team: every cell is reachable, but the robots block each other
+    (a planning failure, not a mistake in the input)."""
 
 
 class InfeasibleError(SweepoptError):

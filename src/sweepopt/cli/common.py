@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import json
 import sys
 from pathlib import Path
@@ -115,12 +116,24 @@ def emit(args: argparse.Namespace, payload: dict, text: str) -> None:
 
 
 def check_outputs(args: argparse.Namespace, *, figures: tuple[str, ...] = ("plot",),
-                  animations: tuple[str, ...] = ()) -> None:
-    """Before any planning: each output's folder exists, no output is an input or another output, the
-    plan is written as JSON, and each figure (animation) has an extension that matplotlib (Pillow, for
-    frames) can write, so that a long run is not lost to a typo and no file is overwritten by mistake."""
-    inputs = {Path(p).resolve(): what for what, p in (("the instance", getattr(args, "instance", None)),
-                                                         ("the map", getattr(args, "map", None))) if p}
+                  animations: tuple[str, ...] = (), map_file: str | Path | None = None) -> None:
+    """Before any planning: each output's folder exists, no output is an input (the instance, or the
+    map file it names: ``map_file``) or another output, the plan is written as JSON, and each figure
+    (animation) has an extension that matplotlib (Pillow, for frames) can write, so that a long run is
+    not lost to a typo and no file is overwritten by mistake."""
+    given = [("the instance", getattr(args, "instance", None)), ("the map the instance names", map_file)]
+    inputs: dict[Path, str] = {}
+    for what, p in given:
+        if p and Path(p).exists():
+            inputs.setdefault(Path(p).resolve(), what)  # a bare map is the instance itself
+
+    def reads(real: Path) -> str | None:
+        if real in inputs:
+            return inputs[real]
+        if real.exists():  # a hard link, or the same file by another name
+            return next((what for p, what in inputs.items() if os.path.samefile(p, real)), None)
+        return None
+
     claimed: dict[Path, str] = {}
     for flag in ("out",) + figures + animations:
         path = getattr(args, flag, None)
@@ -129,8 +142,9 @@ def check_outputs(args: argparse.Namespace, *, figures: tuple[str, ...] = ("plot
         path = Path(path)
         name = "--" + flag.replace("_", "-")
         real = path.resolve()
-        if real in inputs:
-            raise SweepoptError(f"{name} {path} is {inputs[real]} this command reads; give another file name")
+        what = reads(real)
+        if what is not None:
+            raise SweepoptError(f"{name} {path} is {what} this command reads; give another file name")
         if real in claimed:
             raise SweepoptError(f"{name} and {claimed[real]} are the same file {path}; give each its own name")
         claimed[real] = name

@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
     inst = instance_from_args(args, variant=args.variant, prefer=args.prefer, method=args.method,
                               time_limit=args.time_limit, gap=args.gap)
     METHODS.check(inst.method)
-    check_outputs(args)
+    check_outputs(args, map_file=inst.grid.source)
     bar = progress_bar(args)
     try:
         plan = cover(inst, progress=bar, regions=args.regions)

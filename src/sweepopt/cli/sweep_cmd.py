@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
-from ..errors import NoPathError
+from ..errors import RoutingError
 from ..instance import DIRECTIONS
 from ..registry import SWEEP_DEFAULT as DEFAULT_METHOD, SWEEP_METHODS as METHODS
 from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
@@ -207,14 +208,18 @@ def run(args: argparse.Namespace) -> int:
 
     inst = instance_from_args(args, max_rounds=args.max_rounds)  # the heuristic reads max_rounds from it
     METHODS.check(args.method)
-    check_outputs(args, figures=("plot", "plot_zones"), animations=("animate",))
+    check_outputs(args, figures=("plot", "plot_zones"), animations=("animate",), map_file=inst.grid.source)
     bar = progress_bar(args)
     try:
         plan = sweep(inst, args.method, robots=args.robots, direction=args.direction, time_limit=args.time_limit,
                      progress=bar)
-    except NoPathError as e:  # the input is fine, the planner found no way: no sweep, so exit 1 (not secure)
-        print(f"sweepopt sweep: no plan: {e}; try another team size (--robots), another --direction or "
-              f"--method milp", file=sys.stderr)
+    except RoutingError as e:  # the input is fine, the planner found no way: no sweep, so exit 1 (not secure)
+        hint = "" if args.method == "milp" else " or --method milp"
+        print(f"sweepopt sweep: no plan: {e}; try another team size (--robots), another --direction{hint}",
+              file=sys.stderr)
+        if args.json:
+            print(json.dumps({"instance": inst.name, "method": args.method, "secure": False, "plan": None,
+                              "error": str(e)}))
         return 1
     finally:
         bar.close()

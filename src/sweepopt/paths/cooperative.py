@@ -52,7 +52,7 @@ from typing import TypeAlias
 
 import numpy as np
 
-from ..errors import InstanceError, NoPathError
+from ..errors import InstanceError, NoPathError, RoutingError
 from ..grid import GridMap
 from ..progress import Progress, no_progress
 from ..registry import Registry
@@ -340,9 +340,10 @@ class _TimeUp(Exception):
 
 
 class _Failure(Exception):
-    def __init__(self, robot: int, message: str) -> None:
+    def __init__(self, robot: int, message: str, *, blocked: bool = True) -> None:
         super().__init__(message)
         self.robot = robot
+        self.blocked = blocked  # other robots were in the way (False: no way at all, whoever moves)
 
 
 _NBRS: "weakref.WeakKeyDictionary[GridMap, list[list[int]]]" = weakref.WeakKeyDictionary()
@@ -479,7 +480,8 @@ class _Planner:
         h = self.dist(goal)
         h0 = h.get(v0)
         if h0 >= _INF:
-            raise _Failure(robot, f"cooperative A*: {leg}: the target is not connected to {list(divmod(v0, w))}")
+            raise _Failure(robot, f"cooperative A*: {leg}: the target is not connected to {list(divmod(v0, w))}",
+                           blocked=False)
         budget = 2000 + 50 * h0
         while True:
             hits: set[int] = set()
@@ -620,7 +622,8 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
     InstanceError
         Bad input (cell off the map or on an obstacle, shared starts or goals, sync ids out of order).
     NoPathError
-        A leg cannot be planned; the message names the robot, the leg and why.
+        A leg cannot be planned; the message names the robot, the leg and why.  When the robots were in
+        each other's way (the cells are connected) it is a :class:`~sweepopt.errors.RoutingError`.
 
     Examples
     --------
@@ -663,7 +666,7 @@ def cooperative_astar(grid: GridMap, starts: Sequence[Cell], routes: Sequence[Se
             if attempt == restarts:
                 note = (f" (and {restarts} restart{'s' if restarts != 1 else ''} with the failing robot "
                         f"first did not help)" if restarts else "")
-                raise NoPathError(str(first) + note) from None
+                raise (RoutingError if first.blocked else NoPathError)(str(first) + note) from None
             attempt_order = [f.robot] + [r for r in attempt_order if r != f.robot]
     return [np.array([divmod(v, w) for v in p], dtype=np.int64).reshape(-1, 2) for p in paths]
 
