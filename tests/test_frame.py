@@ -71,3 +71,17 @@ def test_an_old_plan_file_with_col_still_reads_and_checks(tmp_path):
     assert shared.axis_name(back.report["line_axis"]) == "column"
     r = check(back, g)
     assert r.valid and r["line_axis"] == "column"
+
+
+def test_swept_direction_reads_the_order_the_lines_were_passed_last():
+    from sweepopt.frame import swept_direction
+
+    up = [np.array([[15 - t, c] for t in range(14)]) for c in (0, 5)]  # from row 15 to row 2
+    assert swept_direction(up, (16, 16), "top-to-bottom") == "bottom-to-top"
+    # walk to the first line, then sweep down, ending short of the start: still top to bottom
+    approach = [np.array([[15 - t, c] for t in range(16)] + [[t, c] for t in range(1, 14)]) for c in (0, 5)]
+    assert swept_direction(approach, (16, 16), "top-to-bottom") == "top-to-bottom"
+    assert swept_direction([np.array([[3, 0], [3, 0], [4, 0]])], (16, 16), "top-to-bottom") == "top-to-bottom"
+    across = [np.array([[r, 15 - t] for t in range(16)]) for r in (0, 8)]  # columns right to left
+    assert swept_direction(across, (16, 16), "left-to-right") == "right-to-left"
+    assert swept_direction(across, (16, 16), "right-to-left") == "right-to-left"

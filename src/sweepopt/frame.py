@@ -49,6 +49,9 @@ __all__ = [
     "grid_index",
     "lines_of",
     "line_values",
+    "OPPOSITE",
+    "ARROWS",
+    "swept_direction",
 ]
 
 DIRECTIONS: tuple[str, ...] = ("top-to-bottom", "bottom-to-top", "left-to-right", "right-to-left")
@@ -251,3 +254,37 @@ def line_values(array: npt.ArrayLike, line: int, direction: str) -> np.ndarray:
     """The 1-D slice of an (H, W) array on frame line ``line`` (indexed along the line)."""
     a = np.asarray(array)
     return Frame(direction, a.shape).line_values(a, line)
+
+
+OPPOSITE = {"top-to-bottom": "bottom-to-top", "bottom-to-top": "top-to-bottom",
+            "left-to-right": "right-to-left", "right-to-left": "left-to-right"}
+"""Each direction's reverse."""
+
+ARROWS = {"top-to-bottom": "\u2193", "bottom-to-top": "\u2191", "left-to-right": "\u2192", "right-to-left": "\u2190"}
+"""The arrow figures show beside a direction."""
+
+
+def swept_direction(paths, map_shape: tuple[int, int], direction: str) -> str:
+    """The way a sweep's line went: ``direction``, or its opposite when the lines were passed in reverse.
+
+    A line is passed when robots stand on it for the last time (the approach to a far start line
+    crosses lines too, but the line passes them again later).  When the order of those last times
+    runs against the frame's line order (a rank correlation below -0.5), the line went the other way:
+    a sweep from given starts clears from where the robots stand, whatever the frame.  Plans that
+    barely move keep ``direction``.
+    """
+    frame = Frame(check_direction(direction), map_shape)
+    last: dict[int, int] = {}
+    for p in paths:
+        rows = frame.to_frame_cells(np.asarray(p, dtype=np.int64).reshape(-1, 2))[:, 0]
+        for t, r in enumerate(rows.tolist()):
+            last[r] = max(last.get(r, -1), t)
+    if len(last) < 3:
+        return direction
+    lines = np.array(sorted(last), dtype=float)
+    times = np.array([last[int(k)] for k in lines], dtype=float)
+    if np.ptp(times) == 0:
+        return direction
+    rank = np.argsort(np.argsort(times, kind="stable"), kind="stable").astype(float)
+    corr = np.corrcoef(np.arange(len(lines), dtype=float), rank)[0, 1]
+    return OPPOSITE[direction] if corr < -0.5 else direction

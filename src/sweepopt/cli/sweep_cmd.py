@@ -67,21 +67,12 @@ def _set_by(where: dict) -> str:
     return f" at {axis} {where[axis]} ({what}, stage {where.get('stage')})" if axis else ""
 
 
-OPPOSITE = {"top-to-bottom": "bottom-to-top", "bottom-to-top": "top-to-bottom",
-            "left-to-right": "right-to-left", "right-to-left": "left-to-right"}
-
-
 def swept_direction(plan) -> str | None:
-    """The way the robots went on average along the plan's frame: its direction, or the opposite one
-    when they went back (a sweep from given starts clears from where they stand, whatever the frame)."""
-    from ..frame import Frame
+    """The way the plan's line went (:func:`sweepopt.frame.swept_direction`), ``None`` without a direction."""
+    from ..frame import DIRECTIONS, swept_direction as swept
 
     direction = plan.meta.get("direction")
-    if direction not in OPPOSITE:
-        return direction
-    frame = Frame(direction, plan.map_shape)
-    moved = [int(frame.to_frame_cells(p[-1])[0]) - int(frame.to_frame_cells(p[0])[0]) for p in plan.paths]
-    return OPPOSITE[direction] if sum(moved) < 0 else direction
+    return swept(plan.paths, plan.map_shape, direction) if direction in DIRECTIONS else direction
 
 
 def report_lines(plan, inst) -> list[str]:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..check.contamination import iter_contamination
+from ..frame import ARROWS, swept_direction
 from ..grid import GridMap
 from ..errors import InstanceError
 from ..plan import Plan
@@ -91,17 +92,16 @@ def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None =
         rep = plan.report or {}
         verdict = "secure" if rep.get("secure") else "NOT secure" if rep else "unchecked"
         direction = plan.meta.get("direction", "top-to-bottom")
-        title = (f"sweep {direction} {ARROWS.get(direction, '')}: {plan.n_robots} robots, "
+        went = swept_direction(plan.paths, plan.map_shape, direction) if direction in ARROWS else direction
+        title = (f"sweep {went} {ARROWS.get(went, '')}"
+                 + (f" (from the starts; {direction} frame)" if went != direction else "")
+                 + f": {plan.n_robots} robots, "
                  f"R = {plan.sensor.range}, {verdict}")
         if rep.get("mission_time") is not None:
             title += f", mission time {rep['mission_time']}"
     ax.set_title(title, fontsize=9)
     _frame_ax(ax, grid)
     return ax
-
-
-ARROWS = {"top-to-bottom": "\u2193", "bottom-to-top": "\u2191", "left-to-right": "\u2192", "right-to-left": "\u2190"}
-"""The arrow the sweep figure's title shows beside the direction."""
 
 
 def _state_at(plan: Plan, grid: GridMap, t: int) -> tuple[np.ndarray, np.ndarray]:
