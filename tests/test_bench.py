@@ -306,3 +306,13 @@ def test_the_summary_groups_a_resumed_rows_empty_variant_with_a_fresh_rows_none(
             dict(case="b", job="sweep", method="milp", status="ok", variant=None)]  # run now
     s = bench.summary(bench.to_frame(rows))
     assert len(s) == 1 and int(s.loc[0, "cases"]) == 2
+
+
+def test_plan_source_names_the_split_and_the_heuristic_too():
+    from sweepopt.bench.case_run import plan_source
+
+    inst = sweepopt.load_instance(OPEN, robots=2)
+    split = sweepopt.cover(inst, method="split-milp")
+    assert plan_source(split) in ("split-milp", "heuristic")
+    assert plan_source(split) == ("heuristic" if split.meta["model_vs_checked"]["kept"] == "heuristic" else "split-milp")
+    assert plan_source(sweepopt.cover(inst)) is None

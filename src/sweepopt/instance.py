@@ -246,7 +246,9 @@ def load_instance(path: str | Path, **overrides: Any) -> Instance:
     if not p.exists():
         raise InstanceError(f"{p}: file not found")
     name = p.name.lower()
-    if p.is_file() and _is_plan_file(p):
+    from .plan import is_plan_file
+
+    if p.is_file() and is_plan_file(p):
         raise InstanceError(f"{p} is a sweepopt plan, not a map or an instance: re-check it with "
                             f"`sweepopt check {p}`, or give the map it was planned on")
     loader = _load_bare_map
@@ -256,16 +258,6 @@ def load_instance(path: str | Path, **overrides: Any) -> Instance:
             break
     inst = loader(p)
     return inst.replace(**overrides) if overrides else inst
-
-
-def _is_plan_file(path: Path) -> bool:
-    """Whether the file opens like a plan written by ``write_plan`` (its format tag in the first bytes)."""
-    try:
-        with path.open("rb") as f:
-            head = f.read(4096)
-    except OSError:
-        return False
-    return head.lstrip().startswith(b"{") and b'"sweepopt.plan/' in head
 
 
 def bundled_instances_dir() -> Path:

@@ -238,3 +238,13 @@ def read_plan(path: str | FsPath) -> Plan:
         if cand.exists():
             plan = replace(plan, map_source=os.path.relpath(cand))
     return plan
+
+
+def is_plan_file(path: "str | FsPath") -> bool:
+    """Whether a file opens like a plan :func:`write_plan` wrote (its format tag in the first bytes)."""
+    try:
+        with FsPath(path).open("rb") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    return head.lstrip(b"\xef\xbb\xbf \t\r\n").startswith(b"{") and PLAN_FORMAT.split("/")[0].encode() + b"/" in head

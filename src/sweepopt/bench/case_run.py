@@ -66,7 +66,20 @@ def _cover_figures(plan: Any, rep: Any) -> dict[str, Any]:
     return dict(coverage=rep.get("coverage"), coverage_visible=rep.get("coverage_visible"),
                 makespan=rep.get("makespan"), lower_bound=rep.get("lower_bound"),
                 ratio_to_bound=rep.get("ratio_to_bound"), weighted_makespan=rep.get("weighted_makespan"),
-                plan_source=plan.meta.get("source"))
+                plan_source=plan_source(plan))
+
+
+def plan_source(plan: Any) -> str | None:
+    """Whose paths a solver method's plan is: ``meta["source"]`` (tree methods: ``milp``, ``heuristic``,
+    ``local-search``, ...), else the method's own name or ``heuristic`` as ``model_vs_checked`` says
+    (split-milp); ``None`` for a method that solves no model."""
+    meta = plan.meta
+    if meta.get("source") is not None:
+        return meta["source"]
+    mvc = meta.get("model_vs_checked")
+    if not mvc:
+        return None
+    return "heuristic" if mvc.get("kept") == "heuristic" else plan.method.split(":")[-1]
 
 
 def _sweep_figures(plan: Any, rep: Any) -> dict[str, Any]:

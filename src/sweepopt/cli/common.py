@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import json
 import sys
@@ -208,10 +209,14 @@ def format_report(report: dict | Report, title: str = "") -> str:
     cov = d.get("coverage")
     if d.get("kind") == "coverage" and d.get("valid") and isinstance(cov, float) and cov < 1.0:
         # PASSED says the moves are legal; a reader must not take it for "covered"
-        verdict += f" (every move legal; senses {100 * cov:.1f} % of the free cells"
+        def pct(x: float) -> str:  # rounded down: a share below 1 never reads 100.0 %
+            return f"{math.floor(1000 * x) / 10:.1f} %"
+
+        verdict += f" (every move legal; senses {pct(cov)} of the free cells"
         vis = d.get("coverage_visible")
-        verdict += (f", {100 * vis:.1f} % of those a robot can see)" if isinstance(vis, float) and vis < 1.0
-                    else ", all that a robot can see)")
+        if isinstance(vis, (int, float)):
+            verdict += f", {pct(vis)} of those a robot can see" if vis < 1.0 else ", all that a robot can see"
+        verdict += ")"
     lines.append(f"checker: {verdict}")
     for k, v in d.items():
         if k in ("valid", "kind") or k in _SKIP or isinstance(v, (list, dict)):
@@ -257,3 +262,12 @@ COUNTED_KINDS = ("conflict", "swap")
 DIRECTION_CHOICES = DIRECTIONS
 VARIANT_CHOICES = VARIANTS
 PREFER_CHOICES = PREFERENCES
+
+
+def unused_note(args: argparse.Namespace, flags: tuple[str, ...], plural: str, singular: str, why: str) -> str | None:
+    """A note naming the ``flags`` (``--time-limit``, ...) given although they change nothing here:
+    ``note: --a and --b {plural} {why}`` (``singular`` for one), or ``None`` when none was given."""
+    given = [f for f in flags if getattr(args, f.lstrip("-").replace("-", "_"), None) is not None]
+    if not given:
+        return None
+    return f"note: {' and '.join(given)} {plural if len(given) > 1 else singular} {why}"

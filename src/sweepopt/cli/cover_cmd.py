@@ -7,7 +7,8 @@ import argparse
 from ..registry import COVER_METHODS as METHODS, methods
 from ..instance import PREFERENCES, VARIANTS
 from ..io.mcpp import mcpp_summary
-from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
+from .common import (footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar,
+                     unused_note, write_outputs)
 
 
 def region_policy(text: str) -> str | int:
@@ -96,8 +97,10 @@ def _complete_lines(c: dict | None) -> list[str]:
               f"gap {100 * (sc.get('gap') or 0):.2f} %" if sc.get("objective") is not None and sc.get("bound") is not None
               else "")
            + f"), makespan {c['makespan_before']} -> {c['makespan_after']}"]
+    from ..coverage.complete import retoured  # loaded on use, as the planners are
+
     for f in c.get("retour") or []:
-        if "moves_after" in f and "kept" not in f:
+        if retoured(f):
             line = f"complete: cycle {f['cycle']} re-toured, {f['moves_before']} -> {f['moves_after']} cells"
         elif f.get("open_parts"):
             line = f"complete: cycle {f['cycle']} ({f['walk']} cells)"
@@ -133,10 +136,10 @@ def run(args: argparse.Namespace) -> int:
                "range": inst.sensor.range, "report": rep, "timings": plan.meta.get("timings", {}),
                "solver": solver and solver.to_dict(), "written": written}
     lines = [f"{inst.name}: {plan.n_robots} robots, R = {inst.sensor.range}, method {plan.method}"]
-    unused = [flag for flag, value in (("--time-limit", args.time_limit), ("--gap", args.gap)) if value is not None]
-    if unused and inst.method == "heuristic" and inst.variant != "complete":
-        lines.append(f"note: {' and '.join(unused)} {'do' if len(unused) > 1 else 'does'} not apply to the heuristic "
-                     "(it solves no model); give a solver method (--method milp, split-milp, best)")
+    note = unused_note(args, ("--time-limit", "--gap"), "do", "does", "not apply to the heuristic (it solves no "
+                       "model); give a solver method (--method milp, split-milp, best)")
+    if note and inst.method == "heuristic" and inst.variant != "complete":
+        lines.append(note)
     if solver is not None:
         lines.append(f"solver ({solver.model or 'model'}): {solver.status}"
                      + (" (stopped at the gap target)" if solver.limit == "gap" else

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 
 from ..instance import DIRECTIONS, load_instance
-from .common import emit
+from .common import emit, unused_note
 
 __all__ = ["add_parser", "run"]
 
@@ -73,10 +73,9 @@ def run(args: argparse.Namespace) -> int:
         lines.append("  (below the row scan: the row scan counts pockets the line passes, and is not a true lower "
                      "bound)")
     code = 0
-    unused = [flag for flag, value in (("--max-robots", args.max_robots), ("--time-limit", args.time_limit))
-              if value is not None]
-    if unused and not args.certify:
-        lines.append(f"note: {' and '.join(unused)} {'apply' if len(unused) > 1 else 'applies'} only with --certify")
+    note = unused_note(args, ("--max-robots", "--time-limit"), "apply", "applies", "only with --certify")
+    if note and not args.certify:
+        lines.append(note)
     if args.certify:
         if args.time_limit is None:
             args.time_limit = CERTIFY_SECONDS

@@ -42,7 +42,7 @@ from .insertion import _patrol_robots, _travel_length, insert_viewpoints
 from .retour import RETOUR_MAX_POINTS, retour
 from .split import equal_cuts, open_part_cells, open_parts, parts_of
 
-__all__ = ["complete_plan", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
+__all__ = ["complete_plan", "retoured", "missed_cells", "viewpoint_model", "choose_viewpoints", "greedy_cover",
            "COMPLETE_TIME", "OBJECTIVES"]
 
 COMPLETE_TIME = 25.0
@@ -252,10 +252,16 @@ def complete_plan(plan: Plan, instance: Instance, *, time_limit: float | None = 
     return replace(plan, paths=tuple(out["paths"]), meta=meta, report=None)
 
 
+def retoured(f: dict) -> bool:
+    """Whether a cycle's figures (:func:`_retour_cycles`, ``meta["complete"]["retour"]``) say it was
+    re-toured: its walk is no longer the circumnavigation of its tree."""
+    return "moves_after" in f and "kept" not in f
+
+
 def _walk_changed(f: dict) -> bool:
     """Whether a cycle's figures (:func:`_retour_cycles`) say its robots walk something new: a
     re-toured walk, or parts that leave stretches out."""
-    return ("moves_after" in f and "kept" not in f) or bool(f.get("open_parts"))
+    return retoured(f) or bool(f.get("open_parts"))
 
 
 OPEN_SECONDS = 3.0

@@ -43,7 +43,9 @@ def plot_coverage(plan: Plan, grid: GridMap, ax: Any = None, *, tree: bool = Tru
     plot_map(grid, ax, sensed=covered, unsensed=(~covered if covered is not None else None))
     lw = line_width(grid)
     added = (plan.meta.get("complete") or {}) if isinstance(plan.meta, dict) else {}
-    retoured = any("moves_after" in f and "kept" not in f for f in added.get("retour") or [])
+    from ..coverage.complete import retoured as retoured_cycle
+
+    retoured = any(retoured_cycle(f) for f in added.get("retour") or [])
     key = [patch(OBSTACLE, "obstacle")]
     if covered is not None:
         key.append(patch(SENSED, "sensed"))
