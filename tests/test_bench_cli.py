@@ -3,6 +3,8 @@ resume after a kill, and every mistake as one line with exit code 2."""
 
 from __future__ import annotations
 
+import csv
+
 import os
 import signal
 import subprocess
@@ -165,3 +167,20 @@ def test_exit_code_is_1_when_a_case_fails(tmp_path: Path, capsys: pytest.Capture
     text = capsys.readouterr().out
     assert "1 not ok" in text and "range=0" in text and ": error:" in text
     assert bench.load(out).sort_values("range")["status"].tolist() == ["error", "ok"]  # the file: in the order cases end
+
+
+def test_resume_upgrades_a_table_an_older_version_wrote(tmp_path):
+    """A table without today's newest column (plan_source) is resumed: its header is rewritten and the
+    old rows keep their figures, with the new column empty."""
+    from sweepopt.bench.table import COLUMNS
+
+    out = tmp_path / "old.csv"
+    assert main(["bench", OPEN, "--robots", "1", "--quiet", "--out", str(out)]) == 0
+    lines = out.read_text().splitlines()
+    k = COLUMNS.index("plan_source")
+    drop = lambda line: ",".join(c for i, c in enumerate(next(csv.reader([line]))) if i != k)  # noqa: E731
+    out.write_text("\n".join(drop(x) for x in lines) + "\n")
+    assert main(["bench", OPEN, "--robots", "1,2", "--quiet", "--resume", "--out", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert list(rows[0]) == COLUMNS and len(rows) == 2
+    assert rows[0]["status"] == "ok" and rows[0]["plan_source"] == ""

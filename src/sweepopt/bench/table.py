@@ -82,7 +82,7 @@ class Table:
             raise BatchError(f"{self.path} exists: resume it (--resume) or write it again (--overwrite)")
         try:
             if exists and resume:
-                self.keys = _repair_and_read(self.path)
+                self.keys = _repair_and_read(self.path, upgrade=True)
                 self._fh = open(self.path, "a", newline="")
             else:
                 self._fh = open(self.path, "w", newline="")
@@ -111,8 +111,13 @@ class Table:
         self.close()
 
 
-def _repair_and_read(path: Path) -> dict[str, dict[str, str]]:
-    """The rows of a table by case key; a last line without its newline (a write cut short) is removed."""
+def _repair_and_read(path: Path, *, upgrade: bool = False) -> dict[str, dict[str, str]]:
+    """The rows of a table by case key; a last line without its newline (a write cut short) is removed.
+
+    A table an older version wrote, whose columns are all among today's, is read with the new columns
+    empty; with ``upgrade`` it is rewritten with today's header first, so that rows appended to it line
+    up.  Columns this version does not know are an error.
+    """
     text = path.read_text()
     if text and not text.endswith("\n"):
         text = text[: text.rfind("\n") + 1]
@@ -120,11 +125,20 @@ def _repair_and_read(path: Path) -> dict[str, dict[str, str]]:
     reader = csv.DictReader(io.StringIO(text))
     if reader.fieldnames is None or "case" not in reader.fieldnames:
         raise BatchError(f"{path}: not a sweepopt bench table (no 'case' column); write to a new --out")
-    if reader.fieldnames != COLUMNS:
-        missing = [c for c in COLUMNS if c not in reader.fieldnames]
-        raise BatchError(f"{path}: written by another version of sweepopt bench (columns differ: "
-                         f"{', '.join(missing) or 'order'}); write to a new --out")
-    return {r["case"]: r for r in reader}
+    names = list(reader.fieldnames)
+    unknown = [c for c in names if c not in COLUMNS]
+    if unknown:
+        raise BatchError(f"{path}: written by another version of sweepopt bench (columns it has and this one does "
+                         f"not: {', '.join(unknown)}); write to a new --out")
+    rows = {r["case"]: {c: r.get(c) or "" for c in COLUMNS} for r in reader}
+    if names != COLUMNS and upgrade:
+        buf = io.StringIO()
+        out = csv.writer(buf, lineterminator="\n")
+        out.writerow(COLUMNS)
+        for r in rows.values():
+            out.writerow([r[c] for c in COLUMNS])
+        path.write_text(buf.getvalue())
+    return rows
 
 
 def done_keys(path: str | Path) -> set[str]:
