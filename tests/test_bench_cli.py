@@ -4,7 +4,6 @@ resume after a kill, and every mistake as one line with exit code 2."""
 from __future__ import annotations
 
 import csv
-
 import os
 import signal
 import subprocess
