@@ -16,8 +16,8 @@ Definitions (DESIGN.md, "Exact semantics"):
   region of free space, and whatever its sensor sees beyond it); ``coverage_visible`` is the covered
   share of them, ``unseeable`` lists the free cells outside them (no route can sense those), and
   ``complete_visible`` says that every visible cell is covered; ``regions`` counts the 4-connected
-  regions of free space and ``regions_reached`` those some robot stands in (a plan that leaves regions
-  without a robot, by its region policy, says so here);
+  regions of free space and ``regions_reached`` those some robot stands in, idle or not (a plan that
+  leaves regions without a robot, by its region policy, says so here);
 * ``worst_revisit``: with ``meta["patrol"]`` (closed cycles that the robots keep following), the
   longest time between two sensings of a covered cell, in steady state.
 """
