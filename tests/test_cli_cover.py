@@ -403,7 +403,7 @@ def test_outputs_never_overwrite_the_input_nor_each_other(capsys, tmp_path):
 def test_a_legal_plan_that_senses_little_says_so_beside_passed(capsys):
     rc, out, _ = run(capsys, "cover", DEFAULT, "--variant", "basic", "--range", "1")
     assert rc == 0
-    assert "checker: PASSED (every move legal; senses 16.7 % of the free cells, 16.7 % of those a robot can see)" in out
+    assert "checker: PASSED (every move legal; senses 16.6 % of the free cells, 16.6 % of those a robot can see)" in out  # 0.1669: rounded down
     rc, out, _ = run(capsys, "cover", DEFAULT, "--variant", "complete")
     assert rc == 0 and "\nchecker: PASSED\n" in out  # every visible cell sensed: nothing to add
 
