@@ -76,7 +76,11 @@ def test_check_json_is_one_parseable_object(capsys, default_plan):
     assert len(out.strip().splitlines()) == 1
     d = json.loads(out)
     assert d["valid"] is True and d["kind"] == "coverage" and d["matches_stored_report"] is True
-    assert d == {**read_plan(default_plan["dir"] / "p.json").report, "matches_stored_report": True, "map_matches": True}
+    stored = dict(read_plan(default_plan["dir"] / "p.json").report)
+    assert d == {**stored, "matches_stored_report": True, "map_matches": True, "report": stored}
+    # the same place as cover --json gives it
+    rc, out, _ = run(capsys, "cover", DEFAULT, "--json")
+    assert rc == 0 and set(json.loads(out)["report"]) == set(d["report"])
 
 
 def test_cover_json_is_one_parseable_object(capsys, tmp_path):

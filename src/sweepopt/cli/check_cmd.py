@@ -49,5 +49,7 @@ def run(args: argparse.Namespace) -> int:
     if made_on is not None and made_on != checked_on:
         text += (f"\n  note: the map checked on (digest {checked_on}) is not the one the plan was made on "
                  f"({made_on}): it was edited, or another map was given")
-    emit(args, d, text)
+    # the report's fields stay at the top level (as before), and sit under "report" too, where cover and
+    # sweep --json put them, so that one script reads all three
+    emit(args, {**d, "report": report.to_dict()}, text)
     return 0 if report.valid else 1
