@@ -316,3 +316,20 @@ def test_plan_source_names_the_split_and_the_heuristic_too():
     assert plan_source(split) in ("split-milp", "heuristic")
     assert plan_source(split) == ("heuristic" if split.meta["model_vs_checked"]["kept"] == "heuristic" else "split-milp")
     assert plan_source(sweepopt.cover(inst)) is None
+
+
+def test_a_region_policy_reaches_every_case_and_its_key(tmp_path: Path) -> None:
+    split = tmp_path / "split3.txt"
+    split.write_text("........#....#...\n" * 4)  # regions of 32, 16 and 12 cells
+    todo = bench.cases([split], methods=["heuristic", "split-milp"], robots=[2], ranges=[0], regions=1)
+    assert all(c.key.endswith("|regions=1") for c in todo)
+    df = bench.run_cases(todo, workers=1)
+    assert (df["status"] == "ok").all() and (df["regions"] == "1").all()
+    assert (df["coverage"] == 32 / 60).all()  # both robots in the largest region
+    plain = bench.run_cases(bench.cases([split], robots=[2], ranges=[0]), workers=1)
+    assert plain["status"].iloc[0] == "error" and "--regions 1" in plain["error"].iloc[0]
+    assert bench.Case(str(split)).key.endswith("|variant=")  # no policy asked: the key tables already hold
+    with pytest.raises(sweepopt.InstanceError, match="regions is an option of the cover job"):
+        bench.cases([split], job="sweep", regions=1)
+    with pytest.raises(sweepopt.InstanceError, match="unknown regions policy 0"):
+        bench.cases([split], regions=0)

@@ -183,3 +183,18 @@ def test_resume_upgrades_a_table_an_older_version_wrote(tmp_path):
     rows = list(csv.DictReader(out.open()))
     assert list(rows[0]) == COLUMNS and len(rows) == 2
     assert rows[0]["status"] == "ok" and rows[0]["plan_source"] == ""
+
+
+def test_bench_regions_option_and_its_errors(tmp_path, capsys):
+    split = tmp_path / "split3.txt"
+    split.write_text("........#....#...\n" * 4)
+    out = tmp_path / "r.csv"
+    assert main(["bench", str(split), "--robots", "2", "--ranges", "0", "--regions", "1", "--quiet",
+                 "--out", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert rows[0]["status"] == "ok" and rows[0]["regions"] == "1"
+    with pytest.raises(SystemExit) as e:
+        main(["bench", str(split), "--regions", "none", "--out", str(tmp_path / "x.csv")])
+    assert e.value.code == 2 and "give all, largest or a whole number >= 1" in capsys.readouterr().err
+    assert main(["bench", str(split), "--job", "sweep", "--regions", "1", "--out", str(tmp_path / "y.csv")]) == 2
+    assert "regions is an option of the cover job" in capsys.readouterr().err

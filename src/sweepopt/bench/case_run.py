@@ -26,7 +26,8 @@ def blank_row(case: Case) -> dict[str, Any]:
     row: dict[str, Any] = {k: None for k in COLUMNS}
     row.update(case=case.key, instance=case.name, job=case.job, method=case.method, robots=case.robots,
                range=case.range, seed=case.seed, direction=case.direction, time_limit=case.time_limit,
-               case_limit=case.case_limit, variant=case.variant)
+               case_limit=case.case_limit, variant=case.variant,
+               regions=None if case.regions is None else str(case.regions))
     return row
 
 
@@ -97,7 +98,7 @@ def _plan(case: Case, inst: Any) -> Any:
     if case.job == "cover":
         from ..coverage import cover
 
-        return cover(inst, case.method)
+        return cover(inst, case.method) if case.regions is None else cover(inst, case.method, regions=case.regions)
     from ..sweep import sweep
 
     return sweep(inst, case.method, robots=case.robots, direction=case.direction, time_limit=case.time_limit)

@@ -35,9 +35,9 @@ def _text(x: Any) -> str:
 class Case:
     """One run of a batch.
 
-    ``instance`` is a file path; ``robots``, ``range``, ``seed``, ``direction`` and ``variant`` (the
-    coverage decomposition: ``basic``, ``improved`` or ``complete``) are ``None`` for the instance's (or
-    the method's) default; ``time_limit`` is the method's own limit (seconds), passed to
+    ``instance`` is a file path; ``robots``, ``range``, ``seed``, ``direction``, ``variant`` (the
+    coverage decomposition: ``basic``, ``improved`` or ``complete``) and ``regions`` (the cover's region
+    policy: ``all``, ``largest`` or a count) are ``None`` for the instance's (or the method's) default; ``time_limit`` is the method's own limit (seconds), passed to
     the planner; ``case_limit`` the wall-clock limit after which the case's process is killed.
     """
 
@@ -51,6 +51,7 @@ class Case:
     time_limit: float | None = None
     case_limit: float | None = None
     variant: str | None = None
+    regions: str | int | None = None
 
     def __post_init__(self) -> None:
         _check_case(self)
@@ -63,15 +64,19 @@ class Case:
     @property
     def key(self) -> str:
         """What identifies the case in a table: instance (file name), job, method, robots, range,
-        seed, direction, both limits and variant, as asked.
+        seed, direction, both limits and variant, as asked, and the region policy when one was asked
+        (so that the keys of tables written before it existed still match).
 
         >>> Case("maps/a.map", "sweep", "milp", range=2, case_limit=120).key
         'a.map|sweep|milp|robots=|range=2|seed=|direction=|time_limit=|case_limit=120.0|variant='
         """
-        return "|".join([self.name, self.job, self.method, f"robots={_text(self.robots)}",
-                         f"range={_text(self.range)}", f"seed={_text(self.seed)}",
-                         f"direction={_text(self.direction)}", f"time_limit={_number(self.time_limit)}",
-                         f"case_limit={_number(self.case_limit)}", f"variant={_text(self.variant)}"])
+        parts = [self.name, self.job, self.method, f"robots={_text(self.robots)}",
+                 f"range={_text(self.range)}", f"seed={_text(self.seed)}",
+                 f"direction={_text(self.direction)}", f"time_limit={_number(self.time_limit)}",
+                 f"case_limit={_number(self.case_limit)}", f"variant={_text(self.variant)}"]
+        if self.regions is not None:
+            parts.append(f"regions={self.regions}")
+        return "|".join(parts)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -101,6 +106,12 @@ def _check_case(c: Case) -> None:
     _whole("seed", c.seed, 0)
     _seconds("time_limit", c.time_limit)
     _seconds("case_limit", c.case_limit)
+    if c.regions is not None:
+        from ..coverage.stc import check_regions
+
+        if c.job != "cover":
+            raise InstanceError("regions is an option of the cover job (the sweep plans one region)")
+        check_regions(c.regions)
     if c.variant is not None:
         from ..instance import VARIANTS
 
@@ -146,9 +157,10 @@ def cases(instances: Sequence[str | Path], *, job: str = "cover", methods: Seque
           robots: Sequence[int | None] = (None,), ranges: Sequence[int | None] = (None,),
           seeds: Sequence[int | None] = (None,), direction: str | None = None,
           time_limit: float | None = None, case_limit: float | None = None,
-          variants: Sequence[str | None] = (None,)) -> list[Case]:
+          variants: Sequence[str | None] = (None,), regions: str | int | None = None) -> list[Case]:
     """The cross product instances x methods x variants x robots x ranges x seeds, as cases (folders
-    expand to their instance and map files, in name order).
+    expand to their instance and map files, in name order); ``regions`` is the cover job's region policy
+    for every case (maps whose free space falls into more regions than robots).
 
     Raises :class:`~sweepopt.errors.InstanceError` for a missing file, an empty folder or a bad
     number, and :class:`~sweepopt.errors.UnknownOptionError` for an unknown job or method, before
@@ -173,5 +185,5 @@ def cases(instances: Sequence[str | Path], *, job: str = "cover", methods: Seque
     if isinstance(variants, str):
         variants = [variants]
     axes = [list(a) or [None] for a in (variants, robots, ranges, seeds)]  # Case checks each variant
-    return [Case(i, job, m, n, r, s, direction, time_limit, case_limit, v)
+    return [Case(i, job, m, n, r, s, direction, time_limit, case_limit, v, regions)
             for i, m, v, n, r, s in itertools.product(_expand(instances), methods, *axes)]

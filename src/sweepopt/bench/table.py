@@ -33,6 +33,7 @@ DTYPES: dict[str, str] = {
     "range": "Int64", "seed": "Int64", "direction": "string",
     "time_limit": "Float64", "case_limit": "Float64",
     "variant": "string",          # cover: the decomposition (asked, or the instance's)
+    "regions": "string",          # cover: the region policy asked (all, largest or a count); empty: all
     "status": "string",           # STATUSES
     "valid": "boolean",           # the checker's verdict
     "coverage": "Float64",        # cover: share of free cells sensed

@@ -10,6 +10,7 @@ from typing import Any
 
 from ..bench import COLUMNS, JOBS, cases, pending, run_cases, summary, summary_text
 from ..errors import InstanceError
+from .cover_cmd import region_policy
 
 
 def _ints(text: str) -> list[int]:
@@ -35,6 +36,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--seeds", type=_ints, help="comma-separated seeds (default: the instance's)")
     p.add_argument("--variants", help="cover job: comma-separated decompositions, of basic, improved, complete "
                                       "(default: the instance's)")
+    p.add_argument("--regions", type=region_policy, metavar="all|largest|M",
+                   help="cover job: the region policy for maps whose free space falls into separate regions "
+                        "(see sweepopt cover --help; default: all)")
     p.add_argument("--direction", help="sweep direction: top-to-bottom, ..., or best (default: the instance's)")
     p.add_argument("--time-limit", type=float, help="the method's own time limit per case (s)")
     p.add_argument("--case-limit", type=float,
@@ -115,7 +119,8 @@ def run(args: argparse.Namespace) -> int:
         raise InstanceError("--variants names no variant; give some of basic, improved, complete, or leave it out")
     todo = cases(args.instances, job=args.job, methods=methods, robots=args.robots or [None],
                  ranges=args.ranges or [None], seeds=args.seeds or [None], direction=args.direction,
-                 time_limit=args.time_limit, case_limit=args.case_limit, variants=variants or [None])
+                 time_limit=args.time_limit, case_limit=args.case_limit, variants=variants or [None],
+                 regions=args.regions)
     already = len(todo) - len(pending(todo, args.out)) if args.resume else 0
     report = _Reporter(not args.quiet and not args.json, len(todo), already)
     try:
