@@ -274,17 +274,13 @@ def swept_direction(paths, map_shape: tuple[int, int], direction: str) -> str:
     barely move keep ``direction``.
     """
     frame = Frame(check_direction(direction), map_shape)
-    last: dict[int, int] = {}
+    last = np.full(frame.n_lines, -1, dtype=np.int64)  # per frame line, the last step a robot stood on it
     for p in paths:
         rows = frame.to_frame_cells(np.asarray(p, dtype=np.int64).reshape(-1, 2))[:, 0]
-        for t, r in enumerate(rows.tolist()):
-            last[r] = max(last.get(r, -1), t)
-    if len(last) < 3:
-        return direction
-    lines = np.array(sorted(last), dtype=float)
-    times = np.array([last[int(k)] for k in lines], dtype=float)
-    if np.ptp(times) == 0:
+        np.maximum.at(last, rows, np.arange(len(rows)))
+    times = last[last >= 0].astype(float)  # in line order
+    if len(times) < 3 or np.ptp(times) == 0:
         return direction
     rank = np.argsort(np.argsort(times, kind="stable"), kind="stable").astype(float)
-    corr = np.corrcoef(np.arange(len(lines), dtype=float), rank)[0, 1]
+    corr = np.corrcoef(np.arange(len(times), dtype=float), rank)[0, 1]
     return OPPOSITE[direction] if corr < -0.5 else direction

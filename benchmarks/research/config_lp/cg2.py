@@ -29,6 +29,22 @@ from tdprice import TDPricer  # noqa: E402
 from cg import bfs_tree  # noqa: E402
 
 
+FORBID = {}
+"""Robot -> array of vertices its sets may not hold (the case split of split73c.py; empty: no split)."""
+FORCE = {}
+"""Robot -> a vertex its sets must hold (priced with a prize of M_FORCE, taken off again)."""
+M_FORCE = 1000.0
+
+
+def valid(i, X):
+    """Whether robot i may take set X in the case FORBID and FORCE describe."""
+    if i in FORBID and set(FORBID[i].tolist()) & set(X):
+        return False
+    if i in FORCE and FORCE[i] not in X:
+        return False
+    return True
+
+
 def side_cuts(P, rid, T, extra_sides=True):
     """All (a, I-mask, m) entry cuts with m >= 1 that are not implied by covering (see module doc)."""
     n, k = P.n, len(rid)
@@ -131,7 +147,7 @@ def config_lp_cuts(graph, roots, T, *, pricer=None, time_limit=60.0, alpha=0.5, 
     lam_index = []
 
     def add_col_tracked(i, X):
-        if add(i, X):
+        if valid(i, X) and add(i, X):
             lam_index.append(h.getNumCol() - 1)
             return True
         return False
@@ -198,7 +214,12 @@ def config_lp_cuts(graph, roots, T, *, pricer=None, time_limit=60.0, alpha=0.5, 
                 for j, c in enumerate(active):
                     if pool_I[c, i] and d[j] > 0:
                         prize[pool_a[c]] += d[j]
+                if i in FORBID: prize[FORBID[i]] = -1e4
+                if i in FORCE: prize[FORCE[i]] += M_FORCE
                 val, X = P.price(rid[i], prize, T)
+                if i in FORCE:
+                    assert FORCE[i] in X
+                    val -= M_FORCE
                 vals.append(val)
                 sets.append(X)
             lb = float(pi.sum() + sum(pool_m[c] * d[j] for j, c in enumerate(active)) - sum(vals))

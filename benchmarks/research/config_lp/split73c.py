@@ -5,7 +5,7 @@ nothing of S2; subsets E2 of E whose rooms at (14,4) cannot add to w(S2) are emp
 import pickle, sys, itertools, time, json
 import networkx as nx, numpy as np
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).resolve().parent))
-import cg_fix
+import cg2
 from tdprice import TDPricer
 from run_fast import voronoi_cols
 T = 73
@@ -29,17 +29,17 @@ for E in json.loads(sys.argv[2]):
         for E2 in itertools.combinations(E, r):
             if sum(room2[i] for i in E2) < len(S2):
                 continue
-            cg_fix.FORBID.clear(); cg_fix.FORCE.clear()
+            cg2.FORBID.clear(); cg2.FORCE.clear()
             for i in range(8):
                 if i not in E:
-                    cg_fix.FORBID[i] = Sidx
+                    cg2.FORBID[i] = Sidx
                 elif i not in E2:
-                    cg_fix.FORBID[i] = S2idx
+                    cg2.FORBID[i] = S2idx
             # robots of E2 must hold u2 (then u too, as u2 lies behind u); robots of E \ E2 must hold u
             for i in E:
-                cg_fix.FORCE[i] = u2 if i in E2 else u
+                cg2.FORCE[i] = u2 if i in E2 else u
             t0 = time.time()
-            res = cg_fix.config_lp_cuts(g, roots, T, pricer=P, time_limit=float(sys.argv[1]), stop_positive=True,
+            res = cg2.config_lp_cuts(g, roots, T, pricer=P, time_limit=float(sys.argv[1]), stop_positive=True,
                                         alpha=0.9, init_cols=voronoi_cols(P, rid, T))
             print('case', E, 'S2 by', E2, 'LB %.4f' % res['lb'], 'rmp %.4f' % res['rmp'], 'it', res['it'],
                   '%.1fs' % (time.time() - t0), 'PROVEN EMPTY' if res['lb'] > 1e-6 else 'open', flush=True)

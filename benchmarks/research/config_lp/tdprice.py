@@ -21,6 +21,18 @@ def canon(classes):
     return tuple(sorted(tuple(sorted(c)) for c in classes if c))
 
 
+def joined(key, v, nb):
+    """The partition ``key`` once ``v`` is chosen: the classes that touch ``nb`` (v's chosen neighbours)
+    merge with it, the others stay."""
+    keep, merged = [], [v]
+    for c in key:
+        if any(x in nb for x in c):
+            merged.extend(c)
+        else:
+            keep.append(c)
+    return canon(keep + [merged])
+
+
 def key_set(key):
     s = []
     for c in key:
@@ -127,14 +139,7 @@ class TDPricer:
         nb = self.adj[v] & newbag
         for key, arr in tab.items():
             self._put(out, key, arr)
-            S = key_set(key)
-            keep, merged = [], [v]
-            for c in key:
-                if any(x in nb for x in c):
-                    merged.extend(c)
-                else:
-                    keep.append(c)
-            self._put(out, canon(keep + [merged]), arr)
+            self._put(out, joined(key, v, nb), arr)
         return out
 
     def _forget(self, tab, v, pi):
@@ -306,13 +311,7 @@ class TDPricer:
                         continue
                     # does introducing v into k1 give key?
                     nb = self.adj[v] & (S | set(self._present_after(chist, pos)))
-                    keep, merged = [], [v]
-                    for cl in k1:
-                        if any(x in nb for x in cl):
-                            merged.extend(cl)
-                        else:
-                            keep.append(cl)
-                    if canon(keep + [merged]) == key:
+                    if joined(k1, v, nb) == key:
                         found = k1
                         break
                 assert found is not None, "introduce trace failed"

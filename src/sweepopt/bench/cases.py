@@ -37,8 +37,9 @@ class Case:
 
     ``instance`` is a file path; ``robots``, ``range``, ``seed``, ``direction``, ``variant`` (the
     coverage decomposition: ``basic``, ``improved`` or ``complete``) and ``regions`` (the cover's region
-    policy: ``all``, ``largest`` or a count) are ``None`` for the instance's (or the method's) default; ``time_limit`` is the method's own limit (seconds), passed to
-    the planner; ``case_limit`` the wall-clock limit after which the case's process is killed.
+    policy: ``all``, ``largest`` or a count) are ``None`` for the instance's (or the method's) default;
+    ``time_limit`` is the method's own limit (seconds), passed to the planner; ``case_limit`` the
+    wall-clock limit after which the case's process is killed.
     """
 
     instance: str

@@ -12,16 +12,16 @@ from .common import (footer, add_instance_args, check_outputs, emit, format_repo
 
 
 def region_policy(text: str) -> str | int:
-    """``--regions``: all, largest or a whole number M >= 1 (the M largest regions)."""
-    if text in ("all", "largest"):
-        return text
+    """``--regions``: all, largest or a whole number M >= 1 (the M largest regions), as
+    :func:`~sweepopt.coverage.stc.check_regions` takes it."""
+    from ..coverage.stc import check_regions
+    from ..errors import InstanceError
+
     try:
-        m = int(text)
-    except ValueError:
-        m = 0
-    if m < 1:
-        raise argparse.ArgumentTypeError(f"invalid regions policy {text!r}: give all, largest or a whole number >= 1")
-    return m
+        return check_regions(text if not text.lstrip("-").isdigit() else int(text))
+    except InstanceError:
+        raise argparse.ArgumentTypeError(f"invalid regions policy {text!r}: give all, largest or a whole number >= 1"
+                                         ) from None
 
 
 def add_parser(sub: argparse._SubParsersAction) -> None:

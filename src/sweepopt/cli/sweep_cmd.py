@@ -75,14 +75,14 @@ def swept_direction(plan) -> str | None:
     return swept(plan.paths, plan.map_shape, direction) if direction in DIRECTIONS else direction
 
 
-def report_lines(plan, inst) -> list[str]:
+def report_lines(plan, inst, travel: str | None = None) -> list[str]:
     """The sweep-specific lines of the text report (the checker's lines follow them)."""
     from ..sweep.executor import STALLS
 
     rep, meta = plan.report, plan.meta
     bounds = meta.get("bounds") or {}
     secure = bool(rep.get("valid"))
-    travel = swept_direction(plan)
+    travel = swept_direction(plan) if travel is None else travel
     lines = [
         f"{inst.name}: {'SECURE' if secure else 'NOT SECURE'} sweep {meta.get('direction')}"
         + (f" (the line went {travel}: the clearing starts from the given starts; its lines are "
@@ -229,19 +229,20 @@ def run(args: argparse.Namespace) -> int:
         written.append(str(args.animate))
     rep = plan.report.to_dict() if hasattr(plan.report, "to_dict") else dict(plan.report)
     meta = plan.meta
+    travel = swept_direction(plan)  # once, for the text and the JSON
     # everything the text report shows (the tries of "also tried" are "teams"), as data
     keep = ("bounds", "assignment", "timing", "clearing_order", "teams", "pacing", "stops", "lanes", "chain", "links",
             "compaction", "relay_skipped", "directions_ranked", "paced", "executor",
             "zone_graph", "stages", "stopped", "rounds", "sync_lines", "candidates", "chosen", "unreachable_cells",
             "lookouts", "direction_chosen_by", "directions_tried")
     payload = {"instance": inst.name, "method": plan.method, "secure": bool(rep.get("valid")),
-               "swept": swept_direction(plan),
+               "swept": travel,
                "robots": plan.n_robots, "min_robots": meta.get("min_robots"), "range": inst.sensor.range,
                "direction": meta.get("direction"), "mission_time": rep.get("mission_time"),
                "total_distance": rep.get("total_distance"), "total_waiting": rep.get("total_waiting"),
                **{k: meta[k] for k in keep if k in meta}, "sync": list(plan.sync), "report": rep,
                "timings": meta.get("timings", {}), "written": written}
-    lines = report_lines(plan, inst)
+    lines = report_lines(plan, inst, travel)
     if args.robots is None and inst.robots is not None and inst.starts is None and plan.n_robots != inst.robots:
         # one instance file serves both jobs: its team is the coverage's, the sweep sizes its own line
         lines.append(f"  note: the instance's robots = {inst.robots} is its coverage team; the sweep took the team it "

@@ -115,12 +115,13 @@ def keep_better(instance: Instance, plan: Plan, *, objective: float | None, unit
     worse than the heuristic's on either figure.  Where neither plan is better on both (shorter but
     sensing fewer cells, or sensing more but longer) the heuristic's, the baseline, is kept, and
     ``meta["model_vs_checked"]["reason"]`` says on what the model's lost and on what it was better;
-    method ``best`` ranks candidates lexicographically instead (coverage, then makespan).  ``objective`` is the model's objective in its unit,
-    ``unit`` the fine steps (or terrain cost) of one model unit, ``unit_name`` its name and ``bound_for``
-    what the solver's bound bounds.  ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's
-    region policy (``"largest"``: as many of the largest regions as there are robots; ``m``: the ``m``
-    largest); ``rival`` the
-    heuristic's plan when it was made already (:func:`rival_plan`).
+    method ``best`` ranks candidates lexicographically instead (coverage, then makespan).
+
+    ``objective`` is the model's objective in its unit, ``unit`` the fine steps (or terrain cost) of one
+    model unit, ``unit_name`` its name and ``bound_for`` what the solver's bound bounds;
+    ``meta["model_vs_checked"]`` gives both side by side.  ``regions`` is the heuristic's region policy
+    (``"largest"``: as many of the largest regions as there are robots; ``m``: the ``m`` largest);
+    ``rival`` the heuristic's plan when it was made already (:func:`rival_plan`).
     """
     t = time.perf_counter()
     info: dict = {"model_objective": objective, "model_unit": unit_name,

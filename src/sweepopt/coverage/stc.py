@@ -48,8 +48,8 @@ def kept_regions(lengths: Sequence[float], n: int, regions: str | int) -> list[i
     smaller than the regions), else their indices, largest first (ties to the earlier region).
 
     ``"largest"``: as many of the largest as there are robots; ``m``: the ``m`` largest (all of them when
-    there are no more), which needs a robot each (:class:`TooFewRobotsError`).  ``"all"`` with too few robots is the caller's error
-    to raise (it knows what to suggest).
+    there are no more), which needs a robot each (:class:`TooFewRobotsError`).  ``"all"`` with too few
+    robots is the caller's error to raise (it knows what to suggest).
     """
     if regions == "all":
         return None
@@ -232,7 +232,7 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
             if not open_tours:
                 raise TooFewRobotsError("no robot starts in a region with a tour: give starts in the free space "
                                         "the tours cover")
-            pick = kept_regions([tours[i].length for i in open_tours], len(open_tours), min(regions, len(open_tours)))
+            pick = kept_regions([tours[i].length for i in open_tours], len(open_tours), regions)
             chosen = set(open_tours) if pick is None else {open_tours[j] for j in pick}
         for comp, idx in comp_of.items():
             robots = by_comp.get(comp, [])
@@ -244,7 +244,7 @@ def heuristic_cover(instance: Instance, *, progress: Progress = no_progress, reg
                         f"region(s) of component {comp} ({len(idx)} tours) have {len(robots)} robots starting there: "
                         "each separate region needs a robot that starts in it; add starts there or use --regions largest"
                     )
-                idx = sorted(idx, key=lambda i: -tours[i].length)[: len(robots)]
+                idx = [idx[j] for j in kept_regions([tours[i].length for i in idx], len(robots), "largest")]
             if not idx:
                 continue
             counts = allocate(len(robots), [tours[i].cost for i in idx], [tours[i].length for i in idx])
