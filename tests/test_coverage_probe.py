@@ -25,7 +25,7 @@ def test_levels_run_from_the_bound_up_to_below_the_incumbent():
 
 def test_every_level_infeasible_raises_the_bound_past_them():
     r = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30).start().collect(wait=30)
-    assert [lv for lv, _ in r.infeasible] == [1.0, 2.0] and r.bound == 3.0
+    assert [lv for lv, _s, _how in r.infeasible] == [1.0, 2.0] and r.bound == 3.0
     assert r.cover_sets is None and r.stopped == "levels"
 
 
@@ -79,19 +79,19 @@ def _folded(probe: ProbeResult, *, objective=64.0, bound=62.0, status="feasible"
 
 
 def test_probe_bound_lowers_the_gap_but_is_not_called_optimal_short_of_it():
-    (best, source, res), bounds, _ = _folded(ProbeResult(bound=63.0, infeasible=[(62.0, 70.0)]))
+    (best, source, res), bounds, _ = _folded(ProbeResult(bound=63.0, infeasible=[(62.0, 70.0, "milp")]))
     assert res.bound == 63.0 and res.gap == pytest.approx(1 / 64) and res.status == "feasible"
     assert bounds == {"probe": 63.0} and source == "milp" and res.limit == "time"
 
 
 def test_probe_bound_at_the_objective_proves_it_optimal():
-    (_, _, res), _, _ = _folded(ProbeResult(bound=64.0, infeasible=[(63.0, 90.0)]))
+    (_, _, res), _, _ = _folded(ProbeResult(bound=64.0, infeasible=[(63.0, 90.0, "config-lp")]))
     assert res.status == "optimal" and res.gap == 0.0 and res.limit is None
     assert "probe" in res.message
 
 
 def test_solver_bound_above_the_probe_is_kept():
-    (_, _, res), _, _ = _folded(ProbeResult(bound=61.0, infeasible=[(60.0, 1.0)]))
+    (_, _, res), _, _ = _folded(ProbeResult(bound=61.0, infeasible=[(60.0, 1.0, "milp")]))
     assert res.bound == 62.0
 
 
@@ -136,9 +136,9 @@ def test_probe_option_must_be_a_bool():
 def test_cli_line_says_what_the_probe_settled():
     from sweepopt.cli.cover_cmd import _probe_line
 
-    line = _probe_line({"run": True, "levels": [62.0, 64.0], "infeasible": [[62.0, 72.54]], "cover_level": None,
-                        "stopped": "not finished", "seconds": 112.4})
-    assert line == ("bound probe (second core): levels 62 to 64; T <= 62 infeasible at 72.5 s "
+    line = _probe_line({"run": True, "levels": [62.0, 64.0], "infeasible": [[62.0, 72.54, "milp"]],
+                        "cover_level": None, "stopped": "not finished", "seconds": 112.4})
+    assert line == ("bound probe (second core): levels 62 to 64; T <= 62 infeasible at 72.5 s (milp) "
                     "(not finished, 112.4 s)")
     none = _probe_line({"run": True, "levels": [71.0, 78.0], "infeasible": [], "stopped": "not finished",
                         "seconds": 110.0})

@@ -51,7 +51,8 @@ def _probe_line(probe: dict) -> str:
     done = probe.get("infeasible") or []
     text = f"bound probe (second core): levels {lo:g} to {hi:g}; "
     if done:
-        text += "; ".join(f"T <= {lv:g} infeasible at {secs:.1f} s" for lv, secs in done)
+        text += "; ".join(f"T <= {lv:g} infeasible at {secs:.1f} s" + (f" ({how})" if how else "")
+                          for lv, secs, *rest in done for how in [rest[0] if rest else None])
     else:
         text += "none settled"
     if probe.get("cover_level") is not None:

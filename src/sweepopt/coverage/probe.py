@@ -39,6 +39,8 @@ __all__ = ["BoundProbe", "LPBound", "RegroupBeside", "ProbeResult", "usable_core
 
 #: Shortest budget worth a probe: the child process needs about a second to start and build its model.
 MIN_PROBE_SECONDS = 20.0
+#: Whether probes try the configuration LP first where it applies (:func:`~sweepopt.coverage.configlp.applicable`)
+USE_CONFIG_LP = True
 
 
 def usable_cores() -> int:
@@ -63,14 +65,14 @@ class ProbeResult:
     proven), the levels proven infeasible, and a cover of weight at most ``cover_level`` if one was found."""
 
     bound: float | None = None
-    infeasible: list = field(default_factory=list)  # (level, seconds)
+    infeasible: list = field(default_factory=list)  # (level, seconds, "config-lp" or "milp")
     cover_sets: list | None = None
     cover_level: float | None = None
     stopped: str = ""
     seconds: float = 0.0
 
     def to_dict(self) -> dict:
-        return {"bound": self.bound, "infeasible": [[lv, round(s, 3)] for lv, s in self.infeasible],
+        return {"bound": self.bound, "infeasible": [[lv, round(s, 3), how] for lv, s, how in self.infeasible],
                 "cover_level": self.cover_level, "stopped": self.stopped, "seconds": round(self.seconds, 3)}
 
 
@@ -87,11 +89,33 @@ def _send(out, *msg) -> None:
 
 
 def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds: float, out) -> None:
-    """The probe process: for each level, build the model for ``T <= level`` and solve it (one thread)."""
+    """The probe process: the configuration LP (:mod:`~sweepopt.coverage.configlp`) on the lightest levels
+    where its exact pricing applies, while it proves them infeasible; then, for each level left, the model
+    for ``T <= level`` (one thread)."""
     from ..solve import solve
     from .treecover import build_treecover
 
     t0 = time.perf_counter()
+    levels = list(levels)
+    if levels and USE_CONFIG_LP:
+        from .configlp import ConfigLP, applicable
+
+        usable, _why = applicable(graph, roots, offsets)
+        if usable:
+            clp = ConfigLP(graph, roots, offsets)
+            while levels:
+                left = seconds - (time.perf_counter() - t0)
+                if left <= 0.5:
+                    _send(out, "stopped", levels[0], "time", time.perf_counter() - t0)
+                    return
+                r = clp.level(levels[0], left)
+                if r.status == "infeasible":
+                    _send(out, "infeasible", levels.pop(0), "config-lp", time.perf_counter() - t0)
+                elif r.status == "cover":
+                    _send(out, "feasible", levels[0], r.sets, time.perf_counter() - t0)
+                    return
+                else:  # the LP cannot exclude this level: the MILP takes it on
+                    break
     for level in levels:
         left = seconds - (time.perf_counter() - t0)
         if left <= 0.5:
@@ -101,7 +125,7 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
         # any cover of weight at most `level` will do: stop at the first
         res = solve(tcm.model, time_limit=left, threads=1, options={"mip_max_improving_sols": 1})
         if res.status == "infeasible":
-            _send(out, "infeasible", level, None, time.perf_counter() - t0)
+            _send(out, "infeasible", level, "milp", time.perf_counter() - t0)
             continue
         if res.values is not None:
             _send(out, "feasible", level, tcm.decode(res.values), time.perf_counter() - t0)
@@ -244,7 +268,7 @@ class BoundProbe(_SideProcess):
     >>> g = nx.path_graph([(0, j) for j in range(6)])
     >>> p = BoundProbe(g, [(0, 0), (0, 5)], None, probe_levels(2, 4), seconds=30).start()
     >>> r = p.collect(wait=30)
-    >>> r.bound, r.cover_level, [level for level, _ in r.infeasible]
+    >>> r.bound, r.cover_level, [level for level, _s, _how in r.infeasible]
     (3.0, 3.0, [2.0])
     """
 
@@ -265,7 +289,7 @@ class BoundProbe(_SideProcess):
                 return
             kind, level, data, secs = msg
             if kind == "infeasible":
-                res.infeasible.append((level, secs))
+                res.infeasible.append((level, secs, data))
                 res.bound = level + 1.0
             elif kind == "feasible":
                 res.cover_sets, res.cover_level = [set(s) for s in data], level

@@ -1,0 +1,183 @@
+"""The configuration LP's certificate (sweepopt.coverage.configlp) and its exact pricing
+(sweepopt.coverage.tdprice): known answers, brute force on generated graphs, where it applies, and how
+the bound probe uses it."""
+
+from __future__ import annotations
+
+import base64
+import io
+import itertools
+import pickle
+
+import networkx as nx
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sweepopt.coverage import configlp, probe as probe_mod
+from sweepopt.coverage.configlp import ConfigLP, applicable
+from sweepopt.coverage.probe import BoundProbe
+from sweepopt.coverage.tdprice import TreeDecompositionPricer
+from sweepopt.coverage.treecover import solve_treecover
+
+ROW = nx.path_graph([(0, j) for j in range(6)])  # six mega-cells in a row, robots at both ends: optimum 3
+
+@st.composite
+def weighted_graphs(draw, max_n: int = 9, max_k: int = 3):
+    """A connected graph of 2..``max_n`` vertices (a tree or a sparse graph with cycles), whole weights 1..3,
+    and 1..``max_k`` distinct roots."""
+    n = draw(st.integers(2, max_n))
+    seed = draw(st.integers(0, 2**31 - 1))
+    if draw(st.booleans()) or n < 4:
+        g = nx.random_labeled_tree(n, seed=seed)
+    else:
+        g = nx.connected_watts_strogatz_graph(n, 2, 0.4, seed=seed)
+    weights = draw(st.lists(st.integers(1, 3), min_size=n, max_size=n))
+    nx.set_node_attributes(g, {v: float(w) for v, w in zip(sorted(g), weights)}, "weight")
+    k = draw(st.integers(1, min(max_k, n)))
+    roots = draw(st.permutations(sorted(g)))[:k]
+    return g, list(roots)
+
+
+def brute_price(g: nx.Graph, root, prize: dict, room: int) -> float:
+    """The best prize of a connected set that holds ``root`` and weighs at most ``room``, by enumeration."""
+    others = [v for v in g if v != root]
+    best = -np.inf
+    for size in range(len(others) + 1):
+        for extra in itertools.combinations(others, size):
+            X = {root, *extra}
+            if sum(g.nodes[v]["weight"] for v in X) <= room and nx.is_connected(g.subgraph(X)):
+                best = max(best, sum(prize[v] for v in X))
+    return best
+
+
+def test_pricing_takes_the_far_prize_within_the_room():
+    p = TreeDecompositionPricer(nx.path_graph(5))
+    value, chosen = p.price(p.idx[2], [1.0, 0.0, 0.0, 0.0, 5.0], 3)
+    assert value == 5.0 and chosen == {2, 3, 4}
+    value, chosen = p.price(p.idx[2], [1.0, 0.0, 0.0, 0.0, 5.0], 2)  # the prize at 4 is out of reach
+    assert value == 0.0 and 2 in chosen and len(chosen) <= 2
+    assert p.price(p.idx[2], [0.0] * 5, 0.5) == (-np.inf, None)  # the root alone is too heavy
+
+
+@settings(max_examples=60, deadline=None)
+@given(weighted_graphs(max_n=8, max_k=1), st.integers(1, 12), st.integers(0, 2**31 - 1))
+def test_pricing_equals_brute_force(case, room, seed):
+    g, (root,) = case
+    rng = np.random.default_rng(seed)
+    prize = {v: float(x) for v, x in zip(sorted(g), rng.choice([0.0, 0.25, 0.5, 1.0, 1.5], size=len(g)))}
+    p = TreeDecompositionPricer(g)
+    value, chosen = p.price(p.idx[root], [prize[v] for v in p.nodes], room)
+    assert value == pytest.approx(brute_price(g, root, prize, room))
+    if chosen is not None:
+        X = {p.nodes[j] for j in chosen}
+        assert root in X and nx.is_connected(g.subgraph(X))
+        assert sum(g.nodes[v]["weight"] for v in X) <= room
+        assert sum(prize[v] for v in X) == pytest.approx(value)
+
+
+def test_pricing_refuses_fractional_weights():
+    g = nx.path_graph(3)
+    g.nodes[1]["weight"] = 1.5
+    with pytest.raises(ValueError, match="whole vertex weights"):
+        TreeDecompositionPricer(g)
+
+
+def test_levels_below_the_optimum_are_infeasible_and_the_optimum_gives_a_cover():
+    c = ConfigLP(nx.cycle_graph(7), [0, 1])  # seven vertices on a ring: two trees need 4
+    low, opt = c.level(3), c.level(4)
+    assert low.status == "infeasible" and low.reason == "lagrangian" and low.lb > 0
+    assert opt.status == "cover" and max(len(s) for s in opt.sets) == 4
+    assert set().union(*opt.sets) == set(range(7))
+
+
+def test_a_side_no_robot_can_reach_in_time_is_infeasible_without_an_lp():
+    c = ConfigLP(nx.path_graph(6), [0, 1])  # behind vertex 2 lie 3 vertices; at T = 2 no room is left there
+    assert c.entry_cuts(2) is None
+    r = c.level(2)
+    assert r.status == "infeasible" and r.reason == "side" and r.iterations == 0
+
+
+def test_offsets_shrink_the_rooms():
+    g = nx.path_graph(6)
+    c = ConfigLP(g, [0, 5], offsets=[1.0, 0.0])  # robot 0 has a step to walk before its tree
+    assert list(c.rooms(3)) == [2.0, 3.0]
+    assert c.level(3).status == "infeasible" and c.level(4).status == "cover"
+
+
+@settings(max_examples=40, deadline=None)
+@given(weighted_graphs(max_n=9, max_k=3))
+def test_certificate_never_excludes_a_feasible_level(case):
+    g, roots = case
+    res = solve_treecover(g, roots, time_limit=20, probe=False, regroup=False)
+    assert res.solver.status == "optimal"
+    opt = res.cover.makespan
+    c = ConfigLP(g, roots)
+    for T in range(max(1, int(opt) - 3), int(opt) + 1):
+        r = c.level(T)
+        assert r.status in ("infeasible", "lp-feasible", "cover")
+        if r.status == "infeasible":
+            assert T < opt - 1e-9
+        if r.status == "cover":
+            assert set().union(*r.sets) == set(g)
+            assert max(sum(g.nodes[v]["weight"] for v in s) for s in r.sets) <= T
+            assert all(root in s and nx.is_connected(g.subgraph(s)) for root, s in zip(roots, r.sets))
+    assert c.level(opt).status != "infeasible"
+
+
+def test_where_the_certificate_applies():
+    assert applicable(ROW, [(0, 0), (0, 5)]) == (True, "treewidth 1")
+    assert applicable(ROW, [None, None])[1] == "unrooted"
+    weighted = ROW.copy()
+    weighted.nodes[(0, 2)]["weight"] = 0.5
+    assert applicable(weighted, [(0, 0), (0, 5)])[1] == "vertex weights not whole"
+    routed = ROW.copy()
+    routed.edges[(0, 0), (0, 1)]["extra"] = 1.0
+    assert applicable(routed, [(0, 0), (0, 5)])[1] == "edge terms"
+    assert applicable(nx.complete_graph(7), [0, 1])[1] == f"treewidth 6 above {configlp.MAX_WIDTH}"
+
+
+def test_probe_settles_levels_with_the_lp_and_says_so():
+    r = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30).start().collect(wait=30)
+    assert [how for _lv, _s, how in r.infeasible] == ["config-lp", "config-lp"] and r.bound == 3.0
+
+
+def _worker_messages(monkeypatch, graph, roots, levels, status: str | None = None) -> list[tuple]:
+    """The probe worker's messages, run here (``status``: what every configuration-LP level is made to say)."""
+    if status is not None:
+        monkeypatch.setattr(ConfigLP, "level", lambda self, T, seconds=0: configlp.LevelResult(T, status))
+    out = io.StringIO()
+    probe_mod._levels_worker(graph, roots, None, levels, 30.0, out)
+    return [pickle.loads(base64.b64decode(line)) for line in out.getvalue().splitlines()]
+
+
+def test_probe_hands_a_level_the_lp_cannot_exclude_to_the_milp(monkeypatch):
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0, 2.0, 3.0], status="lp-feasible")
+    assert [(m[0], m[1], m[2] if m[0] == "infeasible" else None) for m in msgs[:2]] == [
+        ("infeasible", 1.0, "milp"), ("infeasible", 2.0, "milp")]
+    assert msgs[2][0] == "feasible" and msgs[2][1] == 3.0  # the MILP's cover at the optimum
+
+
+def test_probe_claims_nothing_from_a_master_highs_did_not_solve(monkeypatch):
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0], status="error")
+    assert [(m[0], m[2]) for m in msgs] == [("infeasible", "milp"), ("stopped", "levels")]
+
+
+def test_probe_without_the_lp_uses_the_milp(monkeypatch):
+    monkeypatch.setattr(probe_mod, "USE_CONFIG_LP", False)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0])
+    assert msgs[0][:3] == ("infeasible", 2.0, "milp")
+
+
+@pytest.mark.slow
+def test_maze_large_k8_cannot_be_covered_in_72(mcpp_dir):
+    """The published maze_large row (k = 8): no relaxation tried before reached past 71; the configuration LP
+    with entry cuts proves 72 infeasible (about 90 s on a 2-core machine)."""
+    import sweepopt
+    from sweepopt.coverage.tree_plans import tree_setup
+
+    inst = sweepopt.load_instance(mcpp_dir / "mip-mcpp" / "instances" / "maze_large-30x30-k8.istc.json", robots=8)
+    decomp, roots, _ = tree_setup(inst, None)
+    r = ConfigLP(decomp.graph, roots).level(72, 600)
+    assert r.status == "infeasible" and r.lb > configlp.LB_TOL
