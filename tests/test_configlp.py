@@ -20,6 +20,7 @@ from sweepopt.coverage.configlp import ConfigLP, applicable
 from sweepopt.coverage.probe import BoundProbe
 from sweepopt.coverage.tdprice import TreeDecompositionPricer
 from sweepopt.coverage.treecover import solve_treecover
+from sweepopt.errors import InstanceError
 
 ROW = nx.path_graph([(0, j) for j in range(6)])  # six mega-cells in a row, robots at both ends: optimum 3
 
@@ -61,7 +62,7 @@ def test_pricing_takes_the_far_prize_within_the_room():
     assert p.price(p.idx[2], [0.0] * 5, 0.5) == (-np.inf, None)  # the root alone is too heavy
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 @given(weighted_graphs(max_n=8, max_k=1), st.integers(1, 12), st.integers(0, 2**31 - 1))
 def test_pricing_equals_brute_force(case, room, seed):
     g, (root,) = case
@@ -80,8 +81,35 @@ def test_pricing_equals_brute_force(case, room, seed):
 def test_pricing_refuses_fractional_weights():
     g = nx.path_graph(3)
     g.nodes[1]["weight"] = 1.5
-    with pytest.raises(ValueError, match="whole vertex weights"):
+    with pytest.raises(InstanceError, match="whole vertex weights"):
         TreeDecompositionPricer(g)
+
+
+def test_pricing_walks_a_deep_decomposition_back_without_recursion():
+    p = TreeDecompositionPricer(nx.path_graph(600))  # a chain of about 600 bags
+    value, chosen = p.price(p.idx[0], [1.0] * 600, 5)
+    assert value == 5.0 and chosen == {0, 1, 2, 3, 4}
+
+
+def test_bad_requests_are_refused_with_what_is_wrong():
+    with pytest.raises(InstanceError, match="offsets must be 2 finite numbers"):
+        ConfigLP(ROW, [(0, 0), (0, 5)], offsets=[1.0])
+    with pytest.raises(InstanceError, match="not vertices of the graph"):
+        ConfigLP(ROW, [(0, 0), (9, 9)])
+    with pytest.raises(InstanceError, match="finite number"):
+        ConfigLP(ROW, [(0, 0), (0, 5)]).level(float("nan"))
+
+
+def test_a_master_highs_refuses_to_run_claims_nothing(monkeypatch):
+    ConfigLP(nx.cycle_graph(7), [0, 1]).level(3)  # the thread pool now runs one thread
+
+    def two_threads(h, hs):  # a master under another thread count, the pool not rebuilt: HiGHS refuses it
+        h.setOptionValue("threads", 2)
+        return h
+
+    monkeypatch.setattr(configlp, "_one_thread", two_threads)
+    r = ConfigLP(nx.cycle_graph(7), [0, 1]).level(3)
+    assert r.status == "error" and "HiGHS" in r.reason and r.sets is None
 
 
 def test_levels_below_the_optimum_are_infeasible_and_the_optimum_gives_a_cover():
@@ -106,7 +134,7 @@ def test_offsets_shrink_the_rooms():
     assert c.level(3).status == "infeasible" and c.level(4).status == "cover"
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=40, deadline=None, derandomize=True)
 @given(weighted_graphs(max_n=9, max_k=3))
 def test_certificate_never_excludes_a_feasible_level(case):
     g, roots = case
@@ -136,6 +164,9 @@ def test_where_the_certificate_applies():
     routed.edges[(0, 0), (0, 1)]["extra"] = 1.0
     assert applicable(routed, [(0, 0), (0, 5)])[1] == "edge terms"
     assert applicable(nx.complete_graph(7), [0, 1])[1] == f"treewidth 6 above {configlp.MAX_WIDTH}"
+    assert applicable(ROW, [(0, 0), (7, 7)])[1] == "a root not in the graph"
+    assert applicable(ROW, [(0, 0), (0, 5)], offsets=[0.0, float("inf")])[1] == "offsets not finite"
+    assert applicable(nx.path_graph(configlp.MAX_VERTICES + 1), [0])[1] == f"more than {configlp.MAX_VERTICES} vertices"
 
 
 def test_probe_settles_levels_with_the_lp_and_says_so():
@@ -162,6 +193,15 @@ def test_probe_hands_a_level_the_lp_cannot_exclude_to_the_milp(monkeypatch):
 def test_probe_claims_nothing_from_a_master_highs_did_not_solve(monkeypatch):
     msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0], status="error")
     assert [(m[0], m[2]) for m in msgs] == [("infeasible", "milp"), ("stopped", "levels")]
+
+
+def test_probe_falls_back_to_the_milp_when_the_lp_fails(monkeypatch):
+    def broken(self, T, seconds=0):
+        raise RecursionError("as a deep traceback once did")
+
+    monkeypatch.setattr(ConfigLP, "level", broken)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0])
+    assert msgs[0][:3] == ("infeasible", 2.0, "milp")
 
 
 def test_probe_without_the_lp_uses_the_milp(monkeypatch):

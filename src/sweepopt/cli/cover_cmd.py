@@ -45,14 +45,18 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(run=run)
 
 
+def _settled(level: float, seconds: float, how: str | None = None) -> str:
+    """One level the probe proved infeasible, and by which method (``config-lp`` or ``milp``)."""
+    return f"T <= {level:g} infeasible at {seconds:.1f} s" + (f" ({how})" if how else "")
+
+
 def _probe_line(probe: dict) -> str:
     """What the tree cover's bound probe settled, on the second core (see sweepopt.coverage.probe)."""
     lo, hi = probe.get("levels", [None, None])
     done = probe.get("infeasible") or []
     text = f"bound probe (second core): levels {lo:g} to {hi:g}; "
     if done:
-        text += "; ".join(f"T <= {lv:g} infeasible at {secs:.1f} s" + (f" ({how})" if how else "")
-                          for lv, secs, *rest in done for how in [rest[0] if rest else None])
+        text += "; ".join(_settled(*entry) for entry in done)
     else:
         text += "none settled"
     if probe.get("cover_level") is not None:

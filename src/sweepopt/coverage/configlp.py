@@ -32,20 +32,21 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Sequence
 
 import networkx as nx
 import numpy as np
 
+from ..errors import InstanceError
 from .tdprice import TreeDecompositionPricer
 
 __all__ = ["MAX_WIDTH", "ConfigLP", "LevelResult", "applicable"]
 
 #: widest tree decomposition the exact pricing is used on (its tables grow with the Bell numbers of the bags)
 MAX_WIDTH = 4
-#: most vertices the exact pricing is used on
-MAX_VERTICES = 5000
+#: most vertices the exact pricing is used on (the cut-vertex sides are found in quadratic time: 1.5 s at 1000)
+MAX_VERTICES = 2000
 #: the Lagrangian bound must exceed this to prove a level infeasible
 LB_TOL = 1e-6
 #: smoothing of the prizes toward the best Lagrangian ones (Wentges)
@@ -62,8 +63,10 @@ def applicable(graph: nx.Graph, roots: Sequence, offsets=None) -> tuple[bool, st
     """Whether the configuration LP can certify levels here, and why not: rooted trees, whole vertex weights of
     at least 1, no edge terms, at most ``MAX_VERTICES`` vertices and a tree decomposition of width at most
     ``MAX_WIDTH``."""
-    if not roots or any(r is None for r in roots):
+    if roots is None or len(roots) == 0 or any(r is None for r in roots):
         return False, "unrooted"
+    if any(r not in graph for r in roots):
+        return False, "a root not in the graph"
     if graph.number_of_nodes() > MAX_VERTICES:
         return False, f"more than {MAX_VERTICES} vertices"
     w = np.array([graph.nodes[v].get("weight", 1.0) for v in graph.nodes], dtype=float)
@@ -134,11 +137,16 @@ class ConfigLP:
 
     def __init__(self, graph: nx.Graph, roots: Sequence, offsets=None):
         self.graph = graph
+        missing = [r for r in roots if r not in graph]
+        if missing:
+            raise InstanceError(f"roots {missing!r} are not vertices of the graph")
         self.pricer = P = TreeDecompositionPricer(graph)
         self.roots = list(roots)
         self.rid = [P.idx[r] for r in roots]
         self.k = len(roots)
-        self.offsets = np.zeros(self.k) if offsets is None else np.asarray(offsets, dtype=float)
+        self.offsets = np.zeros(self.k) if offsets is None else np.asarray(offsets, dtype=float).reshape(-1)
+        if len(self.offsets) != self.k or not np.all(np.isfinite(self.offsets)):
+            raise InstanceError(f"offsets must be {self.k} finite numbers, one per robot, got {list(offsets)!r}")
         n, w = P.n, P.w
         h = nx.relabel_nodes(graph, P.idx)
         self.dist = np.full((self.k, n), np.inf)
@@ -155,6 +163,7 @@ class ConfigLP:
         self._h = h
         self.columns: list[tuple[int, frozenset]] = []
         self._seen: set = set()
+        self._center: np.ndarray | None = None
 
     # ------------------------------------------------------------------ pieces
     def rooms(self, T: float) -> np.ndarray:
@@ -244,6 +253,8 @@ class ConfigLP:
         ``seconds`` have passed."""
         from ..solve.highs import _highspy, _new_highs
 
+        if not math.isfinite(T):
+            raise InstanceError(f"a level must be a finite number, got {T!r}")
         t0 = time.perf_counter()
         deadline = t0 + seconds
         P, k, n = self.pricer, self.k, self.pricer.n
@@ -293,7 +304,7 @@ class ConfigLP:
             active.append(c)
             h.addCol(1.0, 0.0, inf, 1, np.array([n + k + len(active) - 1], dtype=np.int32), np.array([1.0]))
 
-        center = None
+        center = None if self._center is None else self._center.copy()  # the last level's best prizes
         best_lb = -math.inf
         while True:
             res.iterations += 1
@@ -368,6 +379,8 @@ class ConfigLP:
             if time.perf_counter() > deadline:
                 break
         res.lb = best_lb
+        if center is not None:
+            self._center = center[:n].copy()
         res.columns, res.cuts = len(mcols), len(active)
         if res.status == "lp-feasible":
             sets = self._integer_cover(mcols, rooms, min(cover_seconds, max(0.0, deadline - time.perf_counter())))

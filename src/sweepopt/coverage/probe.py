@@ -101,9 +101,9 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
         from .configlp import ConfigLP, applicable
 
         usable, _why = applicable(graph, roots, offsets)
-        if usable:
-            clp = ConfigLP(graph, roots, offsets)
-            while levels:
+        try:
+            clp = ConfigLP(graph, roots, offsets) if usable else None
+            while clp is not None and levels:
                 left = seconds - (time.perf_counter() - t0)
                 if left <= 0.5:
                     _send(out, "stopped", levels[0], "time", time.perf_counter() - t0)
@@ -116,6 +116,8 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                     return
                 else:  # the LP cannot exclude this level: the MILP takes it on
                     break
+        except Exception:  # noqa: BLE001 - whatever stopped the LP, the MILP still takes the levels left
+            pass
     for level in levels:
         left = seconds - (time.perf_counter() - t0)
         if left <= 0.5:

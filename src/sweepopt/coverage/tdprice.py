@@ -20,6 +20,8 @@ import networkx as nx
 import numpy as np
 from networkx.algorithms.approximation import treewidth_min_fill_in
 
+from ..errors import InstanceError, SolverError
+
 __all__ = ["TreeDecompositionPricer", "decomposition_width"]
 
 NEG = -np.inf
@@ -84,21 +86,45 @@ def _shift(a: np.ndarray, s: int) -> np.ndarray:
 
 
 def _maxplus(A: np.ndarray, B: np.ndarray, L: int) -> np.ndarray:
-    """``C[i, j, c] = max over a + b = c of A[i, a] + B[j, b]`` for ``A`` (p, L) and ``B`` (q, L)."""
-    p, q = A.shape[0], B.shape[0]
-    C = np.full((p, q, L), NEG)
-    ia = np.nonzero(np.isfinite(A).any(axis=0))[0]
-    ib = np.nonzero(np.isfinite(B).any(axis=0))[0]
+    """``C[i, j, c] = max over a + b = c of A[i, a] + B[j, b]`` for ``A`` (p, L) and ``B`` (q, L): a loop over
+    the finite weights of the sparser side."""
+    ia = np.flatnonzero(np.isfinite(A).any(axis=0))
+    ib = np.flatnonzero(np.isfinite(B).any(axis=0))
+    if len(ia) > len(ib):
+        return _maxplus(B, A, L).transpose(1, 0, 2)
+    C = np.full((A.shape[0], B.shape[0], L), NEG)
     if not len(ia) or not len(ib):
         return C
     bmin, bmax = int(ib[0]), int(ib[-1])
+    Bs = B[None, :, bmin:bmax + 1]
     for a in ia:
         lo = a + bmin
         if lo >= L:
             break
         hi = min(L, a + bmax + 1)
-        np.maximum(C[:, :, lo:hi], A[:, a, None, None] + B[None, :, bmin:hi - a], out=C[:, :, lo:hi])
+        np.maximum(C[:, :, lo:hi], A[:, a, None, None] + Bs[:, :, :hi - lo], out=C[:, :, lo:hi])
     return C
+
+
+def _pareto(arr: np.ndarray) -> np.ndarray:
+    """``arr`` with the entries no better than one at a smaller weight dropped (set to ``-inf``): a state that
+    has forgotten more weight for no more prize can never do better, so the tables stay exact and sparser."""
+    best = np.maximum.accumulate(arr)
+    keep = np.empty(len(arr), dtype=bool)
+    keep[0] = True
+    keep[1:] = arr[1:] > best[:-1]
+    return np.where(keep, arr, NEG)
+
+
+def _pareto_all(tab: dict) -> dict:
+    """:func:`_pareto` on every array of a table at once."""
+    if not tab:
+        return tab
+    keys = list(tab)
+    M = np.array([tab[k] for k in keys])
+    best = np.maximum.accumulate(M, axis=1)
+    M[:, 1:] = np.where(M[:, 1:] > best[:, :-1], M[:, 1:], NEG)
+    return dict(zip(keys, M))
 
 
 def _put(out: dict, key: tuple, arr: np.ndarray) -> None:
@@ -134,7 +160,7 @@ class TreeDecompositionPricer:
             weights = [graph.nodes[v].get("weight", 1.0) for v in self.nodes]
         w = np.asarray(weights, dtype=float)
         if n and (np.any(np.abs(w - np.round(w)) > 1e-9) or np.any(w < 1 - 1e-9)):
-            raise ValueError("tree-decomposition pricing needs whole vertex weights of at least 1")
+            raise InstanceError("tree-decomposition pricing needs whole vertex weights of at least 1")
         self.w = np.round(w).astype(int)
         h = nx.relabel_nodes(graph, self.idx)
         h.remove_edges_from(nx.selfloop_edges(h))
@@ -177,7 +203,7 @@ class TreeDecompositionPricer:
             elif len(cls) > 1:  # a class that keeps a bag vertex; a lone one is cut off from the root
                 nk = _canon([c if c is not cls else tuple(x for x in c if x != v) for c in key])
                 _put(out, nk, _shift(arr, wv) + pi[v])
-        return out
+        return _pareto_all(out)
 
     def _join(self, t1: dict, t2: dict, L: int) -> dict:
         groups1: dict = {}
@@ -242,17 +268,16 @@ class TreeDecompositionPricer:
             if cur is None:
                 cur = self._leaf(bag, L)
                 hist.append(("leaf", None, cur))
+            pruned = _pareto_all(cur)
             for key in list(cur):  # forgotten weight + chosen bag weight <= T
                 sw = int(sum(self.w[x] for x in _key_set(key)))
-                if sw > T:
-                    del cur[key]
-                elif sw > 0 and np.isfinite(cur[key][L - sw:]).any():
-                    a = cur[key].copy()
+                a = pruned[key]
+                if sw > 0:
                     a[L - sw:] = NEG
-                    if np.isfinite(a).any():
-                        cur[key] = a
-                    else:
-                        del cur[key]
+                if sw <= T and np.isfinite(a).any():
+                    cur[key] = a
+                else:
+                    del cur[key]
             final[t] = cur
             steps[t] = hist
         best, arg = NEG, None
@@ -267,18 +292,23 @@ class TreeDecompositionPricer:
         if not trace or arg is None:
             return best, None
         chosen = set(arg[0][0])
-        self._trace(rb, arg[0], arg[1], arg[2], steps, chosen, pi)
+        stack = [(rb, arg[0], arg[1], arg[2])]  # a stack, not recursion: decompositions can be hundreds deep
+        while stack:
+            t, key, c, val = stack.pop()
+            for chist, k, cc, vv in self._trace_joins(steps[t], key, c, val):
+                stack.append(self._trace_child(chist, k, cc, vv, chosen, pi))
         return best, chosen
 
     # ---------------------------------------------------------------- traceback
-    def _trace(self, t, key, c, val, steps, chosen, pi) -> None:
-        """Walk node ``t``'s joins back from state ``key`` at weight ``c`` and value ``val``."""
-        hist = steps[t]
-        todo = []
+    @staticmethod
+    def _trace_joins(hist, key, c, val) -> list:
+        """Walk a node's joins back from state ``key`` at weight ``c`` and value ``val``: what each child's walk
+        up to the node (its steps, state, weight and value) contributed."""
+        todo: list = []
         for pos in range(len(hist) - 1, -1, -1):
             kind, chist, _tab = hist[pos]
             if kind == "leaf":
-                return
+                return todo
             if kind == "first":
                 todo.append((chist, key, c, val))
                 break
@@ -298,14 +328,14 @@ class TreeDecompositionPricer:
                 if found:
                     break
             if found is None:  # pragma: no cover - a table inconsistent with its own maximum
-                raise RuntimeError("tree-decomposition traceback failed at a join")
+                raise SolverError("tree-decomposition traceback failed at a join")
             key, c, val = found[0], found[1], found[2]
             todo.append((chist, found[3], found[4], found[5]))
-        for chist, k, cc, vv in todo:
-            self._trace_child(chist, k, cc, vv, steps, chosen, pi)
+        return todo
 
-    def _trace_child(self, chist, key, c, val, steps, chosen, pi) -> None:
-        """Walk a child's forgets and introduces back, adding the forgotten chosen vertices to ``chosen``."""
+    def _trace_child(self, chist, key, c, val, chosen, pi) -> tuple:
+        """Walk a child's forgets and introduces back, adding the forgotten chosen vertices to ``chosen``; the
+        child node and its state, weight and value where the walk started."""
         for pos in range(len(chist) - 1, 0, -1):
             kind, v, _tab = chist[pos]
             prev = chist[pos - 1][2]
@@ -317,7 +347,7 @@ class TreeDecompositionPricer:
                 found = next((k1 for k1, a1 in prev.items()
                               if _key_set(k1) == S - {v} and _close(a1[c], val) and _joined(k1, v, nb) == key), None)
                 if found is None:  # pragma: no cover
-                    raise RuntimeError("tree-decomposition traceback failed at an introduce")
+                    raise SolverError("tree-decomposition traceback failed at an introduce")
                 key = found
                 continue
             wv = int(self.w[v])
@@ -336,10 +366,10 @@ class TreeDecompositionPricer:
                         found = (k1, c - wv, a1[c - wv])
                         break
             if found is None:  # pragma: no cover
-                raise RuntimeError("tree-decomposition traceback failed at a forget")
+                raise SolverError("tree-decomposition traceback failed at a forget")
             key, c, val = found
             chosen.add(v)
-        self._trace(chist[0][1], key, c, val, steps, chosen, pi)
+        return chist[0][1], key, c, val
 
     def _present_after(self, chist, pos) -> set:
         """The bag vertices present after step ``pos`` of a child's walk up to its parent."""
