@@ -78,6 +78,44 @@ def test_pricing_equals_brute_force(case, room, seed):
         assert sum(prize[v] for v in X) == pytest.approx(value)
 
 
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(weighted_graphs(max_n=8, max_k=1), st.integers(1, 12), st.integers(0, 2**31 - 1))
+def test_pricing_keeps_out_the_vertices_not_allowed(case, room, seed):
+    """``allowed`` is the pricing on the graph without the vertices it marks false (the root stays in)."""
+    g, (root,) = case
+    rng = np.random.default_rng(seed)
+    prize = {v: float(x) for v, x in zip(sorted(g), rng.choice([0.0, 0.5, 1.0, 2.0], size=len(g)))}
+    p = TreeDecompositionPricer(g)
+    allowed = rng.random(len(g)) < 0.7
+    allowed[p.idx[root]] = True
+    value, chosen = p.price(p.idx[root], [prize[v] for v in p.nodes], room, allowed=allowed)
+    kept = g.subgraph([v for v in p.nodes if allowed[p.idx[v]]])
+    assert value == pytest.approx(brute_price(kept, root, prize, room))
+    assert (chosen is None) == (value == -np.inf) and all(allowed[j] for j in chosen or ())
+    assert p.price(p.idx[root], [prize[v] for v in p.nodes], room)[0] >= value - 1e-9  # no allowed: no less
+
+
+def test_pricing_out_of_reach_vertices_change_nothing():
+    """What ConfigLP passes: the vertices farther from the root than the room; the best set is the same."""
+    g = nx.grid_2d_graph(4, 5)
+    nx.set_node_attributes(g, 1.0, "weight")
+    p = TreeDecompositionPricer(g)
+    root, room = p.idx[(0, 0)], 5
+    dist = nx.single_source_shortest_path_length(g, (0, 0))
+    prize = [float((v[0] * 7 + v[1] * 3) % 4) for v in p.nodes]
+    near = np.array([dist[v] + 1 <= room for v in p.nodes])
+    assert not near.all()
+    assert p.price(root, prize, room, allowed=near)[0] == p.price(root, prize, room)[0]
+
+
+def test_pricing_refuses_a_root_not_allowed():
+    p = TreeDecompositionPricer(nx.path_graph(3))
+    with pytest.raises(InstanceError, match="root"):
+        p.price(0, [1.0, 1.0, 1.0], 2, allowed=[False, True, True])
+    with pytest.raises(InstanceError, match="every vertex"):
+        p.price(0, [1.0, 1.0, 1.0], 2, allowed=[True, True])
+
+
 def test_pricing_refuses_fractional_weights():
     g = nx.path_graph(3)
     g.nodes[1]["weight"] = 1.5

@@ -268,6 +268,7 @@ class ConfigLP:
             res.status, res.reason, res.seconds = "infeasible", "side", time.perf_counter() - t0
             return res
         self._start_columns(rooms)
+        reach = self.dist <= rooms[:, None] + 1e-9  # a set of weight <= room holds only vertices this near its root
         hs = _highspy()
         inf = hs.kHighsInf
         h = _one_thread(_new_highs(), hs)
@@ -352,7 +353,7 @@ class ConfigLP:
                     for j, c in enumerate(active):
                         if pool_I[c, i] and d[j] > 0:
                             prize[pool_a[c]] += d[j]
-                    value, X = P.price(self.rid[i], prize, rooms[i])
+                    value, X = P.price(self.rid[i], prize, rooms[i], allowed=reach[i])
                     values.append(value)
                     sets.append(X)
                 lb = float(pi.sum() + sum(pool_m[c] * d[j] for j, c in enumerate(active)) - sum(values))

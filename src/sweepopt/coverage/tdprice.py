@@ -171,6 +171,7 @@ class TreeDecompositionPricer:
         for a, b in td.edges:
             self.tadj[bid[a]].append(bid[b])
             self.tadj[bid[b]].append(bid[a])
+        self._allowed = None  # set by price() for the length of one call
         self.contains: list[list[int]] = [[] for _ in range(n)]
         for i, b in enumerate(self.bags):
             for v in b:
@@ -187,6 +188,10 @@ class TreeDecompositionPricer:
 
     def _introduce(self, tab: dict, v: int, present: set) -> dict:
         out: dict = {}
+        if self._allowed is not None and not self._allowed[v]:  # v may not be chosen: every state leaves it out
+            for key, arr in tab.items():
+                _put(out, key, arr)
+            return out
         nb = self.adj[v] & present
         for key, arr in tab.items():
             _put(out, key, arr)
@@ -224,12 +229,27 @@ class TreeDecompositionPricer:
         return out
 
     # ---------------------------------------------------------------- pricing
-    def price(self, root: int, prize, room: float, trace: bool = True) -> tuple[float, set | None]:
+    def price(self, root: int, prize, room: float, trace: bool = True, allowed=None) -> tuple[float, set | None]:
         """The largest ``sum(prize[v])`` over connected sets that hold ``root`` (an index) and weigh at most
-        ``room``, and such a set (``None`` without ``trace``, or ``-inf, None`` when even ``root`` is too heavy)."""
+        ``room``, and such a set (``None`` without ``trace``, or ``-inf, None`` when even ``root`` is too heavy).
+
+        ``allowed`` (booleans by index) leaves the vertices it marks false out of every set; the caller passes
+        the vertices out of reach of ``root`` within ``room``, which no such set can hold anyway, and the tables
+        of the bags that hold only those shrink to the empty state."""
         T = int(np.floor(room + 1e-9))
         if T < self.w[root]:
             return NEG, None
+        if allowed is not None:
+            allowed = np.asarray(allowed, dtype=bool)
+            if len(allowed) != self.n or not allowed[root]:
+                raise InstanceError("allowed must mark every vertex, the root among the allowed ones")
+        self._allowed = allowed
+        try:
+            return self._price(root, prize, T, trace)
+        finally:
+            self._allowed = None
+
+    def _price(self, root: int, prize, T: int, trace: bool) -> tuple[float, set | None]:
         L = T + 1
         pi = np.asarray(prize, dtype=float)
         rb = self.contains[root][0]
