@@ -192,6 +192,103 @@ def test_certificate_never_excludes_a_feasible_level(case):
     assert c.level(opt).status != "infeasible"
 
 
+def test_entry_cuts_with_more_robots_outside_than_full_subsets_hold_for_an_optimal_cover():
+    """Eleven robots around a hub and a 3 x 4 room behind a door: the cuts over the room's side take the
+    robots outside two at a time at most (``FULL_SUBSETS``), and an optimal cover meets every one of them."""
+    g = nx.grid_2d_graph(3, 4)
+    door, hub = (-1, 0), (-2, 0)
+    g.add_edge(door, (0, 0))
+    g.add_edge(hub, door)
+    roots = [(-3, i) for i in range(11)]
+    g.add_edges_from((hub, r) for r in roots)
+    nx.set_node_attributes(g, 1.0, "weight")
+    assert len(roots) > configlp.FULL_SUBSETS
+    res = solve_treecover(g, roots, time_limit=30, probe=False, regroup=False)
+    assert res.solver.status == "optimal"
+    opt = int(res.cover.makespan)
+    c = ConfigLP(g, roots)
+    cuts = c.entry_cuts(opt)
+    assert cuts  # the room's 12 cells need at least two robots through the door
+    sets = [set(s) for s in res.cover.sets]
+    assert any(cut.a == c.pricer.idx[door] and cut.m >= 2 for cut in cuts)
+    for cut in cuts:
+        a = c.pricer.nodes[cut.a]
+        assert sum(1 for i, s in enumerate(sets) if cut.members[i] and a in s) >= cut.m
+    assert c.level(opt - 1).status == "infeasible" and c.level(opt).status == "cover"
+
+
+def test_a_branch_forbids_and_forces_vertices_per_robot():
+    c = ConfigLP(nx.path_graph(6), [0, 5])  # optimum 3: {0, 1, 2} and {3, 4, 5}
+    assert c.level(3).status == "cover"
+    away = c.level(3, forbid={0: {2}})  # robot 0 may not hold 2, so robot 1 needs 4
+    assert away.status == "infeasible" and away.reason == "lagrangian"
+    assert c.level(4, forbid={0: {2}}).status == "cover"
+    far = c.level(3, force={0: {3}})  # vertex 3 lies 4 from robot 0's root
+    assert far.status == "infeasible" and far.reason == "branch" and far.iterations == 0
+    assert c.level(3, forbid={1: {5}}).reason == "branch"  # a robot's own root
+    mixed = c.level(4, force={1: {2}})
+    assert mixed.status == "cover" and mixed.mix.shape == (2, 6)
+    assert np.all(mixed.mix.sum(axis=0) >= 1 - 1e-6) and mixed.mix[1, 2] == pytest.approx(1.0)
+
+
+def _brute_cover_exists(g, roots, T, forbid, force) -> bool:
+    """Whether some cover of makespan ``T`` has robot ``i`` holding none of ``forbid[i]`` and all of ``force[i]``."""
+    options = []
+    for i, r in enumerate(roots):
+        others = [v for v in g if v != r]
+        sets = []
+        for size in range(len(others) + 1):
+            for extra in itertools.combinations(others, size):
+                X = {r, *extra}
+                if (sum(g.nodes[v]["weight"] for v in X) <= T and nx.is_connected(g.subgraph(X))
+                        and not X & forbid.get(i, set()) and force.get(i, set()) <= X):
+                    sets.append(X)
+        options.append(sets)
+    return any(set().union(*combo) == set(g) for combo in itertools.product(*options))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True)
+@given(weighted_graphs(max_n=7, max_k=2), st.integers(0, 2**31 - 1))
+def test_a_branch_excludes_only_levels_with_no_cover_in_it(case, seed):
+    g, roots = case
+    rng = np.random.default_rng(seed)
+    c = ConfigLP(g, roots)
+    nodes = c.pricer.nodes
+    i, v = int(rng.integers(len(roots))), int(rng.integers(len(nodes)))
+    branch = {i: {v}}
+    total = int(sum(g.nodes[u]["weight"] for u in g))
+    for T in range(1, total + 1):
+        for forbid, force in ((branch, {}), ({}, branch)):
+            r = c.level(T, forbid=forbid, force=force)
+            truth = _brute_cover_exists(g, roots, T, {a: {nodes[x] for x in b} for a, b in forbid.items()},
+                                        {a: {nodes[x] for x in b} for a, b in force.items()})
+            if r.status == "infeasible":
+                assert not truth
+            if r.status == "cover":
+                assert set().union(*r.sets) == set(g)
+
+
+def test_entry_cuts_in_the_milp_keep_the_optimum_and_its_infeasible_level():
+    """The probe's MILP at a level gets the configuration LP's entry cuts: they keep every cover of that level."""
+    from sweepopt.coverage.probe import add_entry_cuts
+    from sweepopt.coverage.treecover import build_treecover
+    from sweepopt.solve import solve
+
+    g = nx.grid_2d_graph(3, 4)
+    g.add_edges_from([((-1, 0), (0, 0)), ((-2, 0), (-1, 0)), ((-3, 0), (-2, 0)), ((-3, 1), (-2, 0))])
+    nx.set_node_attributes(g, 1.0, "weight")
+    roots = [(-3, 0), (-3, 1)]
+    opt = int(solve_treecover(g, roots, time_limit=30, probe=False, regroup=False).cover.makespan)
+    c = ConfigLP(g, roots)
+    assert opt == 10  # both trees pass the door and the room's first cell
+    tcm = build_treecover(g, roots, upper=opt)
+    assert add_entry_cuts(tcm, c, opt) > 0 and tcm.info["entry_cuts"] > 0
+    assert solve(tcm.model, time_limit=30, threads=1).status == "optimal"
+    tcm = build_treecover(g, roots, upper=opt - 1)
+    assert add_entry_cuts(tcm, c, opt - 1) == 0  # no side can be filled at 9: nothing to add, the MILP proves it
+    assert solve(tcm.model, time_limit=30, threads=1).status == "infeasible"
+
+
 def test_where_the_certificate_applies():
     assert applicable(ROW, [(0, 0), (0, 5)]) == (True, "treewidth 1")
     assert applicable(ROW, [None, None])[1] == "unrooted"

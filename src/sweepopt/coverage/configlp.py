@@ -32,7 +32,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import networkx as nx
@@ -98,8 +98,9 @@ class LevelResult:
     ``"cover"`` (``sets``: a cover of makespan at most ``T``, as node sets per robot), ``"lp-feasible"`` (the LP
     covers everything: the method cannot exclude ``T``), ``"stalled"``, ``"time"`` or ``"error"`` (HiGHS did not
     solve the master: nothing is claimed, ``reason`` says why).  ``reason`` says what proved
-    an infeasible level: ``"lagrangian"`` (``lb > 0``), ``"side"`` (a side no choice of robots can fill) or
-    ``"root"`` (a root heavier than its robot's room)."""
+    an infeasible level: ``"lagrangian"`` (``lb > 0``), ``"side"`` (a side no choice of robots can fill),
+    ``"root"`` (a root heavier than its robot's room) or ``"branch"`` (a forced vertex out of reach, or a root
+    forbidden)."""
 
     level: float
     status: str
@@ -111,6 +112,7 @@ class LevelResult:
     seconds: float = 0.0
     sets: list | None = None
     reason: str = ""
+    mix: np.ndarray | None = field(default=None, repr=False)  # robot x vertex share of the last master (by index)
 
     def to_dict(self) -> dict:
         return {"level": self.level, "status": self.status, "reason": self.reason, "lb": round(self.lb, 6) if math.isfinite(self.lb) else None,
@@ -247,10 +249,16 @@ class ConfigLP:
                 for (a, mask), m in cuts.items()]
 
     # ------------------------------------------------------------------ one level
-    def level(self, T: float, seconds: float = math.inf, *, cover_seconds: float = COVER_SECONDS) -> LevelResult:
+    def level(self, T: float, seconds: float = math.inf, *, cover_seconds: float = COVER_SECONDS,
+              forbid: dict | None = None, force: dict | None = None) -> LevelResult:
         """Column generation at level ``T`` until the Lagrangian bound proves it infeasible, the LP covers
         everything (then the integer master over the columns looks for a cover for ``cover_seconds``), or
-        ``seconds`` have passed."""
+        ``seconds`` have passed.
+
+        ``forbid`` and ``force`` (robot -> vertex indices) restrict the covers looked at to those where robot
+        ``i``'s set holds none of ``forbid[i]`` and all of ``force[i]``: a branch of a branch-and-price
+        (:mod:`~sweepopt.coverage.branch`).  Then ``"infeasible"`` means no cover of makespan ``T`` *in that
+        branch*.  ``mix`` holds the last master's share of each robot in each vertex."""
         from ..solve.highs import _highspy, _new_highs
 
         if not math.isfinite(T):
@@ -269,6 +277,20 @@ class ConfigLP:
             return res
         self._start_columns(rooms)
         reach = self.dist <= rooms[:, None] + 1e-9  # a set of weight <= room holds only vertices this near its root
+        forced = [np.zeros(0, dtype=int)] * k
+        for i, vs in (forbid or {}).items():
+            reach[i, np.asarray(list(vs), dtype=int)] = False
+        for i, vs in (force or {}).items():
+            forced[i] = np.asarray(sorted(vs), dtype=int)
+        for i in range(k):
+            if not reach[i, self.rid[i]] or not reach[i, forced[i]].all():
+                res.status, res.reason, res.seconds = "infeasible", "branch", time.perf_counter() - t0
+                return res
+        big = float(n + 1)  # more than every other prize together: a best set under it holds every forced vertex
+
+        def fits(i: int, X) -> bool:
+            idx = list(X)
+            return bool(reach[i, idx].all()) and set(forced[i].tolist()) <= X
         hs = _highspy()
         inf = hs.kHighsInf
         h = _one_thread(_new_highs(), hs)
@@ -295,7 +317,7 @@ class ConfigLP:
             mcols.append((i, X))
 
         for i, X in self.columns:
-            if float(w[list(X)].sum()) <= rooms[i] + 1e-9:
+            if float(w[list(X)].sum()) <= rooms[i] + 1e-9 and fits(i, X):
                 add_master(i, X)
 
         def add_cut(c: int) -> None:
@@ -353,8 +375,15 @@ class ConfigLP:
                     for j, c in enumerate(active):
                         if pool_I[c, i] and d[j] > 0:
                             prize[pool_a[c]] += d[j]
+                    if len(forced[i]):
+                        prize[forced[i]] += big
                     value, X = P.price(self.rid[i], prize, rooms[i], allowed=reach[i])
-                    values.append(value)
+                    if len(forced[i]):
+                        if X is None or not set(forced[i].tolist()) <= X:  # no set of this branch: the robot
+                            value, X = 0.0, None                              # may still take none in the LP
+                        else:
+                            value -= big * len(forced[i])
+                    values.append(max(value, 0.0))
                     sets.append(X)
                 lb = float(pi.sum() + sum(pool_m[c] * d[j] for j, c in enumerate(active)) - sum(values))
                 if lb > best_lb:
@@ -362,6 +391,8 @@ class ConfigLP:
                     center = dual.copy()
                 new_cols = 0
                 for i, X in enumerate(sets):
+                    if X is None:
+                        continue
                     red = float(pi_rmp[list(X)].sum()) + mu[i] + sum(
                         d_rmp[j] for j, c in enumerate(active) if pool_I[c, i] and pool_a[c] in X)
                     if red > 1e-7 and self._add_column(i, X):
@@ -383,6 +414,12 @@ class ConfigLP:
         if center is not None:
             self._center = center[:n].copy()
         res.columns, res.cuts = len(mcols), len(active)
+        if res.status != "error" and res.iterations:
+            x = np.asarray(h.getSolution().col_value)
+            res.mix = np.zeros((k, n))
+            for j, (i, X) in enumerate(mcols):
+                if x[lam[j]] > 1e-12:
+                    res.mix[i, list(X)] += x[lam[j]]
         if res.status == "lp-feasible":
             sets = self._integer_cover(mcols, rooms, min(cover_seconds, max(0.0, deadline - time.perf_counter())))
             if sets is not None:

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 import networkx as nx
+import numpy as np
 
 __all__ = ["BoundProbe", "LPBound", "RegroupBeside", "ProbeResult", "usable_cores", "probe_levels", "side_core_free"]
 
@@ -88,6 +89,29 @@ def _send(out, *msg) -> None:
     out.flush()
 
 
+def add_entry_cuts(tcm, clp, level: float) -> int:
+    """Add the configuration LP's entry cuts at ``level`` to the tree-cover model ``tcm`` built for
+    ``T <= level``: ``sum_{i in I} y[i, a] >= m``, each valid for every cover of makespan at most ``level``
+    (``models/treecover.md``, "Configuration LP").  They do not move the configuration LP at a level it
+    cannot exclude, but they cut the MILP's much weaker relaxation: maze_large k = 8 at ``T <= 73``, 5277
+    rows.  Returns how many were added (none when a side cannot be filled: the MILP then proves it alone)."""
+    cuts = clp.entry_cuts(level)
+    if not cuts:
+        return 0
+    col = {v: j for j, v in enumerate(tcm.nodes)}
+    added = 0
+    for cut in cuts:
+        a = col.get(clp.pricer.nodes[cut.a])
+        members = [i for i in range(clp.k) if cut.members[i]]
+        if a is None or not members:
+            continue
+        tcm.model.add_row((np.array([tcm.y[i][a] for i in members]), np.ones(len(members))), lb=float(cut.m),
+                          name=f"entry_{a}_{added}")
+        added += 1
+    tcm.info["entry_cuts"] = added
+    return added
+
+
 def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds: float, out) -> None:
     """The probe process: the configuration LP (:mod:`~sweepopt.coverage.configlp`) on the lightest levels
     where its exact pricing applies, while it proves them infeasible; then, for each level left, the model
@@ -97,6 +121,7 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
 
     t0 = time.perf_counter()
     levels = list(levels)
+    clp = None
     if levels and USE_CONFIG_LP:
         from .configlp import ConfigLP, applicable
 
@@ -117,13 +142,15 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                 else:  # the LP cannot exclude this level: the MILP takes it on
                     break
         except Exception:  # noqa: BLE001 - whatever stopped the LP, the MILP still takes the levels left
-            pass
+            clp = None
     for level in levels:
         left = seconds - (time.perf_counter() - t0)
         if left <= 0.5:
             _send(out, "stopped", level, "time", time.perf_counter() - t0)
             return
         tcm = build_treecover(graph, roots, upper=level, offsets=offsets)
+        if clp is not None:
+            add_entry_cuts(tcm, clp, level)
         # any cover of weight at most `level` will do: stop at the first
         res = solve(tcm.model, time_limit=left, threads=1, options={"mip_max_improving_sols": 1})
         if res.status == "infeasible":
