@@ -115,7 +115,8 @@ class LevelResult:
     mix: np.ndarray | None = field(default=None, repr=False)  # robot x vertex share of the last master (by index)
 
     def to_dict(self) -> dict:
-        return {"level": self.level, "status": self.status, "reason": self.reason, "lb": round(self.lb, 6) if math.isfinite(self.lb) else None,
+        return {"level": self.level, "status": self.status, "reason": self.reason,
+                "lb": round(self.lb, 6) if math.isfinite(self.lb) else None,
                 "iterations": self.iterations, "columns": self.columns, "cuts": self.cuts,
                 "seconds": round(self.seconds, 3)}
 
@@ -257,8 +258,8 @@ class ConfigLP:
 
         ``forbid`` and ``force`` (robot -> vertex indices) restrict the covers looked at to those where robot
         ``i``'s set holds none of ``forbid[i]`` and all of ``force[i]``: a branch of a branch-and-price
-        (:mod:`~sweepopt.coverage.branch`).  Then ``"infeasible"`` means no cover of makespan ``T`` *in that
-        branch*.  ``mix`` holds the last master's share of each robot in each vertex."""
+        (``models/treecover.md``, "Configuration LP", Branches).  Then ``"infeasible"`` means no cover of
+        makespan ``T`` *in that branch*.  ``mix`` holds the last master's share of each robot in each vertex."""
         from ..solve.highs import _highspy, _new_highs
 
         if not math.isfinite(T):
