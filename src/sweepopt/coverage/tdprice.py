@@ -16,6 +16,8 @@ See ``models/treecover.md`` ("Configuration LP").
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import networkx as nx
 import numpy as np
 from networkx.algorithms.approximation import treewidth_min_fill_in
@@ -37,7 +39,10 @@ def _canon(classes) -> tuple:
     return tuple(sorted(tuple(sorted(c)) for c in classes if c))
 
 
-def _joined(key: tuple, v: int, nb: set) -> tuple:
+# The state transforms below are pure functions of small tuples of ints, called millions of times over a level
+# with the same arguments: cached.
+@lru_cache(maxsize=1 << 18)
+def _joined(key: tuple, v: int, nb: frozenset) -> tuple:
     """The partition ``key`` once ``v`` is chosen: the classes that touch ``nb`` (``v``'s neighbours) merge with it."""
     keep, merged = [], [v]
     for c in key:
@@ -48,10 +53,12 @@ def _joined(key: tuple, v: int, nb: set) -> tuple:
     return _canon(keep + [merged])
 
 
+@lru_cache(maxsize=1 << 18)
 def _key_set(key: tuple) -> frozenset:
     return frozenset(x for c in key for x in c)
 
 
+@lru_cache(maxsize=1 << 18)
 def _merge_parts(k1: tuple, k2: tuple) -> tuple:
     """The union of two partitions of the same chosen set (their classes joined where they meet)."""
     parent: dict = {}
@@ -74,6 +81,19 @@ def _merge_parts(k1: tuple, k2: tuple) -> tuple:
     for x in parent:
         groups.setdefault(find(x), []).append(x)
     return _canon(groups.values())
+
+
+@lru_cache(maxsize=1 << 18)
+def _dropped(key: tuple, v: int) -> tuple[bool, tuple | None]:
+    """The partition ``key`` once ``v`` leaves the bag, and whether ``v`` was chosen: ``(False, key)`` when it
+    was not, ``(True, None)`` when ``v``'s class holds nothing else (cut off from the root), else ``(True, key
+    without v)``."""
+    cls = next((c for c in key if v in c), None)
+    if cls is None:
+        return False, key
+    if len(cls) == 1:
+        return True, None
+    return True, _canon([c if c is not cls else tuple(x for x in c if x != v) for c in key])
 
 
 def _shift(a: np.ndarray, s: int) -> np.ndarray:
@@ -172,10 +192,17 @@ class TreeDecompositionPricer:
             self.tadj[bid[a]].append(bid[b])
             self.tadj[bid[b]].append(bid[a])
         self._allowed = None  # set by price() for the length of one call
+        self._weights: dict = {}  # state -> weight of its chosen bag vertices
         self.contains: list[list[int]] = [[] for _ in range(n)]
         for i, b in enumerate(self.bags):
             for v in b:
                 self.contains[v].append(i)
+
+    def _key_weight(self, key: tuple) -> int:
+        sw = self._weights.get(key)
+        if sw is None:
+            sw = self._weights[key] = int(sum(int(self.w[x]) for c in key for x in c))
+        return sw
 
     # ---------------------------------------------------------------- tables
     def _leaf(self, bag, L: int) -> dict:
@@ -192,7 +219,7 @@ class TreeDecompositionPricer:
             for key, arr in tab.items():
                 _put(out, key, arr)
             return out
-        nb = self.adj[v] & present
+        nb = frozenset(self.adj[v] & present)
         for key, arr in tab.items():
             _put(out, key, arr)
             _put(out, _joined(key, v, nb), arr)
@@ -202,11 +229,10 @@ class TreeDecompositionPricer:
         out: dict = {}
         wv = int(self.w[v])
         for key, arr in tab.items():
-            cls = next((c for c in key if v in c), None)
-            if cls is None:
+            chosen, nk = _dropped(key, v)
+            if not chosen:
                 _put(out, key, arr)
-            elif len(cls) > 1:  # a class that keeps a bag vertex; a lone one is cut off from the root
-                nk = _canon([c if c is not cls else tuple(x for x in c if x != v) for c in key])
+            elif nk is not None:  # a class that keeps a bag vertex; a lone one is cut off from the root
                 _put(out, nk, _shift(arr, wv) + pi[v])
         return _pareto_all(out)
 
@@ -290,7 +316,7 @@ class TreeDecompositionPricer:
                 hist.append(("leaf", None, cur))
             pruned = _pareto_all(cur)
             for key in list(cur):  # forgotten weight + chosen bag weight <= T
-                sw = int(sum(self.w[x] for x in _key_set(key)))
+                sw = self._key_weight(key)
                 a = pruned[key]
                 if sw > 0:
                     a[L - sw:] = NEG
@@ -363,7 +389,7 @@ class TreeDecompositionPricer:
             if kind == "introduce":
                 if v not in S:
                     continue
-                nb = self.adj[v] & (S | self._present_after(chist, pos))
+                nb = frozenset(self.adj[v] & (S | self._present_after(chist, pos)))
                 found = next((k1 for k1, a1 in prev.items()
                               if _key_set(k1) == S - {v} and _close(a1[c], val) and _joined(k1, v, nb) == key), None)
                 if found is None:  # pragma: no cover
