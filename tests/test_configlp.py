@@ -319,10 +319,30 @@ def _worker_messages(monkeypatch, graph, roots, levels, status: str | None = Non
 
 
 def test_probe_hands_a_level_the_lp_cannot_exclude_to_the_milp(monkeypatch):
+    monkeypatch.setattr(probe_mod, "USE_BRANCHING", False)
     msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0, 2.0, 3.0], status="lp-feasible")
     assert [(m[0], m[1], m[2] if m[0] == "infeasible" else None) for m in msgs[:2]] == [
         ("infeasible", 1.0, "milp"), ("infeasible", 2.0, "milp")]
     assert msgs[2][0] == "feasible" and msgs[2][1] == 3.0  # the MILP's cover at the optimum
+
+
+def test_probe_branches_on_a_level_the_lp_covers(monkeypatch):
+    from sweepopt.coverage import branch
+
+    outcomes = iter([branch.BranchResult(1.0, "infeasible", nodes=3), branch.BranchResult(2.0, "cover", sets=[{1}])])
+    monkeypatch.setattr(branch, "branch_and_price", lambda clp, level, seconds: next(outcomes))
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0, 2.0, 3.0], status="lp-feasible")
+    assert msgs[0][:3] == ("infeasible", 1.0, "branch-price")
+    assert msgs[1][:3] == ("feasible", 2.0, [{1}]) and len(msgs) == 2
+
+
+def test_probe_branching_out_of_time_says_what_is_open(monkeypatch):
+    from sweepopt.coverage import branch
+
+    monkeypatch.setattr(branch, "branch_and_price",
+                        lambda clp, level, seconds: branch.BranchResult(level, "time", nodes=7, open=4))
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0], status="lp-feasible")
+    assert msgs == [("stopped", 1.0, "time (7 nodes, 4 open)", msgs[0][3])]
 
 
 def test_probe_claims_nothing_from_a_master_highs_did_not_solve(monkeypatch):

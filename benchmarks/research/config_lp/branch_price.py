@@ -37,6 +37,19 @@ def behind_weights(clp: ConfigLP) -> np.ndarray:
     return out
 
 
+def cover_from_mix(clp: ConfigLP, mix: np.ndarray, level: float) -> list | None:
+    """Robot ``i``'s set: its root and the vertices where its share is above 1/2; the sets as graph nodes when
+    they are a cover of makespan ``level`` (connected, within each room, every vertex held), else ``None``."""
+    P, rooms = clp.pricer, clp.rooms(level)
+    sets = [set(np.flatnonzero(mix[i] > 0.5).tolist()) | {clp.rid[i]} for i in range(clp.k)]
+    ok = (set().union(*sets) == set(range(P.n))
+          and all(float(P.w[list(s)].sum()) <= rooms[i] + 1e-9 and nx.is_connected(clp._h.subgraph(s))
+                  for i, s in enumerate(sets)))
+    print("  integral mix:", "a cover" if ok else "not a cover", [int(P.w[list(s)].sum()) for s in sets],
+          "robots' shares", np.round(mix.max(axis=1), 3).tolist(), flush=True)
+    return [{P.nodes[v] for v in s} for s in sets] if ok else None
+
+
 def branch_and_price(clp: ConfigLP, level: float, seconds: float) -> dict:
     behind = behind_weights(clp)
     t0 = time.perf_counter()
@@ -63,7 +76,10 @@ def branch_and_price(clp: ConfigLP, level: float, seconds: float) -> dict:
                 frac[i, list(vs)] = 0.0
         score = frac * behind if (frac * behind).max() > 1e-6 else frac
         i, v = (int(x) for x in np.unravel_index(np.argmax(score), score.shape))
-        if frac[i, v] < 1e-6:  # an integral mix is a cover the integer master missed: stop and say so
+        if frac[i, v] < 1e-6:  # every free share is whole: read the cover off the mix, or say why not
+            sets = cover_from_mix(clp, r.mix, level)
+            if sets is not None:
+                return {"status": "cover", "nodes": nodes, "sets": sets, "seconds": time.perf_counter() - t0}
             return {"status": "integral", "nodes": nodes, "open": len(stack), "seconds": time.perf_counter() - t0}
         no = {a: set(b) for a, b in forbid.items()}
         no.setdefault(i, set()).add(v)
@@ -85,6 +101,8 @@ def main() -> None:
         r = clp.level(lv)
         print(f"level {lv}: {r.status} {r.reason} ({r.seconds:.1f} s)", flush=True)
     out = branch_and_price(clp, level, seconds)
+    if out["status"] == "cover":
+        print("cover weights", [int(sum(decomp.graph.nodes[v].get("weight", 1) for v in s)) for s in out["sets"]])
     print(f"level {level:g}: {out['status']} after {out['nodes']} nodes, {out.get('open', 0)} open, "
           f"{out['seconds']:.1f} s (all {time.perf_counter() - t0:.1f} s)")
 

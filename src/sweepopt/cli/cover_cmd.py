@@ -46,7 +46,7 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
 
 
 def _settled(level: float, seconds: float, how: str | None = None) -> str:
-    """One level the probe proved infeasible, and by which method (``config-lp`` or ``milp``)."""
+    """One level the probe proved infeasible, and by which method (``config-lp``, ``branch-price`` or ``milp``)."""
     return f"T <= {level:g} infeasible at {seconds:.1f} s" + (f" ({how})" if how else "")
 
 

@@ -422,11 +422,27 @@ class ConfigLP:
                 if x[lam[j]] > 1e-12:
                     res.mix[i, list(X)] += x[lam[j]]
         if res.status == "lp-feasible":
-            sets = self._integer_cover(mcols, rooms, min(cover_seconds, max(0.0, deadline - time.perf_counter())))
+            sets = self.cover_from_mix(res.mix, rooms) if res.mix is not None else None
+            if sets is None:
+                sets = self._integer_cover(mcols, rooms, min(cover_seconds, max(0.0, deadline - time.perf_counter())))
             if sets is not None:
                 res.status, res.sets = "cover", sets
         res.seconds = time.perf_counter() - t0
         return res
+
+    def cover_from_mix(self, mix: np.ndarray, rooms: np.ndarray) -> list | None:
+        """The cover a master's mix is when every share is whole (each robot one set, or none: then its root),
+        as node sets per robot; ``None`` when a share is fractional or the sets are not a cover within the
+        rooms."""
+        if mix is None or np.any(np.minimum(mix, 1.0 - mix) > 1e-6):
+            return None
+        P = self.pricer
+        sets = [set(np.flatnonzero(mix[i] > 0.5).tolist()) | {self.rid[i]} for i in range(self.k)]
+        if set().union(*sets) != set(range(P.n)) or any(
+                float(P.w[list(s)].sum()) > rooms[i] + 1e-9 or not nx.is_connected(self._h.subgraph(s))
+                for i, s in enumerate(sets)):
+            return None
+        return [{P.nodes[v] for v in s} for s in sets]
 
     def _integer_cover(self, cols, rooms, seconds: float) -> list | None:
         """A cover from the master's columns (one per robot at most, each within its room), found by the integer

@@ -42,6 +42,8 @@ __all__ = ["BoundProbe", "LPBound", "RegroupBeside", "ProbeResult", "usable_core
 MIN_PROBE_SECONDS = 20.0
 #: Whether probes try the configuration LP first where it applies (:func:`~sweepopt.coverage.configlp.applicable`)
 USE_CONFIG_LP = True
+#: branch-and-price (:mod:`~sweepopt.coverage.branch`) on a level the configuration LP covers, before the MILP
+USE_BRANCHING = True
 
 
 def usable_cores() -> int:
@@ -123,6 +125,7 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
     levels = list(levels)
     clp = None
     if levels and USE_CONFIG_LP:
+        from .branch import branch_and_price
         from .configlp import ConfigLP, applicable
 
         usable, _why = applicable(graph, roots, offsets)
@@ -136,10 +139,23 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                 r = clp.level(levels[0], left)
                 if r.status == "infeasible":
                     _send(out, "infeasible", levels.pop(0), "config-lp", time.perf_counter() - t0)
-                elif r.status == "cover":
+                    continue
+                if r.status == "cover":
                     _send(out, "feasible", levels[0], r.sets, time.perf_counter() - t0)
                     return
-                else:  # the LP cannot exclude this level: the MILP takes it on
+                if r.status != "lp-feasible" or not USE_BRANCHING:
+                    break  # the MILP takes the level on
+                # the LP covers everything: branch on it, which both closes the level and dives toward a cover
+                b = branch_and_price(clp, levels[0], seconds - (time.perf_counter() - t0))
+                if b.status == "infeasible":
+                    _send(out, "infeasible", levels.pop(0), "branch-price", time.perf_counter() - t0)
+                elif b.status == "cover":
+                    _send(out, "feasible", levels[0], b.sets, time.perf_counter() - t0)
+                    return
+                elif b.status == "time":
+                    _send(out, "stopped", levels[0], f"time ({b.nodes} nodes, {b.open} open)", time.perf_counter() - t0)
+                    return
+                else:
                     break
         except Exception:  # noqa: BLE001 - whatever stopped the LP, the MILP still takes the levels left
             clp = None

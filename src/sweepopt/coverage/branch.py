@@ -1,0 +1,127 @@
+"""Branch-and-price at one level of rooted tree cover, on the configuration LP (:mod:`~sweepopt.coverage.configlp`).
+
+The configuration LP proves a level ``T`` infeasible when its Lagrangian bound is above 0; where the LP covers
+everything but no integer cover is known, this module branches.  A branch fixes one robot and one vertex:
+"robot ``i`` holds ``v``" (``ConfigLP.level(force=...)``), then "robot ``i`` does not" (``forbid``).  The pair
+is the one whose share in the master's mix is the most fractional, weighed by the weight that robot can reach
+only through ``v`` (so the cut vertices in front of large branches go first).  The search is depth first with
+the forcing branch first, so it also dives toward a cover: a node whose master is a cover (whole shares, or
+the integer master over its columns) ends the search with it.  Every closed node has its own certificate
+(``LB > 0`` in that branch, or a forced vertex out of reach), and the two branches of a node cover all of
+its covers, so **every node closed proves the level infeasible**.
+
+maze_medium k = 4 (``T = 63``, where the LP alone is feasible): a cover of 63 in 62 nodes, so that row's
+optimum is 63.  See ``models/treecover.md`` ("Configuration LP", Branch-and-price).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from .configlp import ConfigLP
+
+__all__ = ["BranchResult", "branch_and_price", "behind_weights"]
+
+#: seconds the integer master looks for a cover at each node
+NODE_COVER_SECONDS = 1.0
+
+
+@dataclass
+class BranchResult:
+    """What the search at ``level`` came to: ``"infeasible"`` (every branch closed: no cover of makespan
+    ``level``), ``"cover"`` (``sets``, node sets per robot), ``"time"`` (``open`` branches left) or ``"error"``
+    (a node's master was not solved: nothing is claimed, ``reason`` says why)."""
+
+    level: float
+    status: str
+    nodes: int = 0
+    open: int = 0
+    depth: int = 0
+    seconds: float = 0.0
+    sets: list | None = None
+    reason: str = ""
+
+    def to_dict(self) -> dict:
+        return {"level": self.level, "status": self.status, "nodes": self.nodes, "open": self.open,
+                "depth": self.depth, "seconds": round(self.seconds, 3), "reason": self.reason}
+
+
+def behind_weights(clp: ConfigLP) -> np.ndarray:
+    """``B[i, a]``: the weight robot ``i`` can reach only through the cut vertex ``a`` (0 for the other vertices),
+    by vertex index."""
+    h, w = clp._h, clp.pricer.w
+    out = np.zeros((clp.k, clp.pricer.n))
+    for a in nx.articulation_points(h):
+        for comp in nx.connected_components(h.subgraph([v for v in h if v != a])):
+            wc = float(w[list(comp)].sum())
+            for i, r in enumerate(clp.rid):
+                if r not in comp:
+                    out[i, a] += wc
+    return out
+
+
+def _pick(mix: np.ndarray, behind: np.ndarray, forbid: dict, force: dict) -> tuple[int, int] | None:
+    """The robot and vertex to branch on, or ``None`` when every share not fixed yet is whole."""
+    frac = np.minimum(mix, 1.0 - mix)
+    for fixed in (force, forbid):
+        for i, vs in fixed.items():
+            frac[i, list(vs)] = 0.0
+    if frac.max() <= 1e-6:
+        return None
+    score = frac * behind
+    if score.max() <= 1e-6:
+        score = frac
+    i, v = np.unravel_index(int(np.argmax(score)), score.shape)
+    return int(i), int(v)
+
+
+def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, progress=None) -> BranchResult:
+    """Depth-first branch-and-price at ``level`` for at most ``seconds`` (see the module).  ``progress``, if
+    given, is called with each node's :class:`~sweepopt.coverage.configlp.LevelResult` and the branches open."""
+    t0 = time.perf_counter()
+    behind = behind_weights(clp)
+    out = BranchResult(level=float(level), status="time")
+    stack: list[tuple[dict, dict, int]] = [({}, {}, 0)]
+    while stack:
+        left = seconds - (time.perf_counter() - t0)
+        if left <= 0:
+            break
+        forbid, force, depth = stack.pop()
+        r = clp.level(level, left, forbid=forbid, force=force, cover_seconds=NODE_COVER_SECONDS)
+        out.nodes += 1
+        out.depth = max(out.depth, depth)
+        if progress is not None:
+            progress(r, len(stack))
+        if r.status == "infeasible":
+            continue
+        if r.status == "cover":
+            out.status, out.sets = "cover", r.sets
+            break
+        if r.status == "error":
+            out.status, out.reason = "error", r.reason
+            break
+        if r.status == "time" or r.mix is None:
+            stack.append((forbid, force, depth))  # not settled: still open
+            break
+        pair = _pick(r.mix, behind, forbid, force)
+        if pair is None:  # whole free shares but no cover read off them: nothing left to branch on here
+            out.status, out.reason = "error", "a whole mix that is not a cover"
+            stack.append((forbid, force, depth))
+            break
+        i, v = pair
+        no = {a: set(b) for a, b in forbid.items()}
+        no.setdefault(i, set()).add(v)
+        yes = {a: set(b) for a, b in force.items()}
+        yes.setdefault(i, set()).add(v)
+        stack.append((no, force, depth + 1))
+        stack.append((forbid, yes, depth + 1))
+    else:
+        out.status = "infeasible"
+    out.open = len(stack) if out.status != "infeasible" else 0
+    out.seconds = time.perf_counter() - t0
+    return out
