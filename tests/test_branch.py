@@ -72,6 +72,7 @@ def test_the_branch_goes_where_the_mix_is_most_fractional_behind_a_cut_vertex():
     assert _pick(mix, B, {}, {}) == (0, c.pricer.idx[1])
     assert _pick(mix, B, {}, {0: {c.pricer.idx[1]}}) == (0, c.pricer.idx[3])  # a fixed share is not branched on
     assert _pick(np.round(mix + 0.1), B, {}, {}) is None
+    assert behind_weights(ConfigLP(nx.path_graph(7), [3]))[0, 3] == 0.0  # a robot's own root: nothing to force
 
 
 @st.composite

@@ -231,6 +231,18 @@ def test_a_branch_forbids_and_forces_vertices_per_robot():
     assert np.all(mixed.mix.sum(axis=0) >= 1 - 1e-6) and mixed.mix[1, 2] == pytest.approx(1.0)
 
 
+def test_a_forced_vertex_is_priced_exactly_when_other_prizes_outweigh_any_fixed_extra():
+    """Entry-cut duals stack on one vertex, so its prize can pass the vertex count: robot 0 (root 2, room 2) on
+    a path of 5 with 30 on vertex 3, forced to hold 1, is worth {1, 2} = 2 in the branch, neither 0 nor 31."""
+    c = ConfigLP(nx.path_graph(5), [2])
+    prize = np.array([0.0, 1.0, 1.0, 30.0, 0.0])
+    value, X = c.price_in_branch(0, prize, 2, np.ones(5, dtype=bool), np.array([1]))
+    assert value == 2.0 and X == {1, 2}
+    value, X = c.price_in_branch(0, prize, 1, np.ones(5, dtype=bool), np.array([1]))  # no set holds 1 and 2 in 1
+    assert X is None and value >= 0.0
+    assert c.price_in_branch(0, prize, 2, np.ones(5, dtype=bool), np.array([], dtype=int)) == (31.0, {2, 3})
+
+
 def _brute_cover_exists(g, roots, T, forbid, force) -> bool:
     """Whether some cover of makespan ``T`` has robot ``i`` holding none of ``forbid[i]`` and all of ``force[i]``."""
     options = []

@@ -60,7 +60,7 @@ def behind_weights(clp: ConfigLP) -> np.ndarray:
         for comp in nx.connected_components(h.subgraph([v for v in h if v != a])):
             wc = float(w[list(comp)].sum())
             for i, r in enumerate(clp.rid):
-                if r not in comp:
+                if r not in comp and r != a:  # forcing a robot's own root changes nothing
                     out[i, a] += wc
     return out
 

@@ -287,8 +287,6 @@ class ConfigLP:
             if not reach[i, self.rid[i]] or not reach[i, forced[i]].all():
                 res.status, res.reason, res.seconds = "infeasible", "branch", time.perf_counter() - t0
                 return res
-        big = float(n + 1)  # more than every other prize together: a best set under it holds every forced vertex
-
         def fits(i: int, X) -> bool:
             idx = list(X)
             return bool(reach[i, idx].all()) and set(forced[i].tolist()) <= X
@@ -376,15 +374,8 @@ class ConfigLP:
                     for j, c in enumerate(active):
                         if pool_I[c, i] and d[j] > 0:
                             prize[pool_a[c]] += d[j]
-                    if len(forced[i]):
-                        prize[forced[i]] += big
-                    value, X = P.price(self.rid[i], prize, rooms[i], allowed=reach[i])
-                    if len(forced[i]):
-                        if X is None or not set(forced[i].tolist()) <= X:  # no set of this branch: the robot
-                            value, X = 0.0, None                              # may still take none in the LP
-                        else:
-                            value -= big * len(forced[i])
-                    values.append(max(value, 0.0))
+                    value, X = self.price_in_branch(i, prize, rooms[i], reach[i], forced[i])
+                    values.append(value)
                     sets.append(X)
                 lb = float(pi.sum() + sum(pool_m[c] * d[j] for j, c in enumerate(active)) - sum(values))
                 if lb > best_lb:
@@ -429,6 +420,25 @@ class ConfigLP:
                 res.status, res.sets = "cover", sets
         res.seconds = time.perf_counter() - t0
         return res
+
+    def price_in_branch(self, i: int, prize: np.ndarray, room: float, allowed: np.ndarray,
+                        forced: np.ndarray) -> tuple[float, set | None]:
+        """Robot ``i``'s term in the Lagrangian bound: at least the best prize of a set of the branch (holding
+        the ``allowed`` vertices only and every ``forced`` one), and not below 0 (the robot may take no column);
+        with such a set, or ``None``.  Each forced vertex gets ``1 + sum(prize)`` more, so a best set holds them
+        all when the branch has any set; the extra is taken off the value whatever set comes back, which keeps
+        it an upper bound even when none does (entry-cut duals stack on a vertex, so no fixed extra would)."""
+        if not len(forced):
+            value, X = self.pricer.price(self.rid[i], prize, room, allowed=allowed)
+            return max(value, 0.0), X
+        big = 1.0 + float(np.sum(prize))
+        boosted = prize.copy()
+        boosted[forced] += big
+        value, X = self.pricer.price(self.rid[i], boosted, room, allowed=allowed)
+        value -= big * len(forced)
+        if X is None or not set(forced.tolist()) <= X:  # no set of this branch
+            X = None
+        return max(value, 0.0), X
 
     def cover_from_mix(self, mix: np.ndarray, rooms: np.ndarray) -> list | None:
         """The cover a master's mix is when every share is whole (each robot one set, or none: then its root),
