@@ -20,7 +20,6 @@ import math
 import time
 from dataclasses import dataclass
 
-import networkx as nx
 import numpy as np
 
 from .configlp import ConfigLP
@@ -53,15 +52,12 @@ class BranchResult:
 
 def behind_weights(clp: ConfigLP) -> np.ndarray:
     """``B[i, a]``: the weight robot ``i`` can reach only through the cut vertex ``a`` (0 for the other vertices),
-    by vertex index."""
-    h, w = clp._h, clp.pricer.w
+    by vertex index: the sides of ``a`` (``clp.sides``) that do not hold ``i``'s root."""
     out = np.zeros((clp.k, clp.pricer.n))
-    for a in nx.articulation_points(h):
-        for comp in nx.connected_components(h.subgraph([v for v in h if v != a])):
-            wc = float(w[list(comp)].sum())
-            for i, r in enumerate(clp.rid):
-                if r not in comp and r != a:  # forcing a robot's own root changes nothing
-                    out[i, a] += wc
+    for a, wc, inside in clp.sides:
+        for i, r in enumerate(clp.rid):
+            if i not in inside and r != a:  # forcing a robot's own root changes nothing
+                out[i, a] += wc
     return out
 
 
