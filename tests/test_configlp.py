@@ -342,7 +342,7 @@ def test_probe_branches_on_a_level_the_lp_covers(monkeypatch):
     from sweepopt.coverage import branch
 
     outcomes = iter([branch.BranchResult(1.0, "infeasible", nodes=3), branch.BranchResult(2.0, "cover", sets=[{1}])])
-    monkeypatch.setattr(branch, "branch_and_price", lambda clp, level, seconds: next(outcomes))
+    monkeypatch.setattr(branch, "branch_and_price", lambda clp, level, seconds, **kw: next(outcomes))
     msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0, 2.0, 3.0], status="lp-feasible")
     assert msgs[0][:3] == ("infeasible", 1.0, "branch-price")
     assert msgs[1][:3] == ("feasible", 2.0, [{1}]) and len(msgs) == 2
@@ -352,9 +352,36 @@ def test_probe_branching_out_of_time_says_what_is_open(monkeypatch):
     from sweepopt.coverage import branch
 
     monkeypatch.setattr(branch, "branch_and_price",
-                        lambda clp, level, seconds: branch.BranchResult(level, "time", nodes=7, open=4))
+                        lambda clp, level, seconds, **kw: branch.BranchResult(level, "time", nodes=7, open=4))
     msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0], status="lp-feasible")
     assert msgs == [("stopped", 1.0, "time (7 nodes, 4 open)", msgs[0][3])]
+
+
+def test_probe_sends_a_line_per_branching_node(monkeypatch):
+    """Each node of the branching is reported as it closes, so an owner who stops the probe first still knows how far
+    it got."""
+    from sweepopt.coverage import branch
+
+    def two_nodes(clp, level, seconds, progress=None):
+        progress(configlp.LevelResult(level, "lp-feasible"), 2)
+        progress(configlp.LevelResult(level, "infeasible"), 1)
+        return branch.BranchResult(level, "time", nodes=2, open=1)
+
+    monkeypatch.setattr(branch, "branch_and_price", two_nodes)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0], status="lp-feasible")
+    assert [m[:3] for m in msgs] == [("progress", 1.0, "1 nodes, 0 closed, 2 open"),
+                                     ("progress", 1.0, "2 nodes, 1 closed, 1 open"),
+                                     ("stopped", 1.0, "time (2 nodes, 1 open)")]
+
+
+def test_a_probe_stopped_while_branching_says_how_far_it_got():
+    p = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30)  # not started: its messages are put by hand
+    p._lines.put(("infeasible", 1.0, "config-lp", 0.5))
+    p._lines.put(("progress", 2.0, "3 nodes, 1 closed, 2 open", 4.25))
+    r = p.collect()
+    assert r.bound == 2.0
+    assert r.stopped == "not finished; branch-and-price at T <= 2: 3 nodes, 1 closed, 2 open after 4.2 s"
+    assert r.to_dict()["progress"] == "branch-and-price at T <= 2: 3 nodes, 1 closed, 2 open after 4.2 s"
 
 
 def test_probe_claims_nothing_from_a_master_highs_did_not_solve(monkeypatch):

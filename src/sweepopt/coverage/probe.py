@@ -73,10 +73,13 @@ class ProbeResult:
     cover_level: float | None = None
     stopped: str = ""
     seconds: float = 0.0
+    #: the search under way when the probe last reported (branch-and-price: its level, nodes and open branches)
+    progress: str = ""
 
     def to_dict(self) -> dict:
         return {"bound": self.bound, "infeasible": [[lv, round(s, 3), how] for lv, s, how in self.infeasible],
-                "cover_level": self.cover_level, "stopped": self.stopped, "seconds": round(self.seconds, 3)}
+                "cover_level": self.cover_level, "stopped": self.stopped, "progress": self.progress,
+                "seconds": round(self.seconds, 3)}
 
 
 def probe_levels(start: float, stop: float) -> list[float]:
@@ -114,6 +117,20 @@ def add_entry_cuts(tcm, clp, level: float) -> int:
     return added
 
 
+def _node_reporter(out, level: float, t0: float):
+    """A ``progress`` callback for :func:`~sweepopt.coverage.branch.branch_and_price` that sends a line per node,
+    so that an owner who stops the probe can still say how far the branching got."""
+    count = [0, 0]
+
+    def node(r, left: int) -> None:
+        count[0] += 1
+        count[1] += r.status == "infeasible"
+        _send(out, "progress", level, f"{count[0]} nodes, {count[1]} closed, {left} open",
+              time.perf_counter() - t0)
+
+    return node
+
+
 def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], seconds: float, out) -> None:
     """The probe process: the configuration LP (:mod:`~sweepopt.coverage.configlp`) on the lightest levels
     where its exact pricing applies, while it proves them infeasible; then, for each level left, the model
@@ -146,7 +163,8 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                 if r.status != "lp-feasible" or not USE_BRANCHING:
                     break  # the MILP takes the level on
                 # the LP covers everything: branch on it, which both closes the level and dives toward a cover
-                b = branch_and_price(clp, levels[0], seconds - (time.perf_counter() - t0))
+                b = branch_and_price(clp, levels[0], seconds - (time.perf_counter() - t0),
+                                     progress=_node_reporter(out, levels[0], t0))
                 if b.status == "infeasible":
                     _send(out, "infeasible", levels.pop(0), "branch-price", time.perf_counter() - t0)
                 elif b.status == "cover":
@@ -339,6 +357,8 @@ class BoundProbe(_SideProcess):
             elif kind == "feasible":
                 res.cover_sets, res.cover_level = [set(s) for s in data], level
                 res.stopped, self._done = "cover found", True
+            elif kind == "progress":
+                res.progress = f"branch-and-price at T <= {level:g}: {data} after {secs:.1f} s"
             else:
                 res.stopped, self._done = str(data), True
 
@@ -359,7 +379,7 @@ class BoundProbe(_SideProcess):
         """What the probe has settled; ``wait`` seconds at most for its final message, then it is stopped."""
         self._take(time.perf_counter() + wait)
         if not self._done:
-            self._res.stopped = "not finished"
+            self._res.stopped = "not finished" + (f"; {self._res.progress}" if self._res.progress else "")
         self.stop()
         self._res.seconds = time.perf_counter() - self._t0
         return self._res
