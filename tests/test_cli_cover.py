@@ -437,3 +437,27 @@ def test_outputs_never_overwrite_the_map_an_instance_names(capsys, tmp_path):
     rc, _, err = run(capsys, "cover", inst, "--plot", tmp_path / "hard.txt")
     assert_one_line_error(rc, err, "is the map the instance names")
     assert m.read_text() == "....\n....\n" and not (tmp_path / "p.json").exists()
+
+
+def test_cover_json_carries_the_probe_and_regroup_summaries(capsys, monkeypatch):
+    """What the text report says of the side searches (regrouping, the bound probe) is in ``--json`` too, so a
+    notebook reading the JSON can see how far the probe got."""
+    import sweepopt.coverage as coverage
+
+    real = coverage.cover
+    probe = {"run": True, "levels": [71.0, 78.0], "bound": 73.0, "infeasible": [[71.0, 17.6, "config-lp"]],
+             "cover_level": None, "stopped": "not finished; branch-and-price at T <= 73: 3 nodes, 1 closed, 2 open "
+             "after 90.0 s", "progress": "branch-and-price at T <= 73: 3 nodes, 1 closed, 2 open after 90.0 s",
+             "seconds": 110.0}
+
+    def with_probe(inst, **kw):
+        plan = real(inst, **kw)
+        plan.meta.setdefault("model", {})["probe"] = probe
+        return plan
+
+    monkeypatch.setattr(coverage, "cover", with_probe)
+    rc, out, _ = run(capsys, "cover", OPEN4, "--json")
+    payload = json.loads(out)
+    assert rc == 0 and payload["probe"] == probe and "regroup" not in payload
+    rc, out, _ = run(capsys, "cover", OPEN4)
+    assert "(not finished; branch-and-price at T <= 73: 3 nodes, 1 closed, 2 open after 90.0 s, 110.0 s)" in out

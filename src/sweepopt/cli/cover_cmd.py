@@ -197,6 +197,7 @@ def run(args: argparse.Namespace) -> int:
     model = plan.meta.get("model") or {}
     for key, line in (("regroup", _regroup_line), ("probe", _probe_line)):
         if (model.get(key) or {}).get("run"):
+            payload[key] = model[key]  # --json carries what the text says of the side searches
             lines.append(line(model[key]))
     published = mcpp_summary(inst, plan)
     if published is not None:
