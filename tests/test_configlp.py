@@ -382,6 +382,10 @@ def test_a_probe_stopped_while_branching_says_how_far_it_got():
     assert r.bound == 2.0
     assert r.stopped == "not finished; branch-and-price at T <= 2: 3 nodes, 1 closed, 2 open after 4.2 s"
     assert r.to_dict()["progress"] == "branch-and-price at T <= 2: 3 nodes, 1 closed, 2 open after 4.2 s"
+    settled = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30)
+    settled._lines.put(("progress", 1.0, "2 nodes, 2 closed, 0 open", 3.0))
+    settled._lines.put(("infeasible", 1.0, "branch-price", 3.5))  # then the LP works on level 2, not branching
+    assert settled.collect().stopped == "not finished"
 
 
 def test_probe_claims_nothing_from_a_master_highs_did_not_solve(monkeypatch):

@@ -354,6 +354,7 @@ class BoundProbe(_SideProcess):
             if kind == "infeasible":
                 res.infeasible.append((level, secs, data))
                 res.bound = level + 1.0
+                res.progress = ""  # a settled level's branching is no longer under way
             elif kind == "feasible":
                 res.cover_sets, res.cover_level = [set(s) for s in data], level
                 res.stopped, self._done = "cover found", True
