@@ -19,7 +19,6 @@ class ScriptedLP:
     level() answers from ``script`` by the branch it is asked about, and records the branches."""
 
     def __init__(self, script):
-        self._h = nx.path_graph(3)
         self.pricer = type("P", (), {"w": np.ones(3), "n": 3})()
         self.rid, self.k = [0, 2], 2
         self.sides = [(1, 1.0, [0]), (1, 1.0, [1])]  # vertex 1 cuts 0 (robot 0's side) from 2 (robot 1's)
