@@ -21,6 +21,7 @@ from sweepopt.coverage.probe import BoundProbe
 from sweepopt.coverage.tdprice import TreeDecompositionPricer
 from sweepopt.coverage.treecover import solve_treecover
 from sweepopt.errors import InstanceError
+from sweepopt.solve.highs import new_highs
 
 ROW = nx.path_graph([(0, j) for j in range(6)])  # six mega-cells in a row, robots at both ends: optimum 3
 
@@ -141,11 +142,12 @@ def test_bad_requests_are_refused_with_what_is_wrong():
 def test_a_master_highs_refuses_to_run_claims_nothing(monkeypatch):
     ConfigLP(nx.cycle_graph(7), [0, 1]).level(3)  # the thread pool now runs one thread
 
-    def two_threads(h, hs):  # a master under another thread count, the pool not rebuilt: HiGHS refuses it
+    def two_threads(threads=None):  # a master under another thread count, the pool not rebuilt: HiGHS refuses it
+        h = new_highs()
         h.setOptionValue("threads", 2)
         return h
 
-    monkeypatch.setattr(configlp, "_one_thread", two_threads)
+    monkeypatch.setattr(configlp, "new_highs", two_threads)
     r = ConfigLP(nx.cycle_graph(7), [0, 1]).level(3)
     assert r.status == "error" and "HiGHS" in r.reason and r.sets is None
 

@@ -338,8 +338,8 @@ def test_no_highs_banner_when_sys_stdout_is_a_copy_of_fd_1(tmp_path):
     script.write_text(
         "import io, os, sys\n"
         "sys.stdout = io.TextIOWrapper(os.fdopen(os.dup(1), 'wb'), write_through=True)\n"
-        "from sweepopt.solve.highs import _new_highs\n"
-        "_new_highs()\n"
+        "from sweepopt.solve.highs import new_highs\n"
+        "new_highs()\n"
         "print('done')\n")
     src = str(Path(__file__).resolve().parents[1] / "src")
     out = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60,
@@ -370,8 +370,8 @@ def test_time_limit_counts_the_loading(monkeypatch):
 
     made, load = [], backend._load
 
-    def new_highs():
-        made.append(backend._highspy().Highs())
+    def new_highs(threads=None):
+        made.append(backend.highspy_module().Highs())
         made[-1].setOptionValue("output_flag", False)
         return made[-1]
 
@@ -379,7 +379,7 @@ def test_time_limit_counts_the_loading(monkeypatch):
         _time.sleep(0.4)
         load(h, model)
 
-    monkeypatch.setattr(backend, "_new_highs", new_highs)
+    monkeypatch.setattr(backend, "new_highs", new_highs)
     monkeypatch.setattr(backend, "_load", slow_load)
     r = solve(hard_model(), time_limit=1.0)
     given_to_highs = made[-1].getOptionValue("time_limit")

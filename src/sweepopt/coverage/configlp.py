@@ -39,6 +39,7 @@ import networkx as nx
 import numpy as np
 
 from ..errors import InstanceError
+from ..solve.highs import highspy_module, new_highs
 from .tdprice import TreeDecompositionPricer
 
 __all__ = ["MAX_WIDTH", "ConfigLP", "LevelResult", "applicable"]
@@ -82,14 +83,6 @@ def applicable(graph: nx.Graph, roots: Sequence, offsets=None) -> tuple[bool, st
     if width > MAX_WIDTH:
         return False, f"treewidth {width} above {MAX_WIDTH}"
     return True, f"treewidth {width}"
-
-
-def _one_thread(h, hs):
-    """``h`` set to one thread.  HiGHS keeps one thread pool per process and refuses to run (status ``kNotset``,
-    objective 0) under another ``threads`` value, so the pool is rebuilt for it."""
-    h.setOptionValue("threads", 1)
-    hs.Highs.resetGlobalScheduler(True)
-    return h
 
 
 @dataclass
@@ -260,8 +253,6 @@ class ConfigLP:
         ``i``'s set holds none of ``forbid[i]`` and all of ``force[i]``: a branch of a branch-and-price
         (``models/treecover.md``, "Configuration LP", Branches).  Then ``"infeasible"`` means no cover of
         makespan ``T`` *in that branch*.  ``mix`` holds the last master's share of each robot in each vertex."""
-        from ..solve.highs import _highspy, _new_highs
-
         if not math.isfinite(T):
             raise InstanceError(f"a level must be a finite number, got {T!r}")
         t0 = time.perf_counter()
@@ -290,9 +281,9 @@ class ConfigLP:
         def fits(i: int, X) -> bool:
             idx = list(X)
             return bool(reach[i, idx].all()) and set(forced[i].tolist()) <= X
-        hs = _highspy()
+        hs = highspy_module()
         inf = hs.kHighsInf
-        h = _one_thread(_new_highs(), hs)
+        h = new_highs(threads=1)  # one thread: the probe runs beside the main search
         E32, EF = np.array([], dtype=np.int32), np.array([], dtype=float)
         for _v in range(n):
             h.addRow(1.0, inf, 0, E32, EF)
@@ -457,13 +448,11 @@ class ConfigLP:
     def _integer_cover(self, cols, rooms, seconds: float) -> list | None:
         """A cover from the master's columns (one per robot at most, each within its room), found by the integer
         master in ``seconds``; ``None`` when none is found.  A robot without a column keeps only its root."""
-        from ..solve.highs import _highspy, _new_highs
-
         if seconds <= 0 or not cols:
             return None
-        hs = _highspy()
+        hs = highspy_module()
         P, k, n = self.pricer, self.k, self.pricer.n
-        h = _one_thread(_new_highs(), hs)
+        h = new_highs(threads=1)
         h.setOptionValue("time_limit", float(seconds))
         h.setOptionValue("mip_max_improving_sols", 1)
         E32, EF = np.array([], dtype=np.int32), np.array([], dtype=float)

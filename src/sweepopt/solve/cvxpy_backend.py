@@ -13,7 +13,7 @@ import warnings
 from typing import Any
 
 from ..errors import SolverError
-from .highs import _new_highs, highs_options
+from .highs import highs_options, new_highs
 from .result import SolveResult
 
 __all__ = ["solve_cvxpy", "CVXPY_STATUS"]
@@ -51,13 +51,11 @@ def solve_cvxpy(problem: Any, *, time_limit: float | None = None, gap: float | N
         raise SolverError(f"the cvxpy backend needs cvxpy: {e}") from None
     if not isinstance(problem, cp.Problem):
         raise SolverError(f"the cvxpy backend solves cvxpy.Problem objects, got {type(problem).__name__}")
-    _new_highs()  # silence HiGHS's one-off banner before cvxpy builds its own Highs object
+    # silences HiGHS's one-off banner before cvxpy builds its own Highs object, and rebuilds the process's
+    # thread pool for ``threads`` (see new_highs)
+    new_highs(threads)
     opts: dict[str, Any] = {**dict(options or {}),
                             **highs_options(time_limit=time_limit, gap=gap, threads=threads, seed=seed)}
-    if threads is not None:
-        import highspy
-
-        highspy.Highs.resetGlobalScheduler(True)  # see solve_highs: one global pool per thread count
     t0 = time.perf_counter()
     try:
         with warnings.catch_warnings():  # a limited run is labelled in the result, not warned about

@@ -22,7 +22,7 @@ from ..errors import InstanceError, SolverError
 from .model import LinearModel
 from .result import SolveResult
 
-__all__ = ["solve_highs", "write_model", "STATUS_MAP", "MODEL_SUFFIXES"]
+__all__ = ["solve_highs", "write_model", "new_highs", "highspy_module", "STATUS_MAP", "MODEL_SUFFIXES"]
 
 #: HiGHS model status name -> (sweepopt status, limit that stopped the run).  For the limit rows the
 #: status given here is the one without an incumbent; with one, the result is ``feasible``.
@@ -62,7 +62,8 @@ _STOPPED_NOTE = "stopped when asked"
 _banner_done = False
 
 
-def _highspy() -> Any:
+def highspy_module() -> Any:
+    """The ``highspy`` module, imported on first use (:class:`SolverError` when it is missing)."""
     try:
         import highspy
     except ImportError as e:  # pragma: no cover - highspy is a dependency
@@ -70,14 +71,20 @@ def _highspy() -> Any:
     return highspy
 
 
-def _new_highs() -> Any:
-    """A silent ``Highs`` object.  The first construction in a process prints a banner on the C
-    stdout; the library never prints, so that one is sent to /dev/null.
+def new_highs(threads: int | None = None) -> Any:
+    """A silent ``Highs`` object, for this module and for code that drives HiGHS itself (the configuration
+    LP's column generation).  The first construction in a process prints a banner on the C stdout; the
+    library never prints, so that one is sent to /dev/null.
+
+    ``threads``, if given, is set, and HiGHS's thread pool is rebuilt for it: HiGHS keeps one pool per
+    process and refuses to run under another ``threads`` value (status ``kNotset``, objective 0).  The
+    pool is the process's, so rebuild it only between solves, never while another ``Highs`` object of the
+    process is running.
 
     The C stdout is file descriptor 1 whatever ``sys.stdout`` is: a Jupyter kernel's ``sys.stdout``
     reports a copy of the original descriptor, and fd 1 is captured into the cell's output."""
     global _banner_done
-    highspy = _highspy()
+    highspy = highspy_module()
     if _banner_done:
         h = highspy.Highs()
     else:
@@ -97,11 +104,14 @@ def _new_highs() -> Any:
             os.close(null)
         _banner_done = True
     h.setOptionValue("output_flag", False)
+    if threads is not None:
+        h.setOptionValue("threads", int(threads))
+        highspy.Highs.resetGlobalScheduler(True)
     return h
 
 
 def _load(h: Any, model: LinearModel) -> None:
-    highspy = _highspy()
+    highspy = highspy_module()
     a = model.to_arrays()
     lp = highspy.HighsLp()
     lp.model_name_ = a.name
@@ -151,7 +161,7 @@ def _set_options(h: Any, *, time_limit: float | None, gap: float | None, threads
     opts: dict[str, Any] = {"output_flag": bool(output),
                             **highs_options(time_limit=time_limit, gap=gap, threads=threads, seed=seed)}
     opts.update(options or {})
-    highspy = _highspy()
+    highspy = highspy_module()
     for key, value in opts.items():
         if h.setOptionValue(key, value) == highspy.HighsStatus.kError:
             raise InstanceError(f"HiGHS option {key}={value!r} was refused (unknown option or bad value)")
@@ -159,7 +169,7 @@ def _set_options(h: Any, *, time_limit: float | None, gap: float | None, threads
 
 
 def _warm_start(h: Any, model: LinearModel, initial: np.ndarray) -> str:
-    highspy = _highspy()
+    highspy = highspy_module()
     x = np.asarray(initial, dtype=float)
     known = np.flatnonzero(np.isfinite(x))
     if known.size == x.size:
@@ -218,9 +228,9 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
         ``values`` is the column vector (``None`` without a solution); ``bound`` is the MIP dual
         bound (the objective itself for an optimal LP).
     """
-    highspy = _highspy()
+    highspy = highspy_module()
     t0 = time.perf_counter()
-    h = _new_highs()
+    h = new_highs()
     _load(h, model)
     notes = _set_options(h, time_limit=time_limit, gap=gap, threads=threads, seed=seed, output=output,
                          options=options)
@@ -310,8 +320,8 @@ def write_model(model: LinearModel, path: str | Path) -> Path:
     p = Path(path)
     if p.suffix.lower() not in MODEL_SUFFIXES:
         raise InstanceError(f"path {str(p)!r}: a model file must end in {' or '.join(MODEL_SUFFIXES)}")
-    highspy = _highspy()
-    h = _new_highs()
+    highspy = highspy_module()
+    h = new_highs()
     _load(h, model)
     p.parent.mkdir(parents=True, exist_ok=True)
     if h.writeModel(str(p)) == highspy.HighsStatus.kError:
