@@ -153,6 +153,14 @@ def test_help(capsys, argv):
         assert "--map" in out and "--json" in out
 
 
+def test_cover_help_gives_the_completions_own_time(capsys):
+    """``--time-limit`` is the method's; the completion's time comes on top, and the help says how much."""
+    from sweepopt.coverage.complete import COMPLETE_TIME
+
+    _rc, out, _ = run(capsys, "cover", "--help")
+    assert f"min({COMPLETE_TIME:g} s, this)" in " ".join(out.split())
+
+
 def test_no_command_prints_help_and_exits_2(capsys):
     rc, out, err = run(capsys)
     assert rc == 2 and "usage: sweepopt" in err and out == ""
@@ -338,7 +346,10 @@ def test_cover_best_lists_every_candidate_with_its_share_of_the_time_limit(capsy
     assert rc == 0
     assert "candidates: time limit 6 s shared out" in out
     rows = [line for line in out.splitlines() if line.startswith("candidate ")]
-    assert [r.split(":")[0] for r in rows] == ["candidate heuristic", "candidate split-milp", "candidate milp"]
+    assert [r.split(":")[0].split(" (")[0] for r in rows] == ["candidate heuristic", "candidate split-milp",
+                                                               "candidate milp"]
+    # milp's trees come from its local search here, and the row says whose paths they are
+    assert rows[2].startswith("candidate milp (paths from local-search): ")
     # the heuristic takes no time limit, so it has no share of it
     assert [" of its " in r for r in rows] == [False, True, True] and sum("<- chosen" in r for r in rows) == 1
 
@@ -461,3 +472,25 @@ def test_cover_json_carries_the_probe_and_regroup_summaries(capsys, monkeypatch)
     assert rc == 0 and payload["probe"] == probe and "regroup" not in payload
     rc, out, _ = run(capsys, "cover", OPEN4)
     assert "(not finished; branch-and-price at T <= 73: 3 nodes, 1 closed, 2 open after 90.0 s, 110.0 s)" in out
+
+
+def test_a_missing_lp_bound_says_why(capsys, monkeypatch):
+    """When the LP relaxation gave no bound (its side process cut short, a time cap), the report says so rather
+    than leaving the line out."""
+    from dataclasses import replace
+
+    import sweepopt.coverage as coverage
+
+    real = coverage.cover
+
+    def without_lp(inst, **kw):
+        plan = real(inst, **kw)
+        bounds = {k: v for k, v in plan.solver.bounds.items() if k != "lp"}
+        plan.meta.setdefault("model", {})["lp_solver"] = "the side process ended without a result"
+        return replace(plan, solver=replace(plan.solver, bounds=bounds))
+
+    rc, out, _ = run(capsys, "cover", OPEN4, "--method", "milp")
+    assert rc == 0 and "bound (lp): none" not in out
+    monkeypatch.setattr(coverage, "cover", without_lp)
+    rc, out, _ = run(capsys, "cover", OPEN4, "--method", "milp")
+    assert rc == 0 and "bound (lp): none (the side process ended without a result)" in out

@@ -83,6 +83,18 @@ def test_report_text_keeps_a_coverage_plans_conflicts_apart_from_its_violations(
     assert "checker: FAILED" in bad and "violations (1 listed):" in bad and "jump at step 1" in bad
 
 
+def test_report_text_says_what_each_bound_holds_for():
+    """The STC bound holds only for plans that visit every sub-cell centre, so a shorter makespan beside it must
+    not read as a plan below a bound."""
+    from sweepopt.cli.common import format_report
+
+    text = format_report(check(plan_of([[[0, 0], [0, 1], [0, 2]], [[1, 1], [0, 1], [1, 1]]]), OPEN3))
+    stc = next(line for line in text.splitlines() if line.strip().startswith("stc_bound:"))
+    assert "for plans that visit every sub-cell centre" in stc
+    low = next(line for line in text.splitlines() if line.strip().startswith("lower_bound:"))
+    assert "for any plan that senses every free cell" in low
+
+
 def test_a_swap():
     r = check(plan_of([[[0, 0], [0, 1]], [[0, 1], [0, 0]]]), OPEN3)
     assert r.valid and r["swaps"] == 1 and r["conflicts"] == 0

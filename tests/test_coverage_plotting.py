@@ -40,6 +40,19 @@ def test_plot_coverage_draws_tree_paths_and_title(tmp_path):
     assert f.stat().st_size > 1000 and f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
 
 
+def test_the_title_says_whose_paths_a_plan_keeps():
+    """A solver method that keeps the heuristic's paths (or its local search's trees) says so in the title."""
+    from dataclasses import replace
+
+    inst = sweepopt.load_instance(sweepopt.bundled_instance("open-4x4"), robots=2)
+    plan = cover(inst)
+    assert "paths from" not in plot_coverage(plan, inst.grid).get_title()
+    kept = replace(plan, method="best:milp", meta={**plan.meta, "source": "heuristic"})
+    assert plot_coverage(kept, inst.grid).get_title().startswith("best:milp (paths from heuristic): 2 robots")
+    own = replace(plan, method="milp", meta={**plan.meta, "source": "milp"})
+    assert plot_coverage(own, inst.grid).get_title().startswith("milp: 2 robots")
+
+
 def test_plot_coverage_marks_never_sensed_cells_red():
     obs = np.zeros((4, 9), bool)
     obs[:, 5] = True  # left region 4 x 5, right region 4 x 3: one robot covers the left only

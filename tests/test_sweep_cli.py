@@ -57,6 +57,15 @@ def test_sweep_json_payload(capsys):
     assert d["report"]["secure"] is True and isinstance(d["rounds"], list)
 
 
+def test_a_seed_given_to_the_sweep_is_said_to_change_nothing(capsys):
+    """The sweep's planners draw no random numbers, so ``--seed`` is noted, not silently taken."""
+    argv = ["sweep", TEE, "--range", "1", "--method", "heuristic"]
+    assert main(argv) == 0
+    assert "--seed" not in capsys.readouterr().out
+    assert main(argv + ["--seed", "3"]) == 0
+    assert "note: --seed does not apply to the sweep (its planners draw no random numbers)" in capsys.readouterr().out
+
+
 def test_sweep_not_secure_exits_1(capsys):
     default = Path(__file__).resolve().parents[1] / "instances" / "maps" / "default.txt"
     assert main(["sweep", str(default), "--range", "1", "--max-rounds", "0", "--method", "heuristic"]) == 1

@@ -43,9 +43,10 @@ def add_instance_args(p: argparse.ArgumentParser, *, robots_help: str = "team si
     p.add_argument("--shape", choices=["square", "disc"], help="sensor footprint shape")
     p.add_argument("--occlusion", dest="occlusion", action="store_true", default=None, help="obstacles block the view (default)")
     p.add_argument("--no-occlusion", dest="occlusion", action="store_false", help="sense through obstacles")
-    p.add_argument("--seed", type=int, help="random seed (alternate trees, tie-breaks)")
+    p.add_argument("--seed", type=int, help="random seed for tie-breaks (cover: also the alternate spanning trees)")
     p.add_argument("--out", "-o", type=Path, help="write the plan as sweepopt.plan/1 JSON")
-    p.add_argument("--plot", type=Path, help="write a figure of the plan (PNG)")
+    p.add_argument("--plot", type=Path, help="write a figure of the plan (its format by the name's ending: .png, .pdf, "
+                                             ".svg, ...)")
     p.add_argument("--json", action="store_true", help="print the report as one JSON object on stdout")
     p.add_argument("--quiet", "-q", action="store_true", help="no progress bar")
 
@@ -201,6 +202,11 @@ def footer(timings: dict, written: list[str]) -> str:
 _SKIP = {"uncovered", "violations", "steps", "moves", "turns", "weighted_lengths", "contaminated_cells"}
 
 
+#: what a printed figure holds for, where its name alone could mislead
+_FOR = {"stc_bound": "for plans that visit every sub-cell centre; others may be shorter",
+        "lower_bound": "for any plan that senses every free cell"}
+
+
 def format_report(report: dict | Report, title: str = "") -> str:
     """A few readable lines from a report dict: verdict first, then the scalar figures."""
     d = report.to_dict() if isinstance(report, Report) else report
@@ -227,7 +233,7 @@ def format_report(report: dict | Report, title: str = "") -> str:
             continue  # nothing to say: no event of that kind, nothing cut short
         if isinstance(v, float):
             v = f"{v:.4g}"
-        lines.append(f"  {k}: {v}")
+        lines.append(f"  {k}: {v}" + (f" ({_FOR[k]})" if k in _FOR else ""))
     flicker = d.get("first_flicker")
     if isinstance(flicker, dict):
         n = flicker.get("n_cells", 0)

@@ -40,7 +40,8 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                         "as many of the largest as there are robots (largest), or the M largest with the whole team "
                         "shared among them (1: every robot in the largest region)")
     p.add_argument("--time-limit", type=float,
-                   help="solver methods: time limit in seconds (best: for all its candidates together)")
+                   help="solver methods: time limit in seconds (best: for all its candidates together); "
+                        "--variant complete then adds viewpoints within at most min(25 s, this) more")  # COMPLETE_TIME
     p.add_argument("--gap", type=float, help="solver methods: relative MIP gap to stop at")
     p.set_defaults(run=run)
 
@@ -140,7 +141,8 @@ def run(args: argparse.Namespace) -> int:
     payload = {"instance": inst.name, "method": plan.method, "robots": plan.n_robots,
                "range": inst.sensor.range, "report": rep, "timings": plan.meta.get("timings", {}),
                "solver": solver and solver.to_dict(), "written": written}
-    lines = [f"{inst.name}: {plan.n_robots} robots, R = {inst.sensor.range}, method {plan.method}"]
+    lines = [f"{inst.name}: {plan.n_robots} robot{'s' if plan.n_robots != 1 else ''}, R = {inst.sensor.range}, "
+             f"method {plan.method}"]
     note = unused_note(args, ("--time-limit", "--gap"), "do", "does", "not apply to the heuristic (it solves no "
                        "model); give a solver method (--method milp, split-milp, best)")
     if note and inst.method == "heuristic" and inst.variant != "complete":
@@ -186,7 +188,9 @@ def run(args: argparse.Namespace) -> int:
         if c.get("error"):
             lines.append(f"candidate {c['method']}: error: {c['error']}")
         else:
-            lines.append(f"candidate {c['method']}: makespan {c['makespan']}, coverage {100 * (c['coverage'] or 0):.2f} %"
+            kept = f" (paths from {c['source']})" if c.get("source") and c["source"] != c["method"] else ""
+            lines.append(f"candidate {c['method']}{kept}: makespan {c['makespan']}, "
+                         f"coverage {100 * (c['coverage'] or 0):.2f} %"
                          + (", complete" if c.get("complete") else "")
                          + (f", {c['viewpoints']} viewpoints added" if c.get("viewpoints") is not None else "")
                          + f", checker {'PASSED' if c.get('valid') else 'FAILED'}"
@@ -195,6 +199,8 @@ def run(args: argparse.Namespace) -> int:
     lines.extend(_complete_lines(plan.meta.get("complete")))
     lines.extend(_bound_lines(solver.bounds if solver is not None else {}))
     model = plan.meta.get("model") or {}
+    if solver is not None and solver.bounds.get("lp") is None and model.get("lp_solver"):
+        lines.append(f"bound (lp): none ({model['lp_solver']})")  # say why the relaxation gave none
     for key, line in (("regroup", _regroup_line), ("probe", _probe_line)):
         if (model.get(key) or {}).get("run"):
             payload[key] = model[key]  # --json carries what the text says of the side searches

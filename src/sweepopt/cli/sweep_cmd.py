@@ -10,7 +10,8 @@ from pathlib import Path
 from ..errors import RoutingError
 from ..instance import DIRECTIONS
 from ..registry import SWEEP_DEFAULT as DEFAULT_METHOD, SWEEP_METHODS as METHODS
-from .common import footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar, write_outputs
+from .common import (footer, add_instance_args, check_outputs, emit, format_report, instance_from_args, progress_bar,
+                     unused_note, write_outputs)
 
 __all__ = ["add_parser", "run", "report_lines"]
 
@@ -247,6 +248,9 @@ def run(args: argparse.Namespace) -> int:
         # one instance file serves both jobs: its team is the coverage's, the sweep sizes its own line
         lines.append(f"  note: the instance's robots = {inst.robots} is its coverage team; the sweep took the team it "
                      f"needs ({plan.n_robots}); give --robots {inst.robots} to sweep with that many")
+    note = unused_note(args, ("--seed",), "do", "does", "not apply to the sweep (its planners draw no random numbers)")
+    if note:
+        lines.append(f"  {note}")
     text = "\n".join(lines) + "\n" + format_report(rep)
     text += footer(meta.get("timings", {}), written)
     emit(args, payload, text)

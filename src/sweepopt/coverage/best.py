@@ -109,6 +109,7 @@ def best_cover(instance: Instance, *, progress: Progress = no_progress,
                "makespan": rep["makespan"], "viewpoints": None if added is None else len(added["viewpoints"]),
                "status": solver and solver.status, "bound": solver and solver.bound,
                "gap": solver and solver.gap, "budget": share if weights[i] else None,  # none: it takes no limit
+               "source": plan.meta.get("source"),  # whose paths a tree method's plan is ("heuristic": kept)
                "seconds": time.perf_counter() - t}
         key = (not rep.valid, not rep["complete_visible"], -(rep.get("coverage_visible") or 0.0), rep["makespan"])
         results.append(((key, i, plan), row))

@@ -79,7 +79,10 @@ def plot_coverage(plan: Plan, grid: GridMap, ax: Any = None, *, tree: bool = Tru
     rep = plan.report or {}
     if title is None:
         cov = rep.get("coverage")
-        title = f"{plan.method}: {plan.n_robots} robots, R = {plan.sensor.range}"
+        source = plan.meta.get("source")  # whose paths they are, where a method may keep another's
+        kept = f" (paths from {source})" if source and source != plan.method.split(":")[-1] else ""
+        title = (f"{plan.method}{kept}: {plan.n_robots} robot{'s' if plan.n_robots != 1 else ''}, "
+                 f"R = {plan.sensor.range}")
         if cov is not None:
             title += f", makespan {rep.get('makespan')}, coverage {100 * cov:.1f} %"
             if added.get("viewpoints"):

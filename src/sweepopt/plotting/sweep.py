@@ -1,7 +1,7 @@
 """Sweep figures in the style of the paper's figures 5, 7 and 9.
 
 * :func:`plot_sweep`: the map with each robot's path in its own colour, sync points (blue), waypoints
-  (orange), starts (circles) and goals (squares), and the cells left contaminated (red);
+  (orange), starts (circles) and ends of the paths (squares: the goals of a finished sweep), and the cells left contaminated (red);
 * :func:`plot_sweep_step`: the sensed (light green) and contaminated (red) areas at one step, with the
   robots and their footprints;
 * :func:`animate_sweep`: a GIF of the contaminated area, step by step.
@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..check.contamination import iter_contamination
+from ..check.contamination import iter_contamination, simulate
 from ..frame import ARROWS, swept_direction
 from ..grid import GridMap
 from ..errors import InstanceError
@@ -32,6 +32,10 @@ WAYPOINT = "#ff8c00"   # orange
 CONTAMINATED = RED
 DENSE_MARKERS = 150
 """Above this many sync or waypoint cells, :func:`plot_sweep` draws them small and light."""
+SYNC_LABELS = {None: "sync point (robots wait for each other)",
+               "relay": "stop (a robot waits for its neighbours)"}
+"""The key's name for the sync cells, by ``plan.meta["pacing"]``: the relay pacing has each robot wait only for
+the robots whose footprints join its own, the others wait for the whole line."""
 
 _figure_axes = figure_axes
 _colours = robot_colours
@@ -44,9 +48,15 @@ def _image(grid: GridMap, sensed: np.ndarray | None = None, contaminated: np.nda
 
 
 def _left_contaminated(plan: Plan, grid: GridMap) -> np.ndarray | None:
-    cells = (plan.report or {}).get("contaminated_cells")
+    """The cells the checker left contaminated at the end, or ``None`` when it left none (or did not run).  A
+    report lists at most ``MAX_CELLS`` of them; when it says its list was cut, the contamination is simulated
+    again, so that the figure shows every one."""
+    rep = plan.report or {}
+    cells = rep.get("contaminated_cells")
     if not cells:
         return None
+    if rep.get("contaminated_cells_truncated") or int(rep.get("contaminated_end") or 0) > len(cells):
+        return simulate(grid, plan.sensor, plan.positions(), max_events=0).left
     mask = np.zeros(grid.shape, dtype=bool)
     a = np.asarray(cells, dtype=np.int64).reshape(-1, 2)
     mask[a[:, 0], a[:, 1]] = True
@@ -71,10 +81,13 @@ def plot_sweep(plan: Plan, grid: GridMap, ax: Any = None, *, title: str | None =
         ax.plot(p[-1, 1], p[-1, 0], "s", color=col, ms=ms, mec="k", mew=0.6, zorder=5)
     key = [patch(OBSTACLE, "obstacle"), line("robot path (a colour each)", cols[0], lw=lw),
            line("start", cols[0], ls="none", marker="o", mec="k", mew=0.6, ms=5),
-           line("goal", cols[0], ls="none", marker="s", mec="k", mew=0.6, ms=5)]
-    labels = {"sync": "sync point (robots wait for each other)", "waypoint": "waypoint"}
+           line("end of path", cols[0], ls="none", marker="s", mec="k", mew=0.6, ms=5)]
+    labels = {"sync": SYNC_LABELS.get(plan.meta.get("pacing"), SYNC_LABELS[None]), "waypoint": "waypoint"}
+    on_paths = {(int(r), int(c)) for p in plan.paths for r, c in p}
     for kind, colour, marker in (("sync", SYNC, "D"), ("waypoint", WAYPOINT, "o")):
-        cells = [c for s in plan.sync if s.get("kind") == kind for c in s.get("cells", [])]
+        # a plan that is secure before its last stage ends there: the stops no path reaches are not drawn
+        cells = [c for s in plan.sync if s.get("kind") == kind for c in s.get("cells", [])
+                 if (int(c[0]), int(c[1])) in on_paths]
         if cells:
             # one marker per cell (a stop taken on many stages is drawn once); where they are dense (the
             # milp method has stops on every stage) small and light, so that the paths stay readable
