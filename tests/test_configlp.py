@@ -359,12 +359,75 @@ def test_probe_branching_out_of_time_says_what_is_open(monkeypatch):
     assert msgs == [("stopped", 1.0, "time (7 nodes, 4 open)", msgs[0][3])]
 
 
+ROW_COVER4 = [{(0, j) for j in range(4)}, {(0, 4), (0, 5)}]  # a cover of ROW of makespan 4 (the optimum is 3)
+
+
+def _offered(monkeypatch, sets) -> None:
+    monkeypatch.setitem(probe_mod._OFFER, "sets", sets)
+    monkeypatch.setitem(probe_mod._OFFER, "serial", 1)
+    monkeypatch.setitem(probe_mod._OFFER, "taken", 0)
+
+
+def test_probe_searches_neighbourhoods_of_a_cover_offered_two_levels_up(monkeypatch):
+    """At a level the LP covers, a cover the owner offered two levels or more above it goes to the neighbourhood
+    search first (down to the level above), whose lighter cover is sent; then the branching takes the level."""
+    from sweepopt.coverage import branch, price_lns as lns_mod
+
+    monkeypatch.setattr(branch, "branch_and_price",
+                        lambda clp, level, seconds, **kw: branch.BranchResult(level, "time", nodes=1, open=1))
+    asked = []
+
+    def lighter(clp, sets, *, seconds, lower, progress=None, **_kw):
+        asked.append((max(len(x) for x in sets), lower))
+        progress({"level": 3.0, "free": [0, 1], "status": "cover", "nodes": 2, "seconds": 0.1})
+        return lns_mod.PriceLNSResult(start=4.0, makespan=3.0, sets=[{(0, 0), (0, 1), (0, 2)}, {(0, 3), (0, 4), (0, 5)}],
+                                      stopped="lower bound met")
+
+    monkeypatch.setattr(lns_mod, "price_lns", lighter)
+    _offered(monkeypatch, ROW_COVER4)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0], status="lp-feasible")
+    assert asked == [(4, 2.0)]
+    assert [m[:2] for m in msgs] == [("progress", 3.0), ("cover", 3.0), ("lns", 1.0), ("stopped", 1.0)]
+    assert msgs[1][2] == [{(0, 0), (0, 1), (0, 2)}, {(0, 3), (0, 4), (0, 5)}]
+    assert msgs[2][2]["improved"] is True and msgs[3][2] == "time (1 nodes, 1 open)"
+
+
+def test_probe_leaves_a_cover_one_level_up_to_the_branching(monkeypatch):
+    from sweepopt.coverage import branch, price_lns as lns_mod
+
+    monkeypatch.setattr(branch, "branch_and_price",
+                        lambda clp, level, seconds, **kw: branch.BranchResult(level, "time", nodes=1, open=1))
+    monkeypatch.setattr(lns_mod, "price_lns", lambda *a, **k: pytest.fail("no neighbourhood search one level up"))
+    _offered(monkeypatch, ROW_COVER4)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [3.0], status="lp-feasible")
+    assert [m[0] for m in msgs] == ["stopped"]
+
+
+def test_the_probe_reads_offers_after_its_problem_and_keeps_the_last(monkeypatch):
+    monkeypatch.setitem(probe_mod._OFFER, "serial", 0)
+    stream = io.BytesIO(pickle.dumps(("incumbent", [{1}])) + pickle.dumps(("incumbent", [{2}])))
+    probe_mod._read_offers(stream)
+    assert probe_mod._OFFER["serial"] == 2 and probe_mod._OFFER["sets"] == [{2}]
+
+
+def test_only_lighter_covers_are_offered():
+    p = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30)  # not started: what it would send is kept
+    sent = []
+    p._tell = sent.append
+    four_three = [{(0, j) for j in range(4)}, {(0, 3), (0, 4), (0, 5)}]
+    p.offer(four_three)
+    p.offer(ROW_COVER4)  # 4 and 2: lighter (heaviest first, lexicographically), sent
+    p.offer(four_three)  # heavier than the last: not sent
+    assert [sorted((len(x) for x in msg[1]), reverse=True) for msg in sent] == [[4, 3], [4, 2]]
+    assert all(msg[0] == "incumbent" for msg in sent)
+
+
 def test_probe_sends_a_line_per_branching_node(monkeypatch):
     """Each node of the branching is reported as it closes, so an owner who stops the probe first still knows how far
     it got."""
     from sweepopt.coverage import branch
 
-    def two_nodes(clp, level, seconds, progress=None):
+    def two_nodes(clp, level, seconds, progress=None, **_kw):
         progress(configlp.LevelResult(level, "lp-feasible"), 2)
         progress(configlp.LevelResult(level, "infeasible"), 1)
         return branch.BranchResult(level, "time", nodes=2, open=1)

@@ -60,6 +60,10 @@ def _probe_line(probe: dict) -> str:
         text += "; ".join(_settled(*entry) for entry in done)
     else:
         text += "none settled"
+    lns = probe.get("lns")
+    if lns:
+        text += (f"; branch-and-price on neighbourhoods of the incumbent: {lns['start']:g} -> {lns['makespan']:g} "
+                 f"({lns['tried']} tried, stopped: {lns['stopped']}, {lns['seconds']:.1f} s)")
     if probe.get("cover_level") is not None:
         text += f"; a cover of at most {probe['cover_level']:g} found"
     return text + f" ({probe.get('stopped', '')}, {probe.get('seconds', 0.0):.1f} s)"

@@ -76,16 +76,30 @@ def _pick(mix: np.ndarray, behind: np.ndarray, forbid: dict, force: dict) -> tup
     return int(i), int(v)
 
 
-def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, progress=None) -> BranchResult:
+def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, progress=None,
+                     kept: dict[int, set] | None = None, barred: dict[int, set] | None = None,
+                     stop=None) -> BranchResult:
     """Depth-first branch-and-price at ``level`` for at most ``seconds`` (see the module).  ``progress``, if
-    given, is called with each node's :class:`~sweepopt.coverage.configlp.LevelResult` and the branches open."""
+    given, is called with each node's :class:`~sweepopt.coverage.configlp.LevelResult` and the branches open.
+
+    ``kept`` (robot -> vertex indices) allows those robots their kept set and nothing else (a cover may still
+    leave one at its root, when the others hold the rest), so the search is over the other robots' sets (a
+    large-neighbourhood step, :mod:`~sweepopt.coverage.price_lns`), and ``"infeasible"`` then means no cover of
+    makespan ``level`` in which they keep them.  ``barred`` (robot -> vertex indices) keeps those vertices out
+    of those robots' sets in every node (the neighbourhood's region).  ``stop``, if given, is asked before each
+    node: when it says so the search ends as ``"time"``, with its open branches counted."""
     t0 = time.perf_counter()
     behind = behind_weights(clp)
     out = BranchResult(level=float(level), status="time")
-    stack: list[tuple[dict, dict, int]] = [({}, {}, 0)]
+    every = set(range(clp.pricer.n))
+    root_force = {i: set(vs) for i, vs in (kept or {}).items()}
+    root_forbid = {i: every - vs for i, vs in root_force.items()}
+    for i, vs in (barred or {}).items():
+        root_forbid[i] = root_forbid.get(i, set()) | set(vs)
+    stack: list[tuple[dict, dict, int]] = [(root_forbid, root_force, 0)]
     while stack:
         left = seconds - (time.perf_counter() - t0)
-        if left <= 0:
+        if left <= 0 or (stop is not None and stop()):
             break
         forbid, force, depth = stack.pop()
         r = clp.level(level, left, forbid=forbid, force=force, cover_seconds=NODE_COVER_SECONDS)

@@ -106,6 +106,8 @@ class LevelResult:
     sets: list | None = None
     reason: str = ""
     mix: np.ndarray | None = field(default=None, repr=False)  # robot x vertex share of the last master (by index)
+    #: the last master's columns in use: ``(robot, vertex indices, share)``, share above 0
+    support: list = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict:
         return {"level": self.level, "status": self.status, "reason": self.reason,
@@ -400,9 +402,11 @@ class ConfigLP:
         if res.status != "error" and res.iterations:
             x = np.asarray(h.getSolution().col_value)
             res.mix = np.zeros((k, n))
+            res.support = []
             for j, (i, X) in enumerate(mcols):
                 if x[lam[j]] > 1e-12:
                     res.mix[i, list(X)] += x[lam[j]]
+                    res.support.append((i, X, float(x[lam[j]])))
         if res.status == "lp-feasible":
             sets = self.cover_from_mix(res.mix, rooms) if res.mix is not None else None
             if sets is None:
@@ -422,6 +426,13 @@ class ConfigLP:
         if not len(forced):
             value, X = self.pricer.price(self.rid[i], prize, room, allowed=allowed)
             return max(value, 0.0), X
+        if int(np.count_nonzero(allowed)) == len(forced) and allowed[forced].all():
+            # a kept set (branch.branch_and_price(kept=...)): the forced set is the only one the branch has
+            X = set(forced.tolist())
+            if (self.rid[i] not in X or float(self.pricer.w[forced].sum()) > room + 1e-9
+                    or not nx.is_connected(self._h.subgraph(X))):
+                return 0.0, None
+            return max(float(prize[forced].sum()), 0.0), X
         big = 1.0 + float(np.sum(prize))
         boosted = prize.copy()
         boosted[forced] += big

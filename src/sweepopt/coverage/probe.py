@@ -40,10 +40,16 @@ __all__ = ["BoundProbe", "LPBound", "RegroupBeside", "ProbeResult", "usable_core
 
 #: Shortest budget worth a probe: the child process needs about a second to start and build its model.
 MIN_PROBE_SECONDS = 20.0
+#: most of the probe's time left that the neighbourhood search from the incumbent may take
+LNS_SHARE = 0.9
 #: Whether probes try the configuration LP first where it applies (:func:`~sweepopt.coverage.configlp.applicable`)
 USE_CONFIG_LP = True
 #: branch-and-price (:mod:`~sweepopt.coverage.branch`) on a level the configuration LP covers, before the MILP
 USE_BRANCHING = True
+#: at a level the configuration LP covers, first look for lighter covers than the owner's incumbent by
+#: branch-and-price on neighbourhoods of it (:mod:`~sweepopt.coverage.price_lns`), while two levels or more
+#: separate them
+USE_PRICE_LNS = True
 
 
 def usable_cores() -> int:
@@ -75,11 +81,13 @@ class ProbeResult:
     seconds: float = 0.0
     #: the search under way when the probe last reported (branch-and-price: its level, nodes and open branches)
     progress: str = ""
+    #: the neighbourhood search from the owner's incumbent (:meth:`PriceLNSResult.to_dict`), if it ran
+    lns: dict | None = None
 
     def to_dict(self) -> dict:
         return {"bound": self.bound, "infeasible": [[lv, round(s, 3), how] for lv, s, how in self.infeasible],
                 "cover_level": self.cover_level, "stopped": self.stopped, "progress": self.progress,
-                "seconds": round(self.seconds, 3)}
+                "seconds": round(self.seconds, 3), "lns": self.lns}
 
 
 def probe_levels(start: float, stop: float) -> list[float]:
@@ -162,9 +170,16 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                     return
                 if r.status != "lp-feasible" or not USE_BRANCHING:
                     break  # the MILP takes the level on
-                # the LP covers everything: branch on it, which both closes the level and dives toward a cover
-                b = branch_and_price(clp, levels[0], seconds - (time.perf_counter() - t0),
-                                     progress=_node_reporter(out, levels[0], t0))
+                # the LP covers everything: branch on it, which both closes the level and dives toward a cover;
+                # an incumbent two levels above first gets the neighbourhood search, and the branching gives way
+                # to it whenever the owner offers a new one
+                while True:
+                    _lighter_than_incumbent(clp, levels[0], seconds - (time.perf_counter() - t0), t0, out)
+                    b = branch_and_price(clp, levels[0], seconds - (time.perf_counter() - t0),
+                                         progress=_node_reporter(out, levels[0], t0),
+                                         stop=lambda: _offer_waiting(clp, levels[0]))
+                    if not (b.status == "time" and _offer_waiting(clp, levels[0])):
+                        break
                 if b.status == "infeasible":
                     _send(out, "infeasible", levels.pop(0), "branch-price", time.perf_counter() - t0)
                 elif b.status == "cover":
@@ -198,6 +213,57 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
     _send(out, "stopped", None, "levels", time.perf_counter() - t0)
 
 
+#: the last cover the owner offered while the probe runs (:meth:`BoundProbe.offer`), read from stdin by a
+#: thread, with a serial number, and the serial of the last one the neighbourhood search took
+_OFFER: dict = {"serial": 0, "sets": None, "taken": 0}
+
+
+def _read_offers(stream) -> None:
+    """The probe process's reader: each pickled ``("incumbent", sets)`` after the payload becomes ``_OFFER``."""
+    while True:
+        try:
+            kind, data = pickle.load(stream)
+        except (EOFError, OSError, pickle.UnpicklingError, ValueError, TypeError):
+            return
+        if kind == "incumbent":
+            _OFFER["sets"], _OFFER["serial"] = data, _OFFER["serial"] + 1
+
+
+def _offered_makespan(clp, sets) -> float:
+    P = clp.pricer
+    return max(float(clp.offsets[i] + sum(P.w[P.idx[v]] for v in s)) for i, s in enumerate(sets))
+
+
+def _offer_waiting(clp, level: float) -> bool:
+    """Whether the owner has offered a cover the neighbourhood search has not taken, two levels or more above
+    ``level``."""
+    sets = _OFFER["sets"]
+    return (_OFFER["serial"] > _OFFER["taken"] and bool(sets) and all(sets)
+            and _offered_makespan(clp, sets) >= level + 2.0 - 1e-9)
+
+
+def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -> None:
+    """At ``level``, which the configuration LP covers: when the owner's latest cover is two levels or more above
+    it, the neighbourhood search (:func:`~sweepopt.coverage.price_lns.price_lns`) looks for lighter covers down
+    to ``level + 1`` (``level`` itself is the branching's), and sends each as ``"cover"``; its summary goes as
+    ``"lns"``.  It takes at most ``LNS_SHARE`` of ``seconds``: the branching at ``level`` gets the rest."""
+    if not USE_PRICE_LNS or not _offer_waiting(clp, level):
+        return
+    from .price_lns import price_lns
+
+    sets, _OFFER["taken"] = _OFFER["sets"], _OFFER["serial"]
+
+    def tried(rec: dict) -> None:
+        _send(out, "progress", rec["level"], f"neighbourhood of robots {rec['free']}: {rec['status']}, "
+              f"{rec['nodes']} nodes", time.perf_counter() - t0)
+
+    r = price_lns(clp, sets, seconds=LNS_SHARE * seconds, lower=level + 1.0, progress=tried)
+    if r.sets is not None:
+        _send(out, "cover", r.makespan, r.sets, time.perf_counter() - t0)
+        _OFFER["sets"], _OFFER["taken"] = r.sets, _OFFER["serial"]  # the search's own cover is its incumbent now
+    _send(out, "lns", level, r.to_dict(), time.perf_counter() - t0)
+
+
 def _lp_worker(model, seconds: float, out) -> None:
     """The LP job: the relaxation's optimum within ``seconds`` (see ``treecover.lp_relaxation_bound``)."""
     from .treecover import lp_relaxation_bound
@@ -220,11 +286,24 @@ class _SideProcess:
     """A job in a fresh interpreter (``python -m sweepopt.coverage.probe``): its pickled arguments go in
     on stdin, its messages (a pickled tuple per line) come back on stdout and wait in a queue."""
 
+    #: whether the job's stdin stays open after the payload, for later messages (:meth:`BoundProbe.offer`)
+    _listens = False
+
     def __init__(self, payload: tuple):
         self._payload = pickle.dumps(payload)
         self._lines: queue.Queue = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._t0 = 0.0
+
+    def _tell(self, msg: tuple) -> None:
+        """Send ``msg`` to a job that listens; a job that has ended is not told."""
+        if not self._listens or self._proc is None or self._proc.stdin is None or self._proc.poll() is not None:
+            return
+        try:
+            self._proc.stdin.write(pickle.dumps(msg))
+            self._proc.stdin.flush()
+        except (BrokenPipeError, OSError, ValueError):
+            pass
 
     def start(self):
         self._t0 = time.perf_counter()
@@ -234,7 +313,10 @@ class _SideProcess:
                                       stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=env)
         assert self._proc.stdin is not None and self._proc.stdout is not None
         self._proc.stdin.write(self._payload)
-        self._proc.stdin.close()
+        if self._listens:
+            self._proc.stdin.flush()
+        else:
+            self._proc.stdin.close()
         stdout = self._proc.stdout
 
         def read() -> None:
@@ -265,6 +347,11 @@ class _SideProcess:
 
     def stop(self) -> None:
         if self._proc is not None:
+            if self._proc.stdin is not None and not self._proc.stdin.closed:
+                try:
+                    self._proc.stdin.close()
+                except OSError:  # pragma: no cover - the pipe is already gone
+                    pass
             if self._proc.poll() is None:
                 self._proc.terminate()
             try:
@@ -335,11 +422,16 @@ class BoundProbe(_SideProcess):
     (3.0, 3.0, [2.0])
     """
 
+    _listens = True
+
     def __init__(self, graph: nx.Graph, roots: Sequence, offsets, levels: list[float], seconds: float):
         self.levels = list(levels)
+        self._offered: list | None = None
         self.seconds = float(seconds)
         self._res = ProbeResult()
         self._done = False
+        self._weights = {v: float(graph.nodes[v].get("weight", 1.0)) for v in graph}
+        self._offsets = [0.0] * len(roots) if offsets is None else [float(o) for o in offsets]
         super().__init__(("levels", graph, list(roots), None if offsets is None else list(offsets), self.levels,
                           self.seconds))
 
@@ -358,10 +450,27 @@ class BoundProbe(_SideProcess):
             elif kind == "feasible":
                 res.cover_sets, res.cover_level = [set(s) for s in data], level
                 res.stopped, self._done = "cover found", True
+            elif kind == "cover":  # a lighter cover than the owner offered; no level is settled by it
+                if res.cover_level is None or level < res.cover_level:
+                    res.cover_sets, res.cover_level = [set(s) for s in data], level
+            elif kind == "lns":
+                res.lns = data
             elif kind == "progress":
                 res.progress = f"branch-and-price at T <= {level:g}: {data} after {secs:.1f} s"
             else:
                 res.stopped, self._done = str(data), True
+
+    def offer(self, sets: Sequence[set]) -> None:
+        """Give the probe a cover (node sets per robot) as the incumbent its neighbourhood search starts from;
+        one no lighter than the last offered (trees' weights sorted heaviest first, lexicographically) is not
+        sent."""
+        from .regroup import _lighter
+
+        weights = [o + sum(self._weights.get(v, 1.0) for v in s) for o, s in zip(self._offsets, sets)]
+        if self._offered is not None and not _lighter(weights, self._offered):
+            return
+        self._offered = weights
+        self._tell(("incumbent", [set(s) for s in sets]))
 
     def bound_now(self) -> float:
         """The probe's bound so far (without waiting): one above the levels it has proven infeasible."""
@@ -414,6 +523,8 @@ def main() -> None:
         return
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True).start()
     kind, *args = pickle.load(sys.stdin.buffer)
+    if kind == "levels":  # the owner may offer incumbents later on the same stream
+        threading.Thread(target=_read_offers, args=(sys.stdin.buffer,), daemon=True).start()
     out = os.fdopen(os.dup(1), "w")
     devnull = os.open(os.devnull, os.O_WRONLY)
     os.dup2(devnull, 1)  # a solver's banner goes nowhere, not into the messages

@@ -124,7 +124,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             offsets: Sequence[float] | None = None, group: int = 3, ring: int = 1, sub_time: float = 15.0,
             time_limit: float = 60.0, lower: float = -math.inf, patience: int | None = None,
             core_above: int = 300, core_depth: int = 1, bound: Callable[[], float] | None = None,
-            seed: int | None = 0, threads: int | None = 1, progress: Progress = no_progress) -> RegroupResult:
+            improved: Callable[[list], None] | None = None, seed: int | None = 0, threads: int | None = 1,
+            progress: Progress = no_progress) -> RegroupResult:
     """Lower a tree cover by re-solving groups of its trees with the MILP (module docstring).
 
     Parameters
@@ -144,6 +145,9 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         A lower bound on the makespan: the search stops when the cover meets it.
     bound : callable, optional
         A lower bound that may rise while the search runs (a bound probe's), asked before each sub-model.
+    improved : callable, optional
+        Called with the sets (node sets per robot) of each cover the search accepts (the bound probe takes
+        them as its incumbent: :meth:`~sweepopt.coverage.probe.BoundProbe.offer`).
     core_above, core_depth : int
         In a region of more than ``core_above`` vertices, each tree keeps the vertices farther than
         ``core_depth`` steps from every vertex of the region it does not hold (its core): only the band
@@ -241,6 +245,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             res.accepted += 1
             res.history.append((time.perf_counter() - t0, max(weights), tuple(grp)))
             idle, size = 0, 2
+            if improved is not None:
+                improved([set(x) for x in sets])
     res.sets, res.weights, res.cover = sets, weights, cover
     res.seconds = time.perf_counter() - t0
     if math.isfinite(time_limit):

@@ -571,12 +571,15 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             bounds["vertex"] = vbound
             _raise_lower(tcm, vbound)
     prober = _start_probe(graph, roots, offsets, tcm, upper, probe, time_limit, t_start)
+    if prober is not None:
+        prober.offer(heur.sets)  # its incumbent, until the regrouping offers lighter ones
     start = heur
     if _regroup_wanted(regroup, tcm, upper, time_limit):
         t = time.perf_counter()
         start, tcm, x0 = _regrouped(graph, roots, offsets, heur, tcm, time_limit, t_start, seed,
                                     1 if prober is not None else threads, progress, beside=prober is None,
-                                    bound=prober.bound_now if prober is not None else None)
+                                    bound=prober.bound_now if prober is not None else None,
+                                    improved=prober.offer if prober is not None else None)
         upper = start.makespan
         if vbound is not None:  # the model may have been rebuilt for the lighter cover
             _raise_lower(tcm, vbound)
@@ -737,11 +740,12 @@ def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
 
 
 def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time_limit, t_start, seed, threads,
-               progress, *, beside: bool = False,
-               bound: Callable[[], float] | None = None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
+               progress, *, beside: bool = False, bound: Callable[[], float] | None = None,
+               improved: Callable[[list], None] | None = None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
     """Regroup the local search's cover (:mod:`~sweepopt.coverage.regroup`) for a share of the budget; when
     it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities).
-    ``bound``: the bound probe's bound so far; the search stops when its cover meets it.
+    ``bound``: the bound probe's bound so far; the search stops when its cover meets it.  ``improved``: given
+    each cover the search accepts (the bound probe's :meth:`~sweepopt.coverage.probe.BoundProbe.offer`).
 
     ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
     (:class:`~sweepopt.coverage.probe.RegroupBeside`), and the lighter of the two is kept."""
@@ -764,7 +768,8 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
         except OSError:  # no process to spare: one regrouping, as on one core
             side = None
     t0 = time.perf_counter()
-    rg = regroup(graph, roots, heur.sets, **options, seed=seed, threads=threads, progress=progress, bound=bound)
+    rg = regroup(graph, roots, heur.sets, **options, seed=seed, threads=threads, progress=progress, bound=bound,
+                 improved=improved)
     info = {"run": True, **rg.to_dict()}
     cover = rg.cover  # weighed as heur is (the model's weights)
     if side is not None:

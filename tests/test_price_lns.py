@@ -1,0 +1,98 @@
+"""Large-neighbourhood search by branch-and-price (sweepopt.coverage.price_lns): which trees it frees, that what
+it returns is a cover no heavier than its start, and that kept trees stay as they were."""
+
+from __future__ import annotations
+
+import networkx as nx
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sweepopt.coverage.branch import branch_and_price
+from sweepopt.coverage.configlp import ConfigLP
+from sweepopt.coverage.price_lns import groups, price_lns
+from sweepopt.coverage.treecover import solve_treecover
+
+RING = nx.cycle_graph(10)
+ROOTS = [0, 2, 4, 6, 8]
+#: robot 2 (root 4) walks to 7; every other tree holds its root and at most the next vertex: makespan 4
+LOPSIDED = [{0, 1}, {2, 3}, {4, 5, 6, 7}, {6}, {8, 9}]
+
+
+def is_cover(g, roots, sets) -> bool:
+    return set().union(*sets) == set(g) and all(r in s and nx.is_connected(g.subgraph(s)) for r, s in zip(roots, sets))
+
+
+def test_the_groups_grow_from_the_heavy_tree_through_the_trees_it_touches():
+    c = ConfigLP(RING, ROOTS)
+    # at 3 only robot 2's tree is over; it touches robots 1 (edge 3-4), 3 (vertex 6) and 4 (edge 7-8), so the
+    # first group of four frees 1-4 and keeps robot 0; the next would free all five, which is not a neighbourhood
+    assert groups(c, LOPSIDED, 3) == [[1, 2, 3, 4]]
+    assert groups(c, LOPSIDED, 4) == []  # nothing over its room: nothing must change
+
+
+def test_kept_trees_are_held_as_they_were_or_left_at_their_root():
+    c = ConfigLP(RING, ROOTS)
+    kept = {0: {c.pricer.idx[v] for v in (8, 9, 0)}}  # robot 0 keeps three vertices: room 2 is too small
+    assert branch_and_price(c, 2, 30.0, kept=kept).status == "infeasible"
+    kept = {0: {c.pricer.idx[v] for v in (0, 1)}}
+    r = branch_and_price(c, 2, 30.0, kept=kept)
+    # a robot whose set the cover does not need keeps only its root
+    assert r.status == "cover" and r.sets[0] in ({0, 1}, {0}) and is_cover(RING, ROOTS, r.sets)
+
+
+def test_the_search_frees_the_group_and_stops_at_the_lower_bound():
+    c = ConfigLP(RING, ROOTS)
+    r = price_lns(c, LOPSIDED, seconds=60.0)
+    assert r.start == 4.0 and r.makespan == 3.0 and is_cover(RING, ROOTS, r.sets) and r.sets[0] <= {0, 1}
+    assert r.tries[0]["free"] == [1, 2, 3, 4] and r.tries[0]["status"] == "cover"
+    # at 2 three trees weigh 3 and the next group is the whole team: nothing left to free
+    assert r.stopped == "no group left" and r.to_dict()["improved"] is True
+    r = price_lns(c, LOPSIDED, seconds=60.0, lower=3.0)
+    assert r.makespan == 3.0 and r.stopped == "lower bound met"
+    r = price_lns(c, LOPSIDED, seconds=60.0, bound=lambda: 4.0)
+    assert r.sets is None and r.stopped == "lower bound met" and r.tries == []
+
+
+def test_no_time_changes_nothing():
+    r = price_lns(ConfigLP(RING, ROOTS), LOPSIDED, seconds=0.0)
+    assert r.sets is None and r.makespan == 4.0 and r.stopped == "time" and r.tries == []
+
+
+@st.composite
+def covered_graphs(draw):
+    """A connected graph of 6..10 vertices, 4 or 5 roots, and a cover: each vertex goes to the nearest root's
+    tree (a shortest-path tree, so connected), and one tree takes a whole neighbour's tree as well."""
+    n = draw(st.integers(6, 10))
+    seed = draw(st.integers(0, 2**31 - 1))
+    g = nx.connected_watts_strogatz_graph(n, 2, 0.3, seed=seed) if draw(st.booleans()) else \
+        nx.random_labeled_tree(n, seed=seed)
+    k = draw(st.integers(4, min(5, n)))
+    roots = list(draw(st.permutations(sorted(g)))[:k])
+    paths = nx.multi_source_dijkstra_path(g, roots)
+    sets = [{r} for r in roots]
+    for v, p in paths.items():
+        sets[roots.index(p[0])].update(p)
+    a = draw(st.integers(0, k - 1))
+    near = [j for j in range(k) if j != a and any(u in sets[a] for v in sets[j] for u in g[v])]
+    if near:
+        sets[a] |= sets[near[0]]
+    return g, roots, sets
+
+
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(covered_graphs())
+def test_the_search_returns_a_cover_no_heavier_than_its_start_and_never_below_the_optimum(case):
+    g, roots, sets = case
+    opt = solve_treecover(g, roots, time_limit=20, probe=False, regroup=False)
+    assert opt.solver.status == "optimal"
+    c = ConfigLP(g, roots)
+    r = price_lns(c, sets, seconds=30.0)
+    start = max(len(s) for s in sets)
+    assert r.start == start and r.makespan <= start
+    if r.sets is not None:
+        assert is_cover(g, roots, r.sets)
+        assert max(len(s) for s in r.sets) == r.makespan < start
+    assert r.makespan >= opt.cover.makespan - 1e-9
+    for t in r.tries:
+        assert len(t["free"]) >= 4 and len(t["free"]) < len(roots)
