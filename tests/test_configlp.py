@@ -405,6 +405,7 @@ def test_probe_leaves_a_cover_one_level_up_to_the_branching(monkeypatch):
 
 def test_the_probe_reads_offers_after_its_problem_and_keeps_the_last(monkeypatch):
     monkeypatch.setitem(probe_mod._OFFER, "serial", 0)
+    monkeypatch.setitem(probe_mod._OFFER, "sets", None)
     stream = io.BytesIO(pickle.dumps(("incumbent", [{1}])) + pickle.dumps(("incumbent", [{2}])))
     probe_mod._read_offers(stream)
     assert probe_mod._OFFER["serial"] == 2 and probe_mod._OFFER["sets"] == [{2}]

@@ -294,16 +294,24 @@ class _SideProcess:
         self._lines: queue.Queue = queue.Queue()
         self._proc: subprocess.Popen | None = None
         self._t0 = 0.0
+        self._outbox: queue.Queue = queue.Queue()
 
     def _tell(self, msg: tuple) -> None:
-        """Send ``msg`` to a job that listens; a job that has ended is not told."""
-        if not self._listens or self._proc is None or self._proc.stdin is None or self._proc.poll() is not None:
-            return
-        try:
-            self._proc.stdin.write(pickle.dumps(msg))
-            self._proc.stdin.flush()
-        except (BrokenPipeError, OSError, ValueError):
-            pass
+        """Send ``msg`` to a job that listens, by a writer thread, so that a job busy in a solver that holds its
+        interpreter never makes the owner wait on a full pipe; a job that has ended is not told."""
+        if self._listens and self._proc is not None and self._proc.poll() is None:
+            self._outbox.put(pickle.dumps(msg))
+
+    def _write_out(self, stdin) -> None:
+        while True:
+            data = self._outbox.get()
+            if data is None:
+                return
+            try:
+                stdin.write(data)
+                stdin.flush()
+            except (BrokenPipeError, OSError, ValueError):
+                return
 
     def start(self):
         self._t0 = time.perf_counter()
@@ -315,6 +323,7 @@ class _SideProcess:
         self._proc.stdin.write(self._payload)
         if self._listens:
             self._proc.stdin.flush()
+            threading.Thread(target=self._write_out, args=(self._proc.stdin,), daemon=True).start()
         else:
             self._proc.stdin.close()
         stdout = self._proc.stdout
@@ -347,11 +356,7 @@ class _SideProcess:
 
     def stop(self) -> None:
         if self._proc is not None:
-            if self._proc.stdin is not None and not self._proc.stdin.closed:
-                try:
-                    self._proc.stdin.close()
-                except OSError:  # pragma: no cover - the pipe is already gone
-                    pass
+            self._outbox.put(None)  # the writer thread, if any, ends
             if self._proc.poll() is None:
                 self._proc.terminate()
             try:
@@ -359,6 +364,11 @@ class _SideProcess:
             except subprocess.TimeoutExpired:  # pragma: no cover - a solver that ignores SIGTERM
                 self._proc.kill()
                 self._proc.wait()
+            if self._proc.stdin is not None and not self._proc.stdin.closed:
+                try:
+                    self._proc.stdin.close()
+                except (OSError, ValueError):  # pragma: no cover - the writer thread holds it or it is gone
+                    pass
         self._proc = None
 
     def __del__(self) -> None:  # a side job never outlives its owner
