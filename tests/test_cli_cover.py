@@ -195,7 +195,17 @@ def test_unknown_method_lists_valid_methods(capsys):
 
 def test_negative_range(capsys):
     rc, _, err = run(capsys, "cover", OPEN4, "--range", "-1")
-    assert_one_line_error(rc, err, "sensor.range must be >= 0, got -1")
+    assert_one_line_error(rc, err, "error: --range must be >= 0, got -1")
+
+
+def test_a_bad_value_from_the_instance_file_keeps_its_file_name(capsys, tmp_path):
+    """The error names the option the user typed, or the field of the file the value came from."""
+    m = tmp_path / "m.txt"
+    m.write_text("....\n....\n")
+    inst = tmp_path / "i.toml"
+    inst.write_text(f'map = "{m.name}"\nrobots = 1\n[sensor]\nrange = -1\n')
+    rc, _, err = run(capsys, "cover", inst)
+    assert_one_line_error(rc, err, "i.toml: sensor.range must be >= 0, got -1")
 
 
 def test_zero_robots(capsys):

@@ -69,7 +69,7 @@ def test_sweep_time_limit_bounds_the_command(capsys):
     (["--robots", "0"], "robots must be"),
     (["--range", "0"], "R = 0"),
     (["--robots", "4"], "too few"),
-    (["--time-limit", "0"], "time_limit must be > 0"),
+    (["--time-limit", "0"], "--time-limit must be > 0"),
 ])
 def test_sweep_bad_input_exits_2_with_one_line(argv, message, capsys):
     base = ["sweep", TEE] + ([] if "--range" in argv else ["--range", "1"])
@@ -239,3 +239,18 @@ def test_a_relay_whose_timing_lp_would_not_fit_leaves_the_time_to_the_stage_paci
 def test_min_robots_says_when_certify_options_are_given_without_it(capsys):
     assert main(["min-robots", TEE, "--range", "1", "--time-limit", "5", "--max-robots", "3"]) == 0
     assert "note: --max-robots and --time-limit apply only with --certify" in capsys.readouterr().out
+
+
+def test_the_compaction_line_says_in_words_why_it_stopped():
+    from dataclasses import replace
+
+    from sweepopt import load_instance, sweep
+    from sweepopt.cli.sweep_cmd import report_lines
+
+    inst = load_instance(TEE, range=1)
+    plan = sweep(inst)
+    for why, words in (("slow", "stopped: its last passes gained little"), ("time", "stopped by the time limit")):
+        comp = {"kept": True, "passes": 3, "pulled": 5, "mission_before": 14, "mission_after": 13,
+                "waiting_before": 6, "waiting_after": 3, "stopped": why, "seconds": 0.181}
+        text = "\n".join(report_lines(replace(plan, meta={**plan.meta, "compaction": comp}), inst))
+        assert f"waiting 6 -> 3 ({words}, 0.181 s)" in text

@@ -32,6 +32,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: the library's name of a value -> the option that gave it on the command line
+_FLAGS = {"time_limit": "--time-limit", "sensor.range": "--range", "gap": "--gap", "seed": "--seed",
+          "max_rounds": "--max-rounds"}
+
+
+def _as_flag(message: str, args) -> str:
+    """``message`` with the library's name of the value it starts with (``time_limit must be > 0 ...``) put as
+    the option the user typed (``--time-limit``), when that option was given; a value from an instance file keeps
+    its file name."""
+    for name, flag in _FLAGS.items():
+        attr = flag.lstrip("-").replace("-", "_")
+        if message.startswith(name + " ") and getattr(args, attr, None) is not None:
+            return flag + message[len(name):]
+    return message
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args, extra = parser.parse_known_args(argv)
@@ -44,7 +60,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.run(args) or 0)
     except SweepoptError as e:
-        print(f"sweepopt {args.command}: error: {e}", file=sys.stderr)
+        print(f"sweepopt {args.command}: error: {_as_flag(str(e), args)}", file=sys.stderr)
         return 2
     except BrokenPipeError:  # output piped into a command that stopped reading (e.g. head)
         import os

@@ -48,6 +48,11 @@ def _plot(plan, path, grid) -> None:
     save_sweep_figure(plot_sweep(plan, grid), path)
 
 
+#: why compaction stopped (``sweep.compact``), as the report says it
+COMPACTION_STOPS = {"converged": "converged", "slow": "stopped: its last passes gained little",
+                    "time": "stopped by the time limit", "passes": "stopped at its pass limit"}
+
+
 def _fmt(v) -> str:
     if v is None:
         return "-"
@@ -164,8 +169,10 @@ def report_lines(plan, inst, travel: str | None = None) -> list[str]:
         lines.append("  compaction: " + (
             f"{comp['passes']} passes, {comp['pulled']} moves pulled earlier: mission time "
             f"{comp['mission_before']} -> {comp['mission_after']}, waiting {comp['waiting_before']} -> "
-            f"{comp['waiting_after']} ({comp['stopped']}, {_fmt(comp.get('seconds'))} s)" if comp.get("kept")
-            else "nothing pulled earlier" + (f" ({comp['stopped']})" if comp.get("stopped") not in (None, "converged") else "")))
+            f"{comp['waiting_after']} ({COMPACTION_STOPS.get(comp['stopped'], comp['stopped'])}, "
+            f"{_fmt(comp.get('seconds'))} s)" if comp.get("kept")
+            else "nothing pulled earlier" + (f" ({COMPACTION_STOPS.get(comp['stopped'], comp['stopped'])})"
+                                            if comp.get("stopped") not in (None, "converged") else "")))
     if "rounds" in meta:
         lines.append(f"  repair rounds: {len(meta['rounds'])}, sync lines: {meta.get('sync_lines')}")
     lines.append(f"  stopped: {meta.get('stopped')}")

@@ -10,7 +10,8 @@ weight at most ``L``, optimal because every lighter value was excluded first.
 
 The probe runs in a separate process (HiGHS keeps one thread pool per process):
 ``python -m sweepopt.coverage.probe``, which reads its problem (pickled) on stdin and writes a line per
-settled level on stdout.  When no probe runs (fractional weights), processes of the same kind run a
+settled level on stdout; the owner's covers (:meth:`BoundProbe.offer`) follow the problem on the same stdin, for
+the probe's neighbourhood search (:mod:`~sweepopt.coverage.price_lns`).  When no probe runs (fractional weights), processes of the same kind run a
 second regrouping with another seed (:class:`RegroupBeside`) and, beside the MIP, the main model's LP
 relaxation (:class:`LPBound`), so that the spare core is used and the LP figure costs the main search
 nothing.  A fresh interpreter rather than :mod:`multiprocessing` so that it works the same from a script
