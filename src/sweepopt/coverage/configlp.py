@@ -106,8 +106,6 @@ class LevelResult:
     sets: list | None = None
     reason: str = ""
     mix: np.ndarray | None = field(default=None, repr=False)  # robot x vertex share of the last master (by index)
-    #: the last master's columns in use: ``(robot, vertex indices, share)``, share above 0
-    support: list = field(default_factory=list, repr=False)
 
     def to_dict(self) -> dict:
         return {"level": self.level, "status": self.status, "reason": self.reason,
@@ -167,6 +165,12 @@ class ConfigLP:
     def rooms(self, T: float) -> np.ndarray:
         """Each robot's room at level ``T``: the most its set may weigh."""
         return np.floor(T - self.offsets + 1e-9)
+
+    def costs(self, sets) -> np.ndarray:
+        """Each robot's offset plus the weight of its set in ``sets`` (node sets per robot): the cover's
+        makespan is the largest."""
+        P = self.pricer
+        return np.array([self.offsets[i] + float(sum(P.w[P.idx[v]] for v in s)) for i, s in enumerate(sets)])
 
     def _add_column(self, i: int, X) -> bool:
         key = (i, frozenset(X))
@@ -402,11 +406,9 @@ class ConfigLP:
         if res.status != "error" and res.iterations:
             x = np.asarray(h.getSolution().col_value)
             res.mix = np.zeros((k, n))
-            res.support = []
             for j, (i, X) in enumerate(mcols):
                 if x[lam[j]] > 1e-12:
                     res.mix[i, list(X)] += x[lam[j]]
-                    res.support.append((i, X, float(x[lam[j]])))
         if res.status == "lp-feasible":
             sets = self.cover_from_mix(res.mix, rooms) if res.mix is not None else None
             if sets is None:

@@ -67,9 +67,8 @@ def groups(clp: ConfigLP, sets: Sequence[set], level: float) -> list[list[int]]:
     relation, while at least one tree is kept; groups of fewer than ``SMALLEST_GROUP`` trees are left out.  Empty
     when no tree is over its room."""
     P = clp.pricer
-    rooms = clp.rooms(level)
+    over = [int(i) for i in np.flatnonzero(clp.costs(sets) > level + 1e-9)]  # a tree over its room
     idx = [np.fromiter((P.idx[v] for v in s), dtype=int, count=len(s)) for s in sets]
-    over = [i for i in range(clp.k) if float(P.w[idx[i]].sum()) > rooms[i] + 1e-9]
     if not over:
         return []
     near = []  # each tree's vertices and their neighbours
@@ -114,11 +113,8 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
     t0 = time.perf_counter()
     P = clp.pricer
     cur = [set(s) for s in sets]
-
-    def makespan(ss) -> float:
-        return max(float(clp.offsets[i] + sum(P.w[P.idx[v]] for v in s)) for i, s in enumerate(ss))
-
-    res = PriceLNSResult(start=makespan(cur), makespan=makespan(cur))
+    top = float(clp.costs(cur).max())
+    res = PriceLNSResult(start=top, makespan=top)
     while True:
         level = math.ceil(res.makespan - 1e-9) - 1.0  # whole weights: the next lighter makespan
         floor_now = max(lower, bound() if bound is not None else -math.inf)
@@ -149,7 +145,7 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
                 return res
         if found is not None:
             cur = found
-            res.sets, res.makespan = cur, makespan(cur)
+            res.sets, res.makespan = cur, float(clp.costs(cur).max())
             continue
         res.stopped = "time" if out_of_time or seconds - (time.perf_counter() - t0) <= 0.5 else "no group left"
         break

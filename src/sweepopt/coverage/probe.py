@@ -230,17 +230,12 @@ def _read_offers(stream) -> None:
             _OFFER["sets"], _OFFER["serial"] = data, _OFFER["serial"] + 1
 
 
-def _offered_makespan(clp, sets) -> float:
-    P = clp.pricer
-    return max(float(clp.offsets[i] + sum(P.w[P.idx[v]] for v in s)) for i, s in enumerate(sets))
-
-
 def _offer_waiting(clp, level: float) -> bool:
     """Whether the owner has offered a cover the neighbourhood search has not taken, two levels or more above
     ``level``."""
     sets = _OFFER["sets"]
     return (_OFFER["serial"] > _OFFER["taken"] and bool(sets) and all(sets)
-            and _offered_makespan(clp, sets) >= level + 2.0 - 1e-9)
+            and float(clp.costs(sets).max()) >= level + 2.0 - 1e-9)
 
 
 def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -> None:

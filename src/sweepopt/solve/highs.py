@@ -230,7 +230,7 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
     """
     highspy = highspy_module()
     t0 = time.perf_counter()
-    h = new_highs()
+    h = new_highs(threads)  # the thread pool rebuilt for ``threads``, if given
     _load(h, model)
     notes = _set_options(h, time_limit=time_limit, gap=gap, threads=threads, seed=seed, output=output,
                          options=options)
@@ -238,10 +238,6 @@ def solve_highs(model: LinearModel, *, time_limit: float | None = None, gap: flo
         notes.append(_warm_start(h, model, initial))
     if stop is not None:
         h.cbMipInterrupt += _interrupt_when(stop)
-    if threads is not None:
-        # HiGHS keeps one global thread pool: a different 'threads' refuses to run (status kNotset)
-        # unless the pool is rebuilt
-        highspy.Highs.resetGlobalScheduler(True)
     _run_within(h, time_limit, t0)
     name = h.getModelStatus().name
     if name == "kUnboundedOrInfeasible":
