@@ -124,6 +124,31 @@ def test_pricing_refuses_fractional_weights():
         TreeDecompositionPricer(g)
 
 
+@settings(max_examples=25, deadline=None, derandomize=True)
+@given(st.integers(2, 3), st.integers(3, 4), st.integers(1, 7), st.integers(0, 2**31 - 1))
+def test_pricing_on_grids_with_joins_and_wide_bags_equals_brute_force(rows, cols, room, seed):
+    """Grids and grids with diagonals: decompositions of width 2-4, bags of several children (the joins), weights
+    1-2 and a random part of the vertices allowed."""
+    rng = np.random.default_rng(seed)
+    g = nx.grid_2d_graph(rows, cols)
+    if seed % 2:
+        g.add_edges_from(((i, j), (i + 1, j + 1)) for i in range(rows - 1) for j in range(cols - 1))
+    g = nx.convert_node_labels_to_integers(g)
+    nx.set_node_attributes(g, {v: float(rng.integers(1, 3)) for v in g}, "weight")
+    root = int(rng.integers(len(g)))
+    prize = {v: float(x) for v, x in zip(sorted(g), rng.choice([0.0, 0.5, 1.0, 3.0], size=len(g)))}
+    p = TreeDecompositionPricer(g)
+    allowed = rng.random(len(g)) < 0.8
+    allowed[p.idx[root]] = True
+    value, chosen = p.price(p.idx[root], [prize[v] for v in p.nodes], room, allowed=allowed)
+    kept = g.subgraph([v for v in p.nodes if allowed[p.idx[v]]])
+    assert value == pytest.approx(brute_price(kept, root, prize, room))
+    if chosen is not None:
+        X = {p.nodes[j] for j in chosen}
+        assert root in X and nx.is_connected(g.subgraph(X)) and all(allowed[j] for j in chosen)
+        assert sum(g.nodes[v]["weight"] for v in X) <= room and sum(prize[v] for v in X) == pytest.approx(value)
+
+
 def test_pricing_walks_a_deep_decomposition_back_without_recursion():
     p = TreeDecompositionPricer(nx.path_graph(600))  # a chain of about 600 bags
     value, chosen = p.price(p.idx[0], [1.0] * 600, 5)
@@ -385,11 +410,29 @@ def test_probe_searches_neighbourhoods_of_a_cover_offered_two_levels_up(monkeypa
 
     monkeypatch.setattr(lns_mod, "price_lns", lighter)
     _offered(monkeypatch, ROW_COVER4)
-    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0], status="lp-feasible")
-    assert asked == [(4, 2.0)]
-    assert [m[:2] for m in msgs] == [("progress", 3.0), ("cover", 3.0), ("lns", 1.0), ("stopped", 1.0)]
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0], status="lp-feasible")
+    assert asked == [(4, 3.0)]
+    assert [m[:2] for m in msgs] == [("progress", 3.0), ("cover", 3.0), ("lns", 2.0), ("stopped", 2.0)]
     assert msgs[1][2] == [{(0, 0), (0, 1), (0, 2)}, {(0, 3), (0, 4), (0, 5)}]
     assert msgs[2][2]["improved"] is True and msgs[3][2] == "time (1 nodes, 1 open)"
+
+
+def test_probe_leaves_a_cover_far_above_to_the_owner(monkeypatch):
+    """Three levels up the LP is loose and the dives rarely end in a cover: no neighbourhood search, and the
+    branching does not give way to such offers either."""
+    from sweepopt.coverage import branch, price_lns as lns_mod
+
+    calls = []
+
+    def bp(clp, level, seconds, stop=None, **kw):
+        calls.append(stop())
+        return branch.BranchResult(level, "time", nodes=1, open=1)
+
+    monkeypatch.setattr(branch, "branch_and_price", bp)
+    monkeypatch.setattr(lns_mod, "price_lns", lambda *a, **k: pytest.fail("no neighbourhood search 3 levels up"))
+    _offered(monkeypatch, ROW_COVER4)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [1.0], status="lp-feasible")
+    assert calls == [False] and [m[0] for m in msgs] == ["stopped"]
 
 
 def test_probe_leaves_a_cover_one_level_up_to_the_branching(monkeypatch):
@@ -409,6 +452,26 @@ def test_the_probe_reads_offers_after_its_problem_and_keeps_the_last(monkeypatch
     stream = io.BytesIO(pickle.dumps(("incumbent", [{1}])) + pickle.dumps(("incumbent", [{2}])))
     probe_mod._read_offers(stream)
     assert probe_mod._OFFER["serial"] == 2 and probe_mod._OFFER["sets"] == [{2}]
+
+
+def test_the_probe_reads_its_share_of_the_neighbourhoods(monkeypatch):
+    monkeypatch.setitem(probe_mod._SHARE, "share", (0, 1))
+    probe_mod._read_offers(io.BytesIO(pickle.dumps(("share", (0, 2)))))
+    assert probe_mod._SHARE["share"] == (0, 2)
+    p = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30)
+    sent = []
+    p._tell = sent.append
+    p.share(1, 2)
+    assert sent == [("share", (1, 2))]
+
+
+def test_the_probe_gives_its_lighter_cover_once():
+    p = BoundProbe(ROW, [(0, 0), (0, 5)], None, [1.0, 2.0], seconds=30)  # not started: no messages come
+    assert p.lighter(4.0) is None
+    p._res.cover_sets, p._res.cover_level = [{(0, 0), (0, 1), (0, 2)}, {(0, 3), (0, 4), (0, 5)}], 3.0
+    assert p.lighter(3.0) is None  # not lighter than the search's own
+    assert p.lighter(4.0) == p._res.cover_sets
+    assert p.lighter(4.0) is None  # given already
 
 
 def test_only_lighter_covers_are_offered():

@@ -188,6 +188,12 @@ def test_cli_line_says_what_regrouping_did():
                           "stopped": "time", "seconds": 65.1})
     assert line == ("regroup (MILP on groups of trees): 79 -> 75, 16 sub-models (15 proven), 6 accepted, "
                     "stopped: time (65.1 s)")
+    line = _regroup_line({"run": True, "start": 79.0, "makespan": 75.0, "tried": 12, "proven": 12, "accepted": 6,
+                          "stopped": "its makespan did not fall in 14 s", "seconds": 46.0,
+                          "lns": {"run": True, "start": 75.0, "makespan": 74.0, "tried": 9, "stopped": "time",
+                                  "seconds": 52.3}})
+    assert line.endswith("stopped: its makespan did not fall in 14 s (46.0 s); then branch-and-price on "
+                         "neighbourhoods of its cover: 75 -> 74 (9 tried, stopped: time, 52.3 s)")
 
 
 def _regrouped_beside(monkeypatch, *, main_idle: bool = False):
@@ -239,3 +245,16 @@ def test_cli_line_says_what_the_search_beside_did():
     assert kept.endswith("; beside it, another seed: 75, 12 sub-models, stopped: time, its cover kept")
     failed = _regroup_line({**base, "makespan": 76.0, "beside": {"stopped": "not finished"}})
     assert failed.endswith("; the search beside it gave nothing (not finished)")
+
+
+def test_a_stalled_makespan_near_the_bound_hands_the_time_over():
+    g = nx.path_graph(9)
+    sets = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}]
+    quick = regroup(g, [0, 4, 8], sets, time_limit=10, stall=1e-6)  # no bound to be near: any stall counts
+    assert quick.stopped.startswith("its makespan did not fall in") and quick.tried == 0 and quick.makespan == 4.0
+    # 4 is two above the bound 2: a stall there does not stop the search, which evens the path out to 3; there,
+    # one above the bound, it does
+    far = regroup(g, [0, 4, 8], sets, time_limit=10, stall=1e-6, stall_within=1.0, lower=2.0)
+    assert far.makespan == 3.0 and far.tried > 0 and far.stopped.startswith("its makespan did not fall in")
+    with pytest.raises(InstanceError, match="stall must be > 0"):
+        regroup(g, [0, 4, 8], sets, stall=0.0)

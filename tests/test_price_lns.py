@@ -3,12 +3,14 @@ it returns is a cover no heavier than its start, and that kept trees stay as the
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import networkx as nx
 import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from sweepopt.coverage.branch import branch_and_price
+from sweepopt.coverage.branch import BranchResult, branch_and_price
 from sweepopt.coverage.configlp import ConfigLP
 from sweepopt.coverage.price_lns import groups, price_lns
 from sweepopt.coverage.treecover import solve_treecover
@@ -44,9 +46,11 @@ def test_kept_trees_are_held_as_they_were_or_left_at_their_root():
 def test_the_search_frees_the_group_and_stops_at_the_lower_bound():
     c = ConfigLP(RING, ROOTS)
     r = price_lns(c, LOPSIDED, seconds=60.0)
-    assert r.start == 4.0 and r.makespan == 3.0 and is_cover(RING, ROOTS, r.sets) and r.sets[0] <= {0, 1}
-    assert r.tries[0]["free"] == [1, 2, 3, 4] and r.tries[0]["status"] == "cover"
-    # at 2 three trees weigh 3 and the next group is the whole team: nothing left to free
+    assert r.tries[0] == {**r.tries[0], "level": 3.0, "free": [1, 2, 3, 4], "status": "cover"}
+    # then at 2 the trees of 3 and their neighbours: the ten vertices two per robot, the optimum
+    assert r.start == 4.0 and r.makespan == 2.0 and is_cover(RING, ROOTS, r.sets)
+    assert sorted(len(s) for s in r.sets) == [2] * 5
+    # at 1 every tree is over its room: freeing them all is not a neighbourhood
     assert r.stopped == "no group left" and r.to_dict()["improved"] is True
     r = price_lns(c, LOPSIDED, seconds=60.0, lower=3.0)
     assert r.makespan == 3.0 and r.stopped == "lower bound met"
@@ -96,3 +100,75 @@ def test_the_search_returns_a_cover_no_heavier_than_its_start_and_never_below_th
     assert r.makespan >= opt.cover.makespan - 1e-9
     for t in r.tries:
         assert len(t["free"]) >= 4 and len(t["free"]) < len(roots)
+
+
+def test_a_lighter_cover_found_elsewhere_replaces_the_one_searched_from():
+    c = ConfigLP(RING, ROOTS)
+    three = [{0, 1}, {2, 3}, {4, 5, 6}, {6, 7}, {8, 9}]  # makespan 3
+    asked = []
+
+    def better(makespan):
+        asked.append(makespan)
+        return three if len(asked) == 1 else None
+
+    r = price_lns(c, LOPSIDED, seconds=60.0, better=better)
+    # taken before the first try: the search starts at 3, not 4, and ends at the optimum 2
+    assert r.taken == 1 and r.tries[0]["level"] == 2.0 and r.makespan == 2.0 and asked[0] == 4.0
+    assert r.to_dict()["offers_taken"] == 1 and is_cover(RING, ROOTS, r.sets)
+    # one no lighter than the search's own is not taken
+    r = price_lns(c, LOPSIDED, seconds=60.0, better=lambda makespan: LOPSIDED)
+    assert r.taken == 0 and r.makespan == 2.0
+
+
+def test_groups_out_of_time_come_back_with_twice_as_long_and_shares_split_the_first_pass(monkeypatch):
+    from sweepopt.coverage import price_lns as lns_mod
+
+    calls = []
+    clock = [0.0]  # each branching takes all its time, on a clock of its own
+
+    def slow(clp, level, seconds, **kw):
+        calls.append((sorted(kw["barred"]), round(seconds)))
+        clock[0] += seconds
+        return BranchResult(level, "time", nodes=1, seconds=seconds)
+
+    monkeypatch.setattr(lns_mod, "branch_and_price", slow)
+    monkeypatch.setattr(lns_mod, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(lns_mod, "groups", lambda clp, sets, level: [[1, 2, 3, 4], [0, 1, 2, 3], [0, 2, 3, 4]])
+    r = price_lns(ConfigLP(RING, ROOTS), LOPSIDED, seconds=100.0, try_seconds=10.0, share=lambda: (1, 2))
+    # first pass: only the groups of odd place (the other search takes the even ones); then every group left,
+    # in their order, with twice the time, until the budget ends
+    assert calls[:4] == [([0, 1, 2, 3], 10), ([1, 2, 3, 4], 20), ([0, 1, 2, 3], 20), ([0, 2, 3, 4], 20)]
+    assert calls[4] == ([1, 2, 3, 4], 30) and r.stopped == "time" and r.sets is None  # 40, cut to the 30 s left
+    assert len(calls) == 5
+
+
+class _StandInProbe:
+    """What the main process's neighbourhood search asks of the bound probe beside it."""
+
+    def __init__(self):
+        self.shares, self.offers = [], []
+
+    def bound_now(self) -> float:
+        return 1.0
+
+    def lighter(self, makespan):
+        return None
+
+    def share(self, j, m):
+        self.shares.append((j, m))
+
+    def offer(self, sets):
+        self.offers.append(sets)
+
+
+def test_the_main_search_takes_the_odd_groups_and_offers_what_it_finds():
+    from sweepopt.coverage.treecover import _neighbourhoods
+    from sweepopt.coverage.trees import cover_from_sets
+
+    probe = _StandInProbe()
+    start = cover_from_sets(RING, ROOTS, LOPSIDED, method="milp")
+    found, info = _neighbourhoods(RING, ROOTS, None, start, 60.0, 1.0, probe, lambda *a: None)
+    # the probe is told to take the even groups while it runs, and all of them after
+    assert probe.shares == [(0, 2), (0, 1)]
+    assert found is not None and found.makespan == 2.0 and is_cover(RING, ROOTS, [set(s) for s in found.sets])
+    assert probe.offers == [found.sets] and info["run"] and info["start"] == 4.0 and info["makespan"] == 2.0

@@ -77,7 +77,8 @@ def _bound_lines(bounds: dict) -> list[str]:
 
 
 def _regroup_line(rg: dict) -> str:
-    """What regrouping did to the local search's cover before the MIP (see sweepopt.coverage.regroup)."""
+    """What regrouping did to the local search's cover before the MIP (see sweepopt.coverage.regroup), and the
+    neighbourhood search that took over when its makespan stalled."""
     own = rg.get("main_makespan", rg["makespan"])
     line = (f"regroup (MILP on groups of trees): {rg['start']:.6g} -> {own:.6g}, {rg['tried']} sub-models "
             f"({rg['proven']} proven), {rg['accepted']} accepted, stopped: {rg['stopped']} ({rg['seconds']:.1f} s)")
@@ -87,6 +88,12 @@ def _regroup_line(rg: dict) -> str:
                  + (", its cover kept" if rg.get("kept") == "beside" else ""))
     elif b:
         line += f"; the search beside it gave nothing ({b.get('stopped', '?')})"
+    lns = rg.get("lns") or {}
+    if lns.get("run"):
+        line += (f"; then branch-and-price on neighbourhoods of its cover: {lns['start']:g} -> {lns['makespan']:g} "
+                 f"({lns['tried']} tried, stopped: {lns['stopped']}, {lns['seconds']:.1f} s)")
+    elif lns:
+        line += f"; no neighbourhood search ({lns.get('reason', '?')})"
     return line
 
 

@@ -43,13 +43,18 @@ __all__ = ["BoundProbe", "LPBound", "RegroupBeside", "ProbeResult", "usable_core
 MIN_PROBE_SECONDS = 20.0
 #: most of the probe's time left that the neighbourhood search from the incumbent may take
 LNS_SHARE = 0.9
+#: the neighbourhood search takes covers offered two levels above the one the configuration LP cannot exclude,
+#: up to this many: farther up the LP is loose and the branching's dives rarely end in a cover (maze_large
+#: k = 8, LP-feasible at 73: from 78, seven groups of 15 s each at 77, none), while the owner's regrouping still
+#: gains there
+LNS_ABOVE = 2.0
 #: Whether probes try the configuration LP first where it applies (:func:`~sweepopt.coverage.configlp.applicable`)
 USE_CONFIG_LP = True
 #: branch-and-price (:mod:`~sweepopt.coverage.branch`) on a level the configuration LP covers, before the MILP
 USE_BRANCHING = True
 #: at a level the configuration LP covers, first look for lighter covers than the owner's incumbent by
-#: branch-and-price on neighbourhoods of it (:mod:`~sweepopt.coverage.price_lns`), while two levels or more
-#: separate them
+#: branch-and-price on neighbourhoods of it (:mod:`~sweepopt.coverage.price_lns`), when two levels separate
+#: them (``LNS_ABOVE``)
 USE_PRICE_LNS = True
 
 
@@ -217,10 +222,14 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
 #: the last cover the owner offered while the probe runs (:meth:`BoundProbe.offer`), read from stdin by a
 #: thread, with a serial number, and the serial of the last one the neighbourhood search took
 _OFFER: dict = {"serial": 0, "sets": None, "taken": 0}
+#: which of the neighbourhood search's groups are the probe's (:func:`~sweepopt.coverage.price_lns.price_lns`,
+#: ``share``): all, until the owner searches beside it (:meth:`BoundProbe.share`)
+_SHARE: dict = {"share": (0, 1)}
 
 
 def _read_offers(stream) -> None:
-    """The probe process's reader: each pickled ``("incumbent", sets)`` after the payload becomes ``_OFFER``."""
+    """The probe process's reader: each pickled ``("incumbent", sets)`` after the payload becomes ``_OFFER``,
+    each ``("share", (j, m))`` the probe's share of the neighbourhoods (``_SHARE``)."""
     while True:
         try:
             kind, data = pickle.load(stream)
@@ -228,21 +237,24 @@ def _read_offers(stream) -> None:
             return
         if kind == "incumbent":
             _OFFER["sets"], _OFFER["serial"] = data, _OFFER["serial"] + 1
+        elif kind == "share":
+            _SHARE["share"] = tuple(data)
 
 
 def _offer_waiting(clp, level: float) -> bool:
-    """Whether the owner has offered a cover the neighbourhood search has not taken, two levels or more above
-    ``level``."""
+    """Whether the owner has offered a cover the neighbourhood search has not taken, two levels above
+    ``level`` (``LNS_ABOVE`` at most)."""
     sets = _OFFER["sets"]
-    return (_OFFER["serial"] > _OFFER["taken"] and bool(sets) and all(sets)
-            and float(clp.costs(sets).max()) >= level + 2.0 - 1e-9)
+    if not (_OFFER["serial"] > _OFFER["taken"] and bool(sets) and all(sets)):
+        return False
+    return level + 2.0 - 1e-9 <= float(clp.costs(sets).max()) <= level + LNS_ABOVE + 1e-9
 
 
 def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -> None:
     """At ``level``, which the configuration LP covers: when the owner's latest cover is two levels or more above
     it, the neighbourhood search (:func:`~sweepopt.coverage.price_lns.price_lns`) looks for lighter covers down
     to ``level + 1`` (``level`` itself is the branching's), and sends each as ``"cover"``; its summary goes as
-    ``"lns"``.  It takes at most ``LNS_SHARE`` of ``seconds``: the branching at ``level`` gets the rest."""
+    ``"lns"``.  A lighter cover the owner offers meanwhile replaces the one it searches from.  It takes at most ``LNS_SHARE`` of ``seconds``: the branching at ``level`` gets the rest."""
     if not USE_PRICE_LNS or not _offer_waiting(clp, level):
         return
     from .price_lns import price_lns
@@ -253,7 +265,16 @@ def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -
         _send(out, "progress", rec["level"], f"neighbourhood of robots {rec['free']}: {rec['status']}, "
               f"{rec['nodes']} nodes", time.perf_counter() - t0)
 
-    r = price_lns(clp, sets, seconds=LNS_SHARE * seconds, lower=level + 1.0, progress=tried)
+    def better(makespan: float):
+        """The owner's latest cover, when it has not been taken and is lighter than the search's."""
+        got = _OFFER["sets"]
+        if _OFFER["serial"] > _OFFER["taken"] and got and all(got) and float(clp.costs(got).max()) < makespan - 1e-9:
+            _OFFER["taken"] = _OFFER["serial"]
+            return got
+        return None
+
+    r = price_lns(clp, sets, seconds=LNS_SHARE * seconds, lower=level + 1.0, progress=tried, better=better,
+                  share=lambda: _SHARE["share"])
     if r.sets is not None:
         _send(out, "cover", r.makespan, r.sets, time.perf_counter() - t0)
         _OFFER["sets"], _OFFER["taken"] = r.sets, _OFFER["serial"]  # the search's own cover is its incumbent now
@@ -433,6 +454,7 @@ class BoundProbe(_SideProcess):
     def __init__(self, graph: nx.Graph, roots: Sequence, offsets, levels: list[float], seconds: float):
         self.levels = list(levels)
         self._offered: list | None = None
+        self._given: float | None = None  # the level of the last cover :meth:`lighter` gave
         self.seconds = float(seconds)
         self._res = ProbeResult()
         self._done = False
@@ -477,6 +499,23 @@ class BoundProbe(_SideProcess):
             return
         self._offered = weights
         self._tell(("incumbent", [set(s) for s in sets]))
+
+    def share(self, j: int, m: int) -> None:
+        """Leave the probe's neighbourhood search the groups whose place is ``j`` modulo ``m``: the owner searches
+        the others (:func:`~sweepopt.coverage.price_lns.price_lns`, ``share``)."""
+        self._tell(("share", (int(j), int(m))))
+
+    def lighter(self, makespan: float) -> list[set] | None:
+        """The probe's lightest cover so far (node sets per robot), without waiting, when it is lighter than
+        ``makespan`` and was not given before; else ``None`` (a neighbourhood search's ``better``)."""
+        self._take(0.0)
+        res = self._res
+        if res.cover_sets is None or res.cover_level is None or res.cover_level >= makespan - 1e-9:
+            return None
+        if self._given is not None and self._given <= res.cover_level + 1e-9:
+            return None
+        self._given = res.cover_level
+        return [set(s) for s in res.cover_sets]
 
     def bound_now(self) -> float:
         """The probe's bound so far (without waiting): one above the levels it has proven infeasible."""

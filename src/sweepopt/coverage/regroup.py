@@ -125,6 +125,7 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             time_limit: float = 60.0, lower: float = -math.inf, patience: int | None = None,
             core_above: int = 300, core_depth: int = 1, bound: Callable[[], float] | None = None,
             improved: Callable[[list], None] | None = None, seed: int | None = 0, threads: int | None = 1,
+            stall: float | None = None, stall_within: float = math.inf,
             progress: Progress = no_progress) -> RegroupResult:
     """Lower a tree cover by re-solving groups of its trees with the MILP (module docstring).
 
@@ -156,6 +157,10 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
     patience : int, optional
         Stop after this many sub-models that ran to their time limit since the cover last got lighter
         (default: only when no group is left).
+    stall, stall_within : float, optional
+        Stop when the makespan has not fallen for ``stall`` seconds (lexicographically lighter covers of the
+        same makespan do not count) and is at most ``stall_within`` above the lower bound: the caller has a
+        search for larger neighbourhoods near the bound to hand the time to.
 
     >>> g = nx.path_graph(9)
     >>> r = regroup(g, [0, 4, 8], [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], time_limit=10)
@@ -168,6 +173,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
         raise InstanceError(f"regroup: patience must be at least 1, got {patience}")
     if time_limit < 1:  # whole seconds for the progress bar; less is no search anyway
         raise InstanceError(f"regroup: time_limit must be at least 1 s, got {time_limit}")
+    if stall is not None and not stall > 0:
+        raise InstanceError(f"regroup: stall must be > 0 seconds, got {stall}")
     if ring < 0 or sub_time <= 0:
         raise InstanceError(f"regroup: ring must be >= 0 and sub_time > 0, got {ring} and {sub_time}")
     from .treecover import _cover_of, _with_model_weights, build_treecover  # treecover imports this module
@@ -181,6 +188,7 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
     tried: dict[frozenset, int] = {}  # group -> its sets when it was last re-solved
     off = [0.0] * k if offsets is None or roots[0] is None else list(offsets)
     idle, size = 0, 2
+    fell = t0  # when the makespan last fell
     while True:
         left = time_limit - (time.perf_counter() - t0)
         if bound is not None:
@@ -193,6 +201,11 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             break
         if patience is not None and idle >= patience:
             res.stopped = f"{idle} sub-models at their time limit without a lighter cover"
+            break
+        quiet = time.perf_counter() - fell
+        near = not math.isfinite(stall_within) or max(weights) <= lower + stall_within + _TOL
+        if stall is not None and quiet >= stall and near:
+            res.stopped = f"its makespan did not fall in {quiet:.0f} s"
             break
         touch = _touching(graph, sets)
         top = max(weights)
@@ -241,6 +254,8 @@ def regroup(graph: nx.Graph, roots: Sequence[Node | None], sets: Sequence[set], 
             continue
         cand = _cover_of(graph, roots, new, offsets)
         if _lighter(cand.weights, weights):
+            if max(cand.weights) < max(weights) - _TOL:
+                fell = time.perf_counter()
             cover, sets, weights = cand, cand.sets, list(cand.weights)
             res.accepted += 1
             res.history.append((time.perf_counter() - t0, max(weights), tuple(grp)))

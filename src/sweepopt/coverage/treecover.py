@@ -56,6 +56,17 @@ REGROUP_SHARE = 0.95
 REGROUP_MAX_SECONDS = 110.0
 REGROUP_SUB_SECONDS = 20.0
 REGROUP_PATIENCE = 4
+#: when a bound probe runs beside the regrouping and the configuration LP applies (:mod:`.configlp`): once the
+#: regrouping's makespan has not fallen for this many seconds, the rest of its budget goes to branch-and-price
+#: on neighbourhoods of its cover (:mod:`.price_lns`), which shares the groups with the probe's own search; at
+#: least this many seconds must be left for it (maze_large k = 8: the makespan stops at 75 after about 45 s of
+#: 120, and only lexicographic ties follow)...
+LNS_STALL_SECONDS = 12.0
+LNS_MIN_SECONDS = 10.0
+#: ... and only when its makespan is at most this many levels above the probe's bound: farther up the
+#: configuration LP is loose and the branching's dives rarely end in a cover (maze_large k = 8 from 78: four
+#: groups, 15 s each, none), while the regrouping still gains there
+LNS_WITHIN = 2.0
 #: dual simplex seconds for the LP bound before it goes to a side process (when no probe has the spare core;
 #: 0: at once)
 LP_QUICK_SECONDS = 1.0
@@ -578,8 +589,7 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
         t = time.perf_counter()
         start, tcm, x0 = _regrouped(graph, roots, offsets, heur, tcm, time_limit, t_start, seed,
                                     1 if prober is not None else threads, progress, beside=prober is None,
-                                    bound=prober.bound_now if prober is not None else None,
-                                    improved=prober.offer if prober is not None else None)
+                                    prober=prober)
         upper = start.makespan
         if vbound is not None:  # the model may have been rebuilt for the lighter cover
             _raise_lower(tcm, vbound)
@@ -609,7 +619,8 @@ def solve_treecover(graph: nx.Graph, roots: Sequence, *, objective: str = "makes
             0.2, time_limit - (time.perf_counter() - t_start)))
         bounds["lp"], how = lp_side.collect(wait=wait)
         tcm.info["lp_solver"] = how if bounds["lp"] is None else f"{how}, beside the MIP"
-    source = "local-search" if start is heur else "regroup"
+    source = "local-search" if start is heur else (
+        "neighbourhood-search" if tcm.info.get("regroup", {}).get("lns_makespan") is not None else "regroup")
     best = start
     heur_obj = float(x0[tcm.T]) if x0 is not None else math.inf
     if res.values is not None:
@@ -740,12 +751,14 @@ def _regroup_wanted(regroup, tcm: TreeCoverModel, upper, time_limit) -> bool:
 
 
 def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time_limit, t_start, seed, threads,
-               progress, *, beside: bool = False, bound: Callable[[], float] | None = None,
-               improved: Callable[[list], None] | None = None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
+               progress, *, beside: bool = False, prober=None) -> tuple[TreeCover, TreeCoverModel, np.ndarray]:
     """Regroup the local search's cover (:mod:`~sweepopt.coverage.regroup`) for a share of the budget; when
     it gets lighter, the model is rebuilt for the new incumbent (tighter reach fixings and capacities).
-    ``bound``: the bound probe's bound so far; the search stops when its cover meets it.  ``improved``: given
-    each cover the search accepts (the bound probe's :meth:`~sweepopt.coverage.probe.BoundProbe.offer`).
+
+    ``prober``, the bound probe beside it, if any: the search stops when its cover meets the probe's bound, and
+    each cover it accepts is offered to the probe (:meth:`~sweepopt.coverage.probe.BoundProbe.offer`).  Where
+    the configuration LP applies, the regrouping hands the rest of its budget to branch-and-price on
+    neighbourhoods (:func:`_neighbourhoods`) once its makespan stalls (``LNS_STALL_SECONDS``).
 
     ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
     (:class:`~sweepopt.coverage.probe.RegroupBeside`), and the lighter of the two is kept."""
@@ -757,6 +770,12 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     sub_time = min(REGROUP_SUB_SECONDS, max(1.0, budget / 3))
     options = {"offsets": offsets, "time_limit": budget, "sub_time": sub_time, "lower": tcm.info["lower"],
                "patience": REGROUP_PATIENCE}
+    bound = prober.bound_now if prober is not None else None
+    improved = prober.offer if prober is not None else None
+    lns = prober is not None and budget >= LNS_STALL_SECONDS + LNS_MIN_SECONDS and _config_lp_applies(
+        graph, roots, offsets)
+    if lns:
+        options["stall"], options["stall_within"] = LNS_STALL_SECONDS, LNS_WITHIN
     side = None
     if beside and side_core_free(time_limit):
         try:
@@ -772,6 +791,13 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
                  improved=improved)
     info = {"run": True, **rg.to_dict()}
     cover = rg.cover  # weighed as heur is (the model's weights)
+    if lns and rg.stopped.startswith("its makespan") and cover is not None:
+        left_over = budget - (time.perf_counter() - t0)
+        if left_over >= LNS_MIN_SECONDS:
+            found, info["lns"] = _neighbourhoods(graph, roots, offsets, cover, left_over, tcm.info["lower"],
+                                                 prober, progress)
+            if found is not None and _lighter(found.weights, cover.weights):
+                cover, info["lns_makespan"] = found, found.makespan
     if side is not None:
         # the side search has the same budget; it stops sooner when it runs out of groups
         wait = 0.0 if rg.stopped == "lower bound met" else max(0.0, budget - (time.perf_counter() - t0)) + 3.0
@@ -792,6 +818,50 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     new.info["regroup"] = info
     new.info["probe"] = tcm.info.get("probe", {})
     return cover, new, new.encode(cover.sets, graph)
+
+
+def _config_lp_applies(graph, roots, offsets) -> bool:
+    from .configlp import applicable
+
+    try:
+        return applicable(graph, roots, offsets)[0]
+    except Exception:  # noqa: BLE001 - a graph the test cannot read: no neighbourhood search, nothing lost
+        return False
+
+
+def _neighbourhoods(graph, roots, offsets, cover: TreeCover, seconds: float, lower: float, prober,
+                    progress) -> tuple[TreeCover | None, dict]:
+    """Branch-and-price on neighbourhoods of ``cover`` (:func:`~sweepopt.coverage.price_lns.price_lns`) for
+    ``seconds``, on the groups of odd place while the probe takes the even ones
+    (:meth:`~sweepopt.coverage.probe.BoundProbe.share`); the probe's lighter covers replace the one searched
+    from, and each cover found is offered to it.  Returns the lightest cover found (``None``: none lighter)
+    and the search's summary."""
+    from .configlp import ConfigLP
+    from .price_lns import price_lns
+
+    t0 = time.perf_counter()
+    try:
+        clp = ConfigLP(graph, roots, offsets)
+    except Exception as e:  # noqa: BLE001 - the search is an extra: without it the regrouping's cover stands
+        return None, {"run": False, "reason": f"{type(e).__name__}: {e}"}
+    prober.share(0, 2)
+    total = max(1, int(seconds))
+
+    def tried(_rec: dict) -> None:
+        progress("neighbourhoods", min(int(time.perf_counter() - t0), total - 1), total)
+
+    try:
+        r = price_lns(clp, cover.sets, seconds=seconds - (time.perf_counter() - t0), lower=lower,
+                      bound=prober.bound_now, better=prober.lighter, share=lambda: (1, 2), progress=tried)
+    finally:
+        prober.share(0, 1)
+    progress("neighbourhoods", total, total)
+    info = {"run": True, **r.to_dict()}
+    if r.sets is None or not all(r.sets):
+        return None, info
+    found = _cover_of(graph, roots, r.sets, offsets)
+    prober.offer(found.sets)
+    return found, info
 
 
 def _lp_phase(tcm: TreeCoverModel, bounds: dict, time_limit, t_start, *, beside: bool):
