@@ -122,3 +122,50 @@ def test_maze_medium_k4_has_a_cover_of_63(mcpp_dir):
     assert set().union(*r.sets) == set(g)
     assert max(sum(g.nodes[v].get("weight", 1.0) for v in s) for s in r.sets) <= 63
     assert all(root in s and nx.is_connected(g.subgraph(s)) for root, s in zip(roots, r.sets))
+
+
+@pytest.mark.parametrize("toward, first", [(None, "force"), ({0: {2}}, "force"), ({0: set()}, "forbid")])
+def test_a_dive_toward_a_cover_takes_the_branch_that_agrees_with_it_first(toward, first):
+    g = nx.path_graph(5)
+    c = ConfigLP(g, [0, 4])
+    mix = np.zeros((2, 5))
+    mix[0, :2], mix[1, 3:] = 1.0, 1.0
+    mix[0, 2] = mix[1, 2] = 0.5  # the one fractional share: robot 0 at vertex 2 (robot 1 ties, later)
+    calls = []
+
+    def level(T, seconds, *, forbid=None, force=None, **kw):
+        calls.append(({i: set(v) for i, v in (forbid or {}).items()}, {i: set(v) for i, v in (force or {}).items()}))
+        if len(calls) == 1:
+            return LevelResult(T, "lp-feasible", mix=mix)
+        return LevelResult(T, "cover", sets=[{0, 1, 2}, {3, 4}])
+
+    c.level = level
+    r = branch_and_price(c, 3, 30.0, toward=toward)
+    assert r.status == "cover" and len(calls) == 2
+    forbid, force = calls[1]
+    assert (force == {0: {2}}) if first == "force" else (forbid.get(0) == {2} and not force)
+
+
+def test_a_search_out_of_time_goes_on_from_its_open_branches():
+    g = nx.path_graph(5)
+    c = ConfigLP(g, [0, 4])
+    mix = np.zeros((2, 5))
+    mix[0, :2], mix[1, 3:] = 1.0, 1.0
+    mix[0, 2] = mix[1, 2] = 0.5
+    calls = []
+
+    def level(T, seconds, *, forbid=None, force=None, **kw):
+        calls.append(({i: set(v) for i, v in (forbid or {}).items()}, {i: set(v) for i, v in (force or {}).items()}))
+        if len(calls) == 1:
+            return LevelResult(T, "lp-feasible", mix=mix)
+        if len(calls) == 2:
+            return LevelResult(T, "infeasible")
+        return LevelResult(T, "cover", sets=[{0, 1}, {2, 3, 4}])
+
+    c.level = level
+    first = branch_and_price(c, 3, 30.0, stop=lambda: len(calls) >= 1)  # stopped after the root
+    assert first.status == "time" and first.nodes == 1 and first.open == len(first.pending) == 2
+    rest = branch_and_price(c, 3, 30.0, resume=first.pending)
+    # on from the root's two branches: "robot 0 holds 2" (closed), then "it does not" (a cover)
+    assert rest.status == "cover" and rest.nodes == 2 and len(calls) == 3
+    assert calls[1][1] == {0: {2}} and calls[2][0].get(0) == {2}

@@ -184,3 +184,13 @@ def test_bundled_default_fits_the_documented_sweeps():
     inst = load_instance(sweepopt.bundled_instance("default"))
     assert min_robots(inst.grid, inst.sensor, "left-to-right").count == 8
     assert min_robots(inst.grid, inst.sensor, "top-to-bottom").count == 12
+
+
+def test_a_bare_bundled_name_is_the_bundled_instance_unless_such_a_file_is_there(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    inst = sweepopt.load_instance("default")
+    assert inst.robots == 20 and inst.source.endswith("default.toml")
+    with pytest.raises(InstanceError, match="nowhere: file not found"):
+        sweepopt.load_instance("nowhere")
+    (tmp_path / "default").write_text("....\n.#..\n")  # a bare map of that name wins
+    assert sweepopt.load_instance("default").source == "default"

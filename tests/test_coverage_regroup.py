@@ -258,3 +258,47 @@ def test_a_stalled_makespan_near_the_bound_hands_the_time_over():
     assert far.makespan == 3.0 and far.tried > 0 and far.stopped.startswith("its makespan did not fall in")
     with pytest.raises(InstanceError, match="stall must be > 0"):
         regroup(g, [0, 4, 8], sets, stall=0.0)
+
+
+def test_a_stalled_regrouping_alternates_with_the_neighbourhood_search(monkeypatch):
+    """The regrouping stalls near the probe's bound: the neighbourhood search takes over; when it has settled
+    every group, the regrouping goes on from the cover for another of the same makespan, and the search again."""
+    from sweepopt.coverage import regroup as regroup_mod
+    from sweepopt.coverage import treecover as tc
+
+    g = nx.path_graph(9)
+    roots = [0, 4, 8]
+    covers = [[{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], [{0, 1}, {2, 3, 4}, {5, 6, 7, 8}], [{0, 1, 2}, {3, 4, 5}, {6, 7, 8}]]
+    calls, searched = [], []
+
+    def stalled(graph, roots, sets, **kw):
+        calls.append(kw.get("stall"))
+        out = regroup_mod.RegroupResult([set(s) for s in covers[len(calls)]], [], start=4.0,
+                                        stopped="its makespan did not fall in 12 s")
+        out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
+        out.weights = list(out.cover.weights)
+        return out
+
+    def search(graph, roots, offsets, cover, seconds, lower, prober, progress):
+        searched.append(sorted(len(s) for s in cover.sets))
+        stopped = "no group left" if len(searched) == 1 else "time"
+        return None, {"run": True, "start": 4.0, "makespan": 4.0, "tried": 3, "stopped": stopped, "seconds": 1.0}
+
+    monkeypatch.setattr(regroup_mod, "regroup", stalled)
+    monkeypatch.setattr(tc, "_neighbourhoods", search)
+    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
+
+    class Probe:
+        def bound_now(self):
+            return 3.0
+
+        def offer(self, sets):
+            pass
+
+    heur = cover_from_sets(g, roots, covers[0], method="milp")
+    tcm = build_treecover(g, roots, upper=4.0)
+    cover, new, _ = tc._regrouped(g, roots, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None,
+                                  prober=Probe())
+    assert calls == [tc.LNS_STALL_SECONDS, tc.LNS_STALL_SECONDS]  # the first regrouping and the one between
+    assert searched == [[2, 3, 4], [3, 3, 3]] and new.info["regroup"]["lns_rounds"] == 2
+    assert cover.makespan == 3.0 and "lns_makespan" not in new.info["regroup"]  # the regrouping's, not the search's

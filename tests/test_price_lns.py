@@ -126,10 +126,13 @@ def test_groups_out_of_time_come_back_with_twice_as_long_and_shares_split_the_fi
     calls = []
     clock = [0.0]  # each branching takes all its time, on a clock of its own
 
+    resumed = []
+
     def slow(clp, level, seconds, **kw):
         calls.append((sorted(kw["barred"]), round(seconds)))
+        resumed.append(kw["resume"])
         clock[0] += seconds
-        return BranchResult(level, "time", nodes=1, seconds=seconds)
+        return BranchResult(level, "time", nodes=1, seconds=seconds, pending=[("open", len(calls))])
 
     monkeypatch.setattr(lns_mod, "branch_and_price", slow)
     monkeypatch.setattr(lns_mod, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
@@ -140,6 +143,8 @@ def test_groups_out_of_time_come_back_with_twice_as_long_and_shares_split_the_fi
     assert calls[:4] == [([0, 1, 2, 3], 10), ([1, 2, 3, 4], 20), ([0, 1, 2, 3], 20), ([0, 2, 3, 4], 20)]
     assert calls[4] == ([1, 2, 3, 4], 30) and r.stopped == "time" and r.sets is None  # 40, cut to the 30 s left
     assert len(calls) == 5
+    # a group tried before goes on from the branches it left open; one the other search had starts at its root
+    assert resumed == [None, None, [("open", 1)], None, [("open", 2)]]
 
 
 class _StandInProbe:
@@ -172,3 +177,20 @@ def test_the_main_search_takes_the_odd_groups_and_offers_what_it_finds():
     assert probe.shares == [(0, 2), (0, 1)]
     assert found is not None and found.makespan == 2.0 and is_cover(RING, ROOTS, [set(s) for s in found.sets])
     assert probe.offers == [found.sets] and info["run"] and info["start"] == 4.0 and info["makespan"] == 2.0
+
+
+def test_a_search_held_to_its_passes_stops_to_let_its_caller_try_another_cover(monkeypatch):
+    from sweepopt.coverage import price_lns as lns_mod
+
+    clock, calls = [0.0], []
+
+    def slow(clp, level, seconds, **kw):
+        calls.append(round(seconds))
+        clock[0] += seconds
+        return BranchResult(level, "time", nodes=1, seconds=seconds)
+
+    monkeypatch.setattr(lns_mod, "branch_and_price", slow)
+    monkeypatch.setattr(lns_mod, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(lns_mod, "groups", lambda clp, sets, level: [[1, 2, 3, 4], [0, 1, 2, 3]])
+    r = price_lns(ConfigLP(RING, ROOTS), LOPSIDED, seconds=1000.0, try_seconds=10.0, passes=2)
+    assert calls == [10, 10, 20, 20] and r.stopped == "passes done" and r.sets is None

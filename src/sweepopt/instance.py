@@ -235,7 +235,8 @@ def _load_bare_map(path: Path) -> Instance:
 
 
 def load_instance(path: str | Path, **overrides: Any) -> Instance:
-    """Load an instance file (or a bare map) and apply ``overrides`` (``None`` = not given).
+    """Load an instance file (or a bare map) and apply ``overrides`` (``None`` = not given).  A bare name with no
+    such file, such as ``default``, is the bundled instance of that name (:func:`bundled_instance`).
 
     >>> import sweepopt
     >>> inst = sweepopt.load_instance(sweepopt.bundled_instance("default"))
@@ -243,6 +244,8 @@ def load_instance(path: str | Path, **overrides: Any) -> Instance:
     20
     """
     p = Path(path)
+    if not p.exists() and p.parent == Path(".") and not p.suffix and (bundled_instances_dir() / f"{p}.toml").exists():
+        p = bundled_instance(p.name)  # a bare name that is a bundled instance: `sweepopt cover default`
     if not p.exists():
         raise InstanceError(f"{p}: file not found")
     name = p.name.lower()

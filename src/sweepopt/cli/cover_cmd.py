@@ -90,8 +90,11 @@ def _regroup_line(rg: dict) -> str:
         line += f"; the search beside it gave nothing ({b.get('stopped', '?')})"
     lns = rg.get("lns") or {}
     if lns.get("run"):
-        line += (f"; then branch-and-price on neighbourhoods of its cover: {lns['start']:g} -> {lns['makespan']:g} "
-                 f"({lns['tried']} tried, stopped: {lns['stopped']}, {lns['seconds']:.1f} s)")
+        rounds = rg.get("lns_rounds", 1)
+        line += (f"; then branch-and-price on neighbourhoods of its cover"
+                 + (f" ({rounds} rounds with regrouping between them; the last:" if rounds > 1 else ":")
+                 + f" {lns['start']:g} -> {lns['makespan']:g} ({lns['tried']} tried, stopped: {lns['stopped']}, "
+                 f"{lns['seconds']:.1f} s)" + (")" if rounds > 1 else ""))
     elif lns:
         line += f"; no neighbourhood search ({lns.get('reason', '?')})"
     return line

@@ -44,6 +44,8 @@ class BranchResult:
     seconds: float = 0.0
     sets: list | None = None
     reason: str = ""
+    #: out of time: the open branches, to go on from (``branch_and_price(resume=...)``)
+    pending: list | None = None
 
     def to_dict(self) -> dict:
         return {"level": self.level, "status": self.status, "nodes": self.nodes, "open": self.open,
@@ -78,7 +80,7 @@ def _pick(mix: np.ndarray, behind: np.ndarray, forbid: dict, force: dict) -> tup
 
 def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, progress=None,
                      kept: dict[int, set] | None = None, barred: dict[int, set] | None = None,
-                     stop=None) -> BranchResult:
+                     stop=None, toward: dict[int, set] | None = None, resume: list | None = None) -> BranchResult:
     """Depth-first branch-and-price at ``level`` for at most ``seconds`` (see the module).  ``progress``, if
     given, is called with each node's :class:`~sweepopt.coverage.configlp.LevelResult` and the branches open.
 
@@ -87,7 +89,12 @@ def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, 
     large-neighbourhood step, :mod:`~sweepopt.coverage.price_lns`), and ``"infeasible"`` then means no cover of
     makespan ``level`` in which they keep them.  ``barred`` (robot -> vertex indices) keeps those vertices out
     of those robots' sets in every node (the neighbourhood's region).  ``stop``, if given, is asked before each
-    node: when it says so the search ends as ``"time"``, with its open branches counted."""
+    node: when it says so the search ends as ``"time"``, with its open branches counted.  ``toward`` (robot ->
+    vertex indices, a cover's sets) changes which branch of a pair goes first: the one that agrees with it
+    ("holds ``v``" where that set holds ``v``, else "does not"), so the dive follows that cover; another order
+    than the default's, for a second search on the same neighbourhood.  ``resume``: the ``pending`` branches of
+    an earlier search at the same level and in the same neighbourhood that ran out of time, to go on with
+    instead of starting again at the root."""
     t0 = time.perf_counter()
     behind = behind_weights(clp)
     out = BranchResult(level=float(level), status="time")
@@ -96,7 +103,7 @@ def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, 
     root_forbid = {i: every - vs for i, vs in root_force.items()}
     for i, vs in (barred or {}).items():
         root_forbid[i] = root_forbid.get(i, set()) | set(vs)
-    stack: list[tuple[dict, dict, int]] = [(root_forbid, root_force, 0)]
+    stack: list[tuple[dict, dict, int]] = list(resume) if resume else [(root_forbid, root_force, 0)]
     while stack:
         left = seconds - (time.perf_counter() - t0)
         if left <= 0 or (stop is not None and stop()):
@@ -128,10 +135,16 @@ def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, 
         no.setdefault(i, set()).add(v)
         yes = {a: set(b) for a, b in force.items()}
         yes.setdefault(i, set()).add(v)
-        stack.append((no, force, depth + 1))
-        stack.append((forbid, yes, depth + 1))
+        if toward is not None and v not in toward.get(i, ()):
+            stack.append((forbid, yes, depth + 1))
+            stack.append((no, force, depth + 1))  # the dive leaves v out, as the cover does
+        else:
+            stack.append((no, force, depth + 1))
+            stack.append((forbid, yes, depth + 1))
     else:
         out.status = "infeasible"
     out.open = len(stack) if out.status != "infeasible" else 0
+    if out.status == "time":
+        out.pending = stack
     out.seconds = time.perf_counter() - t0
     return out

@@ -15,7 +15,7 @@ them; the groups are the trees within ``d`` steps, then those with each subset o
 neighbourhood's region), the others kept, and branch-and-price at ``level = U - 1`` (``U`` the cover's makespan)
 runs for at most ``try_seconds``, the smallest groups first: most groups have no such cover and their branching
 closes at its first node in a second or two.  The groups that run out of time come back with twice as long, and
-so on.  A cover found is the new incumbent, and the search goes on one level lower; it stops when every group
+so on, their branching going on from the branches it left open.  A cover found is the new incumbent, and the search goes on one level lower; it stops when every group
 of a level is settled, at the lower bound, or when its time is up.  Whatever it returns is a cover: the
 branch's covers are whole master solutions, each robot's set connected, rooted and within its room.
 
@@ -56,7 +56,7 @@ class PriceLNSResult:
     """What the search came to: ``sets`` (node sets per robot) of the lightest cover found, ``None`` when none
     was lighter than the start (or than the last cover taken from ``better``); ``makespan`` the makespan of the
     search's incumbent; ``tries``, a dict per group tried (level, free robots, status, nodes, seconds);
-    ``stopped``: ``"time"``, ``"no group left"`` or ``"lower bound met"``; ``taken``: how many covers it took
+    ``stopped``: ``"time"``, ``"no group left"``, ``"passes done"`` or ``"lower bound met"``; ``taken``: how many covers it took
     from ``better``."""
 
     start: float
@@ -133,7 +133,8 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
               lower: float = -math.inf, bound: Callable[[], float] | None = None, band: int = BAND,
               progress: Callable[[dict], None] | None = None,
               better: Callable[[float], Sequence[set] | None] | None = None,
-              share: Callable[[], tuple[int, int]] | None = None) -> PriceLNSResult:
+              share: Callable[[], tuple[int, int]] | None = None, toward: bool = False,
+              passes: int | None = None) -> PriceLNSResult:
     """The search (see the module) from the cover ``sets`` (node sets per robot, whole vertex weights) for at
     most ``seconds``.  ``band``: the free trees' region (:data:`BAND`).  ``lower``: a lower bound on the
     makespan, and ``bound()``, if given, one that may rise while the search runs (the bound probe's); the search
@@ -143,7 +144,11 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
     elsewhere since it was last asked (the main search's, in the bound probe), or ``None``.  The search then
     drops its try and goes on from that cover: a neighbourhood of the lightest cover known is the one worth
     searching.  ``share()``, if given, says which groups are this search's when another searches beside it:
-    ``(j, m)``, the groups whose place in the list (:func:`groups`) is ``j`` modulo ``m``; asked before each."""
+    ``(j, m)``, the groups whose place in the list (:func:`groups`) is ``j`` modulo ``m``; asked before each.
+    ``toward``: the branching's dives follow the cover searched from (``branch_and_price(toward=...)``), so that
+    a second search that tries the same group later does not repeat the first one's dive.  ``passes``: most
+    passes over a level's groups (``None``: until the time is up); when they are done without a cover the search
+    stops (``"passes done"``), so that its caller can try another cover of the same makespan."""
     t0 = time.perf_counter()
     P = clp.pricer
     cur = [set(s) for s in sets]
@@ -170,14 +175,18 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
             break
         found = None
         out_of_time = False
-        todo, limit = list(enumerate(groups(clp, cur, level))), try_seconds
-        first = True
+        todo, limit = [(place, free, None) for place, free in enumerate(groups(clp, cur, level))], try_seconds
+        first, done = True, 0
         while todo and found is None and not out_of_time and not pending:
-            timed = []  # the groups whose branching ran out of its time: again, with twice as long
-            for place, free in todo:
+            if passes is not None and done >= passes:
+                res.stopped = "passes done"
+                break
+            done += 1
+            timed = []  # the groups whose branching ran out of its time: on from there, with twice as long
+            for place, free, resume in todo:
                 j, m = share() if share is not None else (0, 1)
                 if first and place % m != j:  # the other search's, on the first pass: later, ours too
-                    timed.append((place, free))
+                    timed.append((place, free, None))
                     continue
                 left = seconds - (time.perf_counter() - t0)
                 if left <= 0.5:
@@ -186,7 +195,8 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
                 kept = {i: {P.idx[v] for v in cur[i]} for i in range(clp.k) if i not in free}
                 far = _far(clp, [cur[i] for i in free], band)
                 b = branch_and_price(clp, level, min(left, limit), kept=kept, barred={i: far for i in free},
-                                     stop=offered)
+                                     stop=offered, resume=resume,
+                                     toward={i: {P.idx[v] for v in cur[i]} for i in free} if toward else None)
                 rec = {"level": level, "free": free, "status": b.status, "nodes": b.nodes,
                        "seconds": round(b.seconds, 3)}
                 res.tries.append(rec)
@@ -202,14 +212,16 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
                 if pending:
                     break
                 if b.status == "time":
-                    timed.append((place, free))
-            todo, limit, first = sorted(timed), 2 * limit, False
+                    timed.append((place, free, b.pending))
+            todo, limit, first = sorted(timed, key=lambda t: t[0]), 2 * limit, False
         if found is not None:
             cur = found
             res.sets, res.makespan = cur, float(clp.costs(cur).max())
             continue
         if pending:  # the try gave way to a lighter cover found elsewhere
             continue
+        if res.stopped == "passes done":
+            break
         res.stopped = "time" if out_of_time or seconds - (time.perf_counter() - t0) <= 0.5 else "no group left"
         break
     res.seconds = time.perf_counter() - t0

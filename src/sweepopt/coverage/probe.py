@@ -251,10 +251,12 @@ def _offer_waiting(clp, level: float) -> bool:
 
 
 def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -> None:
-    """At ``level``, which the configuration LP covers: when the owner's latest cover is two levels or more above
-    it, the neighbourhood search (:func:`~sweepopt.coverage.price_lns.price_lns`) looks for lighter covers down
-    to ``level + 1`` (``level`` itself is the branching's), and sends each as ``"cover"``; its summary goes as
-    ``"lns"``.  A lighter cover the owner offers meanwhile replaces the one it searches from.  It takes at most ``LNS_SHARE`` of ``seconds``: the branching at ``level`` gets the rest."""
+    """At ``level``, which the configuration LP covers: when the owner's latest cover is two levels above it
+    (``LNS_ABOVE``), the neighbourhood search (:func:`~sweepopt.coverage.price_lns.price_lns`) looks for lighter
+    covers down to ``level + 1`` (``level`` itself is the branching's), and sends each as ``"cover"``; its
+    summary goes as ``"lns"``.  A lighter cover the owner offers meanwhile replaces the one it searches from,
+    and the owner's own search takes a share of the groups (``_SHARE``).  It takes at most ``LNS_SHARE`` of
+    ``seconds``: the branching at ``level`` gets the rest."""
     if not USE_PRICE_LNS or not _offer_waiting(clp, level):
         return
     from .price_lns import price_lns

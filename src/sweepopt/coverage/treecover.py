@@ -67,6 +67,10 @@ LNS_MIN_SECONDS = 10.0
 #: configuration LP is loose and the branching's dives rarely end in a cover (maze_large k = 8 from 78: four
 #: groups, 15 s each, none), while the regrouping still gains there
 LNS_WITHIN = 2.0
+#: passes over a level's groups the main process's search makes (15 s, then 30 s for the groups cut off) before
+#: the regrouping goes on for another cover of the same makespan: some covers of 75 on maze_large k = 8 have
+#: their 74s only in groups whose dives take 18-30 nodes, others in groups of 6-9
+LNS_PASSES = 2
 #: dual simplex seconds for the LP bound before it goes to a side process (when no probe has the spare core;
 #: 0: at once)
 LP_QUICK_SECONDS = 1.0
@@ -758,7 +762,8 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     ``prober``, the bound probe beside it, if any: the search stops when its cover meets the probe's bound, and
     each cover it accepts is offered to the probe (:meth:`~sweepopt.coverage.probe.BoundProbe.offer`).  Where
     the configuration LP applies, the regrouping hands the rest of its budget to branch-and-price on
-    neighbourhoods (:func:`_neighbourhoods`) once its makespan stalls (``LNS_STALL_SECONDS``).
+    neighbourhoods (:func:`_neighbourhoods`) once its makespan stalls (``LNS_STALL_SECONDS``); when that search
+    has settled every group, the regrouping goes on from its cover until it stalls again, and so on.
 
     ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
     (:class:`~sweepopt.coverage.probe.RegroupBeside`), and the lighter of the two is kept."""
@@ -791,13 +796,30 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
                  improved=improved)
     info = {"run": True, **rg.to_dict()}
     cover = rg.cover  # weighed as heur is (the model's weights)
-    if lns and rg.stopped.startswith("its makespan") and cover is not None:
-        left_over = budget - (time.perf_counter() - t0)
-        if left_over >= LNS_MIN_SECONDS:
-            found, info["lns"] = _neighbourhoods(graph, roots, offsets, cover, left_over, tcm.info["lower"],
-                                                 prober, progress)
-            if found is not None and _lighter(found.weights, cover.weights):
-                cover, info["lns_makespan"] = found, found.makespan
+    stalled = lns and rg.stopped.startswith("its makespan")
+    # the search is not held to the regrouping's cap when there is a time limit: where it runs the MIP has
+    # nothing to add
+    reach = REGROUP_SHARE * left if math.isfinite(left) else budget
+    while stalled and cover is not None and reach - (time.perf_counter() - t0) >= LNS_MIN_SECONDS:
+        found, info["lns"] = _neighbourhoods(graph, roots, offsets, cover, reach - (time.perf_counter() - t0),
+                                             tcm.info["lower"], prober, progress)
+        info["lns_rounds"] = info.get("lns_rounds", 0) + 1
+        if found is not None and _lighter(found.weights, cover.weights):
+            cover, info["lns_makespan"] = found, found.makespan
+        left_over = reach - (time.perf_counter() - t0)
+        if info["lns"].get("stopped") not in ("no group left", "passes done") or \
+                left_over < LNS_STALL_SECONDS + LNS_MIN_SECONDS:
+            break
+        # every group settled, or tried twice, without a lighter cover: regroup on for another cover of this
+        # makespan (the lexicographically lighter ones differ where the groups did not look), then search again
+        more = regroup(graph, roots, cover.sets, **{**options, "time_limit": left_over}, seed=seed, threads=threads,
+                       progress=progress, bound=bound, improved=improved)
+        if more.cover is None or not _lighter(more.cover.weights, cover.weights):
+            break
+        if more.cover.makespan < cover.makespan - _TOL:
+            info.pop("lns_makespan", None)  # the regrouping's own makespan now
+        cover = more.cover
+        stalled = more.stopped.startswith("its makespan")
     if side is not None:
         # the side search has the same budget; it stops sooner when it runs out of groups
         wait = 0.0 if rg.stopped == "lower bound met" else max(0.0, budget - (time.perf_counter() - t0)) + 3.0
@@ -833,8 +855,9 @@ def _neighbourhoods(graph, roots, offsets, cover: TreeCover, seconds: float, low
                     progress) -> tuple[TreeCover | None, dict]:
     """Branch-and-price on neighbourhoods of ``cover`` (:func:`~sweepopt.coverage.price_lns.price_lns`) for
     ``seconds``, on the groups of odd place while the probe takes the even ones
-    (:meth:`~sweepopt.coverage.probe.BoundProbe.share`); the probe's lighter covers replace the one searched
-    from, and each cover found is offered to it.  Returns the lightest cover found (``None``: none lighter)
+    (:meth:`~sweepopt.coverage.probe.BoundProbe.share`), with dives that follow the cover (the probe's do not,
+    so a group both try is not searched the same way twice); the probe's lighter covers replace the one
+    searched from, and each cover found is offered to it.  Returns the lightest cover found (``None``: none lighter)
     and the search's summary."""
     from .configlp import ConfigLP
     from .price_lns import price_lns
@@ -852,7 +875,8 @@ def _neighbourhoods(graph, roots, offsets, cover: TreeCover, seconds: float, low
 
     try:
         r = price_lns(clp, cover.sets, seconds=seconds - (time.perf_counter() - t0), lower=lower,
-                      bound=prober.bound_now, better=prober.lighter, share=lambda: (1, 2), progress=tried)
+                      bound=prober.bound_now, better=prober.lighter, share=lambda: (1, 2), progress=tried,
+                      toward=True, passes=LNS_PASSES)
     finally:
         prober.share(0, 1)
     progress("neighbourhoods", total, total)
