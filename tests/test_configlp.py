@@ -548,3 +548,14 @@ def test_maze_large_k8_cannot_be_covered_in_72(mcpp_dir):
     decomp, roots, _ = tree_setup(inst, None)
     r = ConfigLP(decomp.graph, roots).level(72, 600)
     assert r.status == "infeasible" and r.lb > configlp.LB_TOL
+
+
+def test_pricing_tables_too_large_are_refused_not_allocated(monkeypatch):
+    from sweepopt.coverage import tdprice
+    from sweepopt.errors import SolverError
+
+    p = TreeDecompositionPricer(nx.path_graph(40))
+    monkeypatch.setattr(tdprice, "MAX_TABLE_ENTRIES", 1000)
+    with pytest.raises(SolverError, match="more than 1000 entries"):
+        p.price(0, [1.0] * 40, 30)
+    assert p.price(0, [1.0] * 40, 3)[0] == 3.0  # small rooms still fit

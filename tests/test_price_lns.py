@@ -194,3 +194,20 @@ def test_a_search_held_to_its_passes_stops_to_let_its_caller_try_another_cover(m
     monkeypatch.setattr(lns_mod, "groups", lambda clp, sets, level: [[1, 2, 3, 4], [0, 1, 2, 3]])
     r = price_lns(ConfigLP(RING, ROOTS), LOPSIDED, seconds=1000.0, try_seconds=10.0, passes=2)
     assert calls == [10, 10, 20, 20] and r.stopped == "passes done" and r.sets is None
+
+
+def test_a_main_search_that_fails_leaves_the_regrouping_cover_and_says_why(monkeypatch):
+    from sweepopt.coverage import price_lns as lns_mod
+    from sweepopt.coverage.treecover import _neighbourhoods
+    from sweepopt.coverage.trees import cover_from_sets
+    from sweepopt.errors import SolverError
+
+    def broken(*a, **k):
+        raise SolverError("master LP: HiGHS kNotset")
+
+    monkeypatch.setattr(lns_mod, "price_lns", broken)
+    probe = _StandInProbe()
+    found, info = _neighbourhoods(RING, ROOTS, None, cover_from_sets(RING, ROOTS, LOPSIDED, method="milp"), 60.0,
+                                  1.0, probe, lambda *a: None)
+    assert found is None and info == {"run": False, "reason": "SolverError: master LP: HiGHS kNotset"}
+    assert probe.shares == [(0, 2), (0, 1)] and probe.offers == []

@@ -36,7 +36,8 @@ from ..errors import InstanceError, SolverError
 __all__ = ["TreeDecompositionPricer", "decomposition_width"]
 
 NEG = -np.inf
-_EQ = 1e-9
+#: most entries (states x weights) of the tables of one pricing call: 8 bytes each (maze_large: about 0.7 million)
+MAX_TABLE_ENTRIES = 30_000_000
 
 
 def decomposition_width(graph: nx.Graph) -> int:
@@ -503,7 +504,7 @@ class TreeDecompositionPricer:
             ch_ptr.append(len(ch_node))
         got = (np.array(order[::-1], dtype=np.int64), np.array(ch_ptr, dtype=np.int64),
                np.array(ch_node, dtype=np.int64), np.array(ch_edge, dtype=np.int64),
-               np.array(cum_row, dtype=np.int64), rows, children)
+               np.array(cum_row, dtype=np.int64), rows)
         self._rootings[rb] = got
         return got
 
@@ -525,8 +526,11 @@ class TreeDecompositionPricer:
             allowed = np.ones(self.n, dtype=bool)
         pi = np.ascontiguousarray(prize, dtype=float)
         rb = self.contains[root][0]
-        order, ch_ptr, ch_node, ch_edge, cum_row, rows, children = self._rooting(rb)
+        order, ch_ptr, ch_node, ch_edge, cum_row, rows = self._rooting(rb)
         L = T + 1
+        if rows * L > MAX_TABLE_ENTRIES:
+            raise SolverError(f"tree-decomposition pricing: tables of {rows} states x {L} weights are more than "
+                              f"{MAX_TABLE_ENTRIES} entries (a room of {T} on {self.n} vertices)")
         if self._tab.shape[0] < rows or self._tab.shape[1] != L:
             self._tab = np.empty((rows, L))
             self._scratch = np.empty((2, int(self._bag_cnt.max()), L))

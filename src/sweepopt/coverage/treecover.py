@@ -877,6 +877,8 @@ def _neighbourhoods(graph, roots, offsets, cover: TreeCover, seconds: float, low
         r = price_lns(clp, cover.sets, seconds=seconds - (time.perf_counter() - t0), lower=lower,
                       bound=prober.bound_now, better=prober.lighter, share=lambda: (1, 2), progress=tried,
                       toward=True, passes=LNS_PASSES)
+    except Exception as e:  # noqa: BLE001 - the search is an extra (a pricing too large, a master not solved)
+        return None, {"run": False, "reason": f"{type(e).__name__}: {e}"}
     finally:
         prober.share(0, 1)
     progress("neighbourhoods", total, total)
