@@ -54,6 +54,17 @@ def brute_price(g: nx.Graph, root, prize: dict, room: int) -> float:
     return best
 
 
+def priced_like_brute_force(g: nx.Graph, root, prize: dict, room: int, allowed: np.ndarray):
+    """The pricer's best set with the vertices ``allowed`` marks (by pricer index; the root always), checked
+    against enumeration on the graph without the others: the pricer, the mask, the value and the set."""
+    p = TreeDecompositionPricer(g)
+    allowed[p.idx[root]] = True
+    value, chosen = p.price(p.idx[root], [prize[v] for v in p.nodes], room, allowed=allowed)
+    kept = g.subgraph([v for v in p.nodes if allowed[p.idx[v]]])
+    assert value == pytest.approx(brute_price(kept, root, prize, room))
+    return p, allowed, value, chosen
+
+
 def test_pricing_takes_the_far_prize_within_the_room():
     p = TreeDecompositionPricer(nx.path_graph(5))
     value, chosen = p.price(p.idx[2], [1.0, 0.0, 0.0, 0.0, 5.0], 3)
@@ -86,12 +97,7 @@ def test_pricing_keeps_out_the_vertices_not_allowed(case, room, seed):
     g, (root,) = case
     rng = np.random.default_rng(seed)
     prize = {v: float(x) for v, x in zip(sorted(g), rng.choice([0.0, 0.5, 1.0, 2.0], size=len(g)))}
-    p = TreeDecompositionPricer(g)
-    allowed = rng.random(len(g)) < 0.7
-    allowed[p.idx[root]] = True
-    value, chosen = p.price(p.idx[root], [prize[v] for v in p.nodes], room, allowed=allowed)
-    kept = g.subgraph([v for v in p.nodes if allowed[p.idx[v]]])
-    assert value == pytest.approx(brute_price(kept, root, prize, room))
+    p, allowed, value, chosen = priced_like_brute_force(g, root, prize, room, rng.random(len(g)) < 0.7)
     assert (chosen is None) == (value == -np.inf) and all(allowed[j] for j in chosen or ())
     assert p.price(p.idx[root], [prize[v] for v in p.nodes], room)[0] >= value - 1e-9  # no allowed: no less
 
@@ -137,12 +143,7 @@ def test_pricing_on_grids_with_joins_and_wide_bags_equals_brute_force(rows, cols
     nx.set_node_attributes(g, {v: float(rng.integers(1, 3)) for v in g}, "weight")
     root = int(rng.integers(len(g)))
     prize = {v: float(x) for v, x in zip(sorted(g), rng.choice([0.0, 0.5, 1.0, 3.0], size=len(g)))}
-    p = TreeDecompositionPricer(g)
-    allowed = rng.random(len(g)) < 0.8
-    allowed[p.idx[root]] = True
-    value, chosen = p.price(p.idx[root], [prize[v] for v in p.nodes], room, allowed=allowed)
-    kept = g.subgraph([v for v in p.nodes if allowed[p.idx[v]]])
-    assert value == pytest.approx(brute_price(kept, root, prize, room))
+    p, allowed, value, chosen = priced_like_brute_force(g, root, prize, room, rng.random(len(g)) < 0.8)
     if chosen is not None:
         X = {p.nodes[j] for j in chosen}
         assert root in X and nx.is_connected(g.subgraph(X)) and all(allowed[j] for j in chosen)

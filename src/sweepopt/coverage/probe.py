@@ -241,13 +241,18 @@ def _read_offers(stream) -> None:
             _SHARE["share"] = tuple(data)
 
 
+def _untaken_offer():
+    """The owner's latest cover, when the neighbourhood search has not taken it (and no set is empty), else
+    ``None``."""
+    sets = _OFFER["sets"]
+    return sets if _OFFER["serial"] > _OFFER["taken"] and sets and all(sets) else None
+
+
 def _offer_waiting(clp, level: float) -> bool:
     """Whether the owner has offered a cover the neighbourhood search has not taken, two levels above
     ``level`` (``LNS_ABOVE`` at most)."""
-    sets = _OFFER["sets"]
-    if not (_OFFER["serial"] > _OFFER["taken"] and bool(sets) and all(sets)):
-        return False
-    return level + 2.0 - 1e-9 <= float(clp.costs(sets).max()) <= level + LNS_ABOVE + 1e-9
+    sets = _untaken_offer()
+    return sets is not None and level + 2.0 - 1e-9 <= float(clp.costs(sets).max()) <= level + LNS_ABOVE + 1e-9
 
 
 def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -> None:
@@ -269,11 +274,11 @@ def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -
 
     def better(makespan: float):
         """The owner's latest cover, when it has not been taken and is lighter than the search's."""
-        got = _OFFER["sets"]
-        if _OFFER["serial"] > _OFFER["taken"] and got and all(got) and float(clp.costs(got).max()) < makespan - 1e-9:
-            _OFFER["taken"] = _OFFER["serial"]
-            return got
-        return None
+        got = _untaken_offer()
+        if got is None or float(clp.costs(got).max()) >= makespan - 1e-9:
+            return None
+        _OFFER["taken"] = _OFFER["serial"]
+        return got
 
     r = price_lns(clp, sets, seconds=LNS_SHARE * seconds, lower=level + 1.0, progress=tried, better=better,
                   share=lambda: _SHARE["share"])
