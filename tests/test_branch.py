@@ -24,7 +24,7 @@ class ScriptedLP:
         self.sides = [(1, 1.0, [0]), (1, 1.0, [1])]  # vertex 1 cuts 0 (robot 0's side) from 2 (robot 1's)
         self.script, self.asked = script, []
 
-    def level(self, T, seconds, forbid=None, force=None, cover_seconds=0.0):
+    def level(self, T, seconds, forbid=None, force=None, cover_seconds=0.0, stop=None):
         key = (tuple(sorted((i, tuple(sorted(v))) for i, v in (forbid or {}).items())),
                tuple(sorted((i, tuple(sorted(v))) for i, v in (force or {}).items())))
         self.asked.append(key)

@@ -186,6 +186,14 @@ def test_levels_below_the_optimum_are_infeasible_and_the_optimum_gives_a_cover()
     assert set().union(*opt.sets) == set(range(7))
 
 
+def test_a_level_asked_to_stop_claims_nothing_and_goes_on_later():
+    g, roots = nx.grid_2d_graph(3, 5), [(0, 0), (2, 4)]  # 15 vertices, 2 robots: 7 is too few
+    c = ConfigLP(g, roots)
+    cut = c.level(7, stop=lambda: True)
+    assert (cut.status, cut.iterations) == ("time", 1)
+    assert c.level(7).status == "infeasible"  # from the columns the first call left
+
+
 def test_a_side_no_robot_can_reach_in_time_is_infeasible_without_an_lp():
     c = ConfigLP(nx.path_graph(6), [0, 1])  # behind vertex 2 lie 3 vertices; at T = 2 no room is left there
     assert c.entry_cuts(2) is None
@@ -352,7 +360,7 @@ def test_probe_settles_levels_with_the_lp_and_says_so():
 def _worker_messages(monkeypatch, graph, roots, levels, status: str | None = None) -> list[tuple]:
     """The probe worker's messages, run here (``status``: what every configuration-LP level is made to say)."""
     if status is not None:
-        monkeypatch.setattr(ConfigLP, "level", lambda self, T, seconds=0: configlp.LevelResult(T, status))
+        monkeypatch.setattr(ConfigLP, "level", lambda self, T, seconds=0, **kw: configlp.LevelResult(T, status))
     out = io.StringIO()
     probe_mod._levels_worker(graph, roots, None, levels, 30.0, out)
     return [pickle.loads(base64.b64decode(line)) for line in out.getvalue().splitlines()]
@@ -416,6 +424,32 @@ def test_probe_searches_neighbourhoods_of_a_cover_offered_two_levels_up(monkeypa
     assert [m[:2] for m in msgs] == [("progress", 3.0), ("cover", 3.0), ("lns", 2.0), ("stopped", 2.0)]
     assert msgs[1][2] == [{(0, 0), (0, 1), (0, 2)}, {(0, 3), (0, 4), (0, 5)}]
     assert msgs[2][2]["improved"] is True and msgs[3][2] == "time (1 nodes, 1 open)"
+
+
+def test_the_levels_column_generation_gives_way_to_a_cover_offered_two_levels_up(monkeypatch):
+    """An offer that arrives while the LP at a level still converges is searched from at once; the level's
+    column generation then goes on (and here the branching takes it)."""
+    from sweepopt.coverage import branch, price_lns as lns_mod
+
+    calls = []
+
+    def level(self, T, seconds=0, stop=None, **kw):
+        stopped = stop is not None and stop()
+        calls.append(("level", stopped))
+        return configlp.LevelResult(T, "time" if stopped else "lp-feasible")
+
+    def lns(clp, sets, *, seconds, lower, **_kw):
+        calls.append(("lns", lower))
+        return lns_mod.PriceLNSResult(start=4.0, makespan=4.0, stopped="time")
+
+    monkeypatch.setattr(ConfigLP, "level", level)
+    monkeypatch.setattr(lns_mod, "price_lns", lns)
+    monkeypatch.setattr(branch, "branch_and_price",
+                        lambda clp, level, seconds, **kw: branch.BranchResult(level, "time", nodes=1, open=1))
+    _offered(monkeypatch, ROW_COVER4)
+    msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0])
+    assert calls == [("level", True), ("lns", 3.0), ("level", False)]
+    assert [m[0] for m in msgs] == ["lns", "stopped"] and msgs[1][2] == "time (1 nodes, 1 open)"
 
 
 def test_probe_leaves_a_cover_far_above_to_the_owner(monkeypatch):

@@ -89,7 +89,8 @@ def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, 
     large-neighbourhood step, :mod:`~sweepopt.coverage.price_lns`), and ``"infeasible"`` then means no cover of
     makespan ``level`` in which they keep them.  ``barred`` (robot -> vertex indices) keeps those vertices out
     of those robots' sets in every node (the neighbourhood's region).  ``stop``, if given, is asked before each
-    node: when it says so the search ends as ``"time"``, with its open branches counted.  ``toward`` (robot ->
+    node and within a node's column generation: when it says so the search ends as ``"time"``, with its open
+    branches counted (a node cut off stays open).  ``toward`` (robot ->
     vertex indices, a cover's sets) changes which branch of a pair goes first: the one that agrees with it
     ("holds ``v``" where that set holds ``v``, else "does not"), so the dive follows that cover; another order
     than the default's, for a second search on the same neighbourhood.  ``resume``: the ``pending`` branches of
@@ -109,7 +110,7 @@ def branch_and_price(clp: ConfigLP, level: float, seconds: float = math.inf, *, 
         if left <= 0 or (stop is not None and stop()):
             break
         forbid, force, depth = stack.pop()
-        r = clp.level(level, left, forbid=forbid, force=force, cover_seconds=NODE_COVER_SECONDS)
+        r = clp.level(level, left, forbid=forbid, force=force, cover_seconds=NODE_COVER_SECONDS, stop=stop)
         out.nodes += 1
         out.depth = max(out.depth, depth)
         if progress is not None:

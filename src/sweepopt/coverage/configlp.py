@@ -250,7 +250,7 @@ class ConfigLP:
 
     # ------------------------------------------------------------------ one level
     def level(self, T: float, seconds: float = math.inf, *, cover_seconds: float = COVER_SECONDS,
-              forbid: dict | None = None, force: dict | None = None) -> LevelResult:
+              forbid: dict | None = None, force: dict | None = None, stop=None) -> LevelResult:
         """Column generation at level ``T`` until the Lagrangian bound proves it infeasible, the LP covers
         everything (then the integer master over the columns looks for a cover for ``cover_seconds``), or
         ``seconds`` have passed.
@@ -258,7 +258,9 @@ class ConfigLP:
         ``forbid`` and ``force`` (robot -> vertex indices) restrict the covers looked at to those where robot
         ``i``'s set holds none of ``forbid[i]`` and all of ``force[i]``: a branch of a branch-and-price
         (``models/treecover.md``, "Configuration LP", Branches).  Then ``"infeasible"`` means no cover of
-        makespan ``T`` *in that branch*.  ``mix`` holds the last master's share of each robot in each vertex."""
+        makespan ``T`` *in that branch*.  ``mix`` holds the last master's share of each robot in each vertex.
+        ``stop``, if given, is asked after each round of pricing: when it says so the column generation ends as
+        ``"time"`` (a branch-and-price that has more urgent work, :func:`~sweepopt.coverage.branch.branch_and_price`)."""
         if not math.isfinite(T):
             raise InstanceError(f"a level must be a finite number, got {T!r}")
         t0 = time.perf_counter()
@@ -349,7 +351,7 @@ class ConfigLP:
                 for c in new:
                     add_cut(c)
                 if new:
-                    if time.perf_counter() > deadline:
+                    if time.perf_counter() > deadline or (stop is not None and stop()):
                         break
                     continue
             if lp < 1e-9:
@@ -397,7 +399,7 @@ class ConfigLP:
             if not added:  # converged: the master's optimum is the bound, and it is not above 0
                 res.status = "lp-feasible" if lp < 1e-6 else "stalled"
                 break
-            if time.perf_counter() > deadline:
+            if time.perf_counter() > deadline or (stop is not None and stop()):
                 break
         res.lb = best_lb
         if center is not None:

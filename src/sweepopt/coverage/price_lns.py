@@ -55,7 +55,8 @@ BAND = 2
 class PriceLNSResult:
     """What the search came to: ``sets`` (node sets per robot) of the lightest cover found, ``None`` when none
     was lighter than the start (or than the last cover taken from ``better``); ``makespan`` the makespan of the
-    search's incumbent; ``tries``, a dict per group tried (level, free robots, status, nodes, seconds);
+    search's incumbent; ``tries``, a dict per group tried (level, free robots, status, nodes, seconds, and
+    ``ended``: seconds into the search when the try ended);
     ``stopped``: ``"time"``, ``"no group left"``, ``"passes done"`` or ``"lower bound met"``; ``taken``: how many covers it took
     from ``better``."""
 
@@ -198,7 +199,7 @@ def price_lns(clp: ConfigLP, sets: Sequence[set], *, seconds: float, try_seconds
                                      stop=offered, resume=resume,
                                      toward={i: {P.idx[v] for v in cur[i]} for i in free} if toward else None)
                 rec = {"level": level, "free": free, "status": b.status, "nodes": b.nodes,
-                       "seconds": round(b.seconds, 3)}
+                       "seconds": round(b.seconds, 3), "ended": round(time.perf_counter() - t0, 3)}
                 res.tries.append(rec)
                 if progress is not None:
                     progress(rec)

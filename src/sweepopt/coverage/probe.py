@@ -167,7 +167,11 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                 if left <= 0.5:
                     _send(out, "stopped", levels[0], "time", time.perf_counter() - t0)
                     return
-                r = clp.level(levels[0], left)
+                # an incumbent two levels up gets the neighbourhood search first, even while the LP converges
+                r = clp.level(levels[0], left, stop=lambda: _search_waiting(clp, levels[0]))
+                if r.status == "time" and _search_waiting(clp, levels[0]):
+                    _lighter_than_incumbent(clp, levels[0], seconds - (time.perf_counter() - t0), t0, out)
+                    continue  # the level's column generation goes on from the columns it has
                 if r.status == "infeasible":
                     _send(out, "infeasible", levels.pop(0), "config-lp", time.perf_counter() - t0)
                     continue
@@ -183,8 +187,8 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                     _lighter_than_incumbent(clp, levels[0], seconds - (time.perf_counter() - t0), t0, out)
                     b = branch_and_price(clp, levels[0], seconds - (time.perf_counter() - t0),
                                          progress=_node_reporter(out, levels[0], t0),
-                                         stop=lambda: _offer_waiting(clp, levels[0]))
-                    if not (b.status == "time" and _offer_waiting(clp, levels[0])):
+                                         stop=lambda: _search_waiting(clp, levels[0]))
+                    if not (b.status == "time" and _search_waiting(clp, levels[0])):
                         break
                 if b.status == "infeasible":
                     _send(out, "infeasible", levels.pop(0), "branch-price", time.perf_counter() - t0)
@@ -253,6 +257,12 @@ def _offer_waiting(clp, level: float) -> bool:
     ``level`` (``LNS_ABOVE`` at most)."""
     sets = _untaken_offer()
     return sets is not None and level + 2.0 - 1e-9 <= float(clp.costs(sets).max()) <= level + LNS_ABOVE + 1e-9
+
+
+def _search_waiting(clp, level: float) -> bool:
+    """Whether the neighbourhood search has an offer to take (:func:`_offer_waiting`): the level's own column
+    generation or branching then gives way to it."""
+    return USE_PRICE_LNS and _offer_waiting(clp, level)
 
 
 def _lighter_than_incumbent(clp, level: float, seconds: float, t0: float, out) -> None:
