@@ -302,3 +302,45 @@ def test_a_stalled_regrouping_alternates_with_the_neighbourhood_search(monkeypat
     assert calls == [tc.LNS_STALL_SECONDS, tc.LNS_STALL_SECONDS]  # the first regrouping and the one between
     assert searched == [[2, 3, 4], [3, 3, 3]] and new.info["regroup"]["lns_rounds"] == 2
     assert cover.makespan == 3.0 and "lns_makespan" not in new.info["regroup"]  # the regrouping's, not the search's
+
+
+def test_a_regrouping_with_no_group_left_hands_the_time_to_the_neighbourhood_search(monkeypatch):
+    """Every small group tried far above the bound (a local optimum of the regrouping, maze_large k = 8 with
+    seed 1 at 79 against 73): the neighbourhood search takes the time left, and its lighter cover is kept."""
+    from sweepopt.coverage import regroup as regroup_mod
+    from sweepopt.coverage import treecover as tc
+
+    g = nx.path_graph(9)
+    roots = [0, 4, 8]
+    start, lighter = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], [{0, 1, 2}, {3, 4, 5}, {6, 7, 8}]
+    searched = []
+
+    def stuck(graph, roots, sets, **kw):
+        out = regroup_mod.RegroupResult([set(s) for s in sets], [], start=4.0, stopped="no group left")
+        out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
+        out.weights = list(out.cover.weights)
+        return out
+
+    def search(graph, roots, offsets, cover, seconds, lower, prober, progress):
+        searched.append(cover.makespan)
+        found = cover_from_sets(graph, list(roots), lighter, method="milp")
+        return found, {"run": True, "start": 4.0, "makespan": 3.0, "tried": 2, "stopped": "lower bound met",
+                       "seconds": 1.0}
+
+    monkeypatch.setattr(regroup_mod, "regroup", stuck)
+    monkeypatch.setattr(tc, "_neighbourhoods", search)
+    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
+
+    class Probe:
+        def bound_now(self):
+            return 1.0  # far below: the regrouping's stall rule would never hand over
+
+        def offer(self, sets):
+            pass
+
+    heur = cover_from_sets(g, roots, start, method="milp")
+    tcm = build_treecover(g, roots, upper=4.0)
+    cover, new, _ = tc._regrouped(g, roots, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None,
+                                  prober=Probe())
+    assert searched == [4.0] and cover.makespan == 3.0
+    assert new.info["regroup"]["lns_makespan"] == 3.0 and new.info["regroup"]["lns_rounds"] == 1

@@ -762,7 +762,8 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     ``prober``, the bound probe beside it, if any: the search stops when its cover meets the probe's bound, and
     each cover it accepts is offered to the probe (:meth:`~sweepopt.coverage.probe.BoundProbe.offer`).  Where
     the configuration LP applies, the regrouping hands the rest of its budget to branch-and-price on
-    neighbourhoods (:func:`_neighbourhoods`) once its makespan stalls (``LNS_STALL_SECONDS``); when that search
+    neighbourhoods (:func:`_neighbourhoods`) once its makespan stalls (``LNS_STALL_SECONDS``) or it has tried
+    every group (:func:`_stuck`); when that search
     has settled every group, the regrouping goes on from its cover until it stalls again, and so on.
 
     ``beside`` (no probe has the spare core): a second regrouping with the next seed runs there
@@ -796,7 +797,7 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
                  improved=improved)
     info = {"run": True, **rg.to_dict()}
     cover = rg.cover  # weighed as heur is (the model's weights)
-    stalled = lns and rg.stopped.startswith("its makespan")
+    stalled = lns and _stuck(rg)
     # the search is not held to the regrouping's cap when there is a time limit: where it runs the MIP has
     # nothing to add
     reach = REGROUP_SHARE * left if math.isfinite(left) else budget
@@ -819,7 +820,7 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
         if more.cover.makespan < cover.makespan - _TOL:
             info.pop("lns_makespan", None)  # the regrouping's own makespan now
         cover = more.cover
-        stalled = more.stopped.startswith("its makespan")
+        stalled = _stuck(more)
     if side is not None:
         # the side search has the same budget; it stops sooner when it runs out of groups
         wait = 0.0 if rg.stopped == "lower bound met" else max(0.0, budget - (time.perf_counter() - t0)) + 3.0
@@ -840,6 +841,13 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     new.info["regroup"] = info
     new.info["probe"] = tcm.info.get("probe", {})
     return cover, new, new.encode(cover.sets, graph)
+
+
+def _stuck(rg) -> bool:
+    """Whether a regrouping ended where the neighbourhood search should take over: its makespan stalled near the
+    bound, or every group of its size was tried without a lighter cover (a local optimum of the small groups,
+    wherever the bound is: maze_large k = 8 with seed 1 stops at 79 with a minute left)."""
+    return rg.stopped.startswith("its makespan") or rg.stopped == "no group left"
 
 
 def _config_lp_applies(graph, roots, offsets) -> bool:
