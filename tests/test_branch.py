@@ -169,3 +169,12 @@ def test_a_search_out_of_time_goes_on_from_its_open_branches():
     # on from the root's two branches: "robot 0 holds 2" (closed), then "it does not" (a cover)
     assert rest.status == "cover" and rest.nodes == 2 and len(calls) == 3
     assert calls[1][1] == {0: {2}} and calls[2][0].get(0) == {2}
+
+
+def test_a_node_cut_off_by_stop_stays_open():
+    """``stop`` is asked within a node's column generation too: the node it cuts off is left open, not closed."""
+    clp = ConfigLP(nx.grid_2d_graph(3, 5), [(0, 0), (2, 4)])  # level 8 needs two rounds of pricing at the root
+    answers = iter([False])  # before the root: go on; within it: stop
+    r = branch_and_price(clp, 8.0, 30.0, stop=lambda: next(answers, True))
+    assert (r.status, r.nodes, r.open) == ("time", 1, 1)
+    assert branch_and_price(clp, 8.0, 30.0, resume=r.pending).status == "cover"

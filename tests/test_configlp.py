@@ -426,29 +426,31 @@ def test_probe_searches_neighbourhoods_of_a_cover_offered_two_levels_up(monkeypa
     assert msgs[2][2]["improved"] is True and msgs[3][2] == "time (1 nodes, 1 open)"
 
 
-def test_the_levels_column_generation_gives_way_to_a_cover_offered_two_levels_up(monkeypatch):
-    """An offer that arrives while the LP at a level still converges is searched from at once; the level's
-    column generation then goes on (and here the branching takes it)."""
+def test_the_levels_lp_is_not_cut_off_for_an_offer_but_the_branching_is(monkeypatch):
+    """The LP at a level runs to its end whatever the owner offers (its bound comes first); the neighbourhood
+    search then takes the offer before the branching, and the branching gives way to the next offer."""
     from sweepopt.coverage import branch, price_lns as lns_mod
 
     calls = []
 
     def level(self, T, seconds=0, stop=None, **kw):
-        stopped = stop is not None and stop()
-        calls.append(("level", stopped))
-        return configlp.LevelResult(T, "time" if stopped else "lp-feasible")
+        calls.append(("level", stop is None))
+        return configlp.LevelResult(T, "lp-feasible")
 
     def lns(clp, sets, *, seconds, lower, **_kw):
         calls.append(("lns", lower))
         return lns_mod.PriceLNSResult(start=4.0, makespan=4.0, stopped="time")
 
+    def bp(clp, level, seconds, stop=None, **kw):
+        calls.append(("branch", stop()))
+        return branch.BranchResult(level, "time", nodes=1, open=1)
+
     monkeypatch.setattr(ConfigLP, "level", level)
     monkeypatch.setattr(lns_mod, "price_lns", lns)
-    monkeypatch.setattr(branch, "branch_and_price",
-                        lambda clp, level, seconds, **kw: branch.BranchResult(level, "time", nodes=1, open=1))
+    monkeypatch.setattr(branch, "branch_and_price", bp)
     _offered(monkeypatch, ROW_COVER4)
     msgs = _worker_messages(monkeypatch, ROW, [(0, 0), (0, 5)], [2.0])
-    assert calls == [("level", True), ("lns", 3.0), ("level", False)]
+    assert calls == [("level", True), ("lns", 3.0), ("branch", False)]  # the search took the offer
     assert [m[0] for m in msgs] == ["lns", "stopped"] and msgs[1][2] == "time (1 nodes, 1 open)"
 
 

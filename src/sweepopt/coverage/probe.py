@@ -167,11 +167,9 @@ def _levels_worker(graph: nx.Graph, roots: list, offsets, levels: list[float], s
                 if left <= 0.5:
                     _send(out, "stopped", levels[0], "time", time.perf_counter() - t0)
                     return
-                # an incumbent two levels up gets the neighbourhood search first, even while the LP converges
-                r = clp.level(levels[0], left, stop=lambda: _search_waiting(clp, levels[0]))
-                if r.status == "time" and _search_waiting(clp, levels[0]):
-                    _lighter_than_incumbent(clp, levels[0], seconds - (time.perf_counter() - t0), t0, out)
-                    continue  # the level's column generation goes on from the columns it has
+                # the level's LP is not cut off for an offer: the bound first (a search that took the core before
+                # 72 was proven left maze_large k = 8 at bound 72, models/treecover.md)
+                r = clp.level(levels[0], left)
                 if r.status == "infeasible":
                     _send(out, "infeasible", levels.pop(0), "config-lp", time.perf_counter() - t0)
                     continue
