@@ -344,3 +344,43 @@ def test_a_regrouping_with_no_group_left_hands_the_time_to_the_neighbourhood_sea
                                   prober=Probe())
     assert searched == [4.0] and cover.makespan == 3.0
     assert new.info["regroup"]["lns_makespan"] == 3.0 and new.info["regroup"]["lns_rounds"] == 1
+
+
+def test_a_regrouping_with_no_group_left_is_not_run_again_on_the_same_cover(monkeypatch):
+    """The search after a regrouping that tried every group finds nothing lighter: regrouping that same cover
+    again would only try the same groups, so the time goes to the MIP."""
+    from sweepopt.coverage import regroup as regroup_mod
+    from sweepopt.coverage import treecover as tc
+
+    g = nx.path_graph(9)
+    roots = [0, 4, 8]
+    start = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}]
+    regroups, searches = [], []
+
+    def stuck(graph, roots, sets, **kw):
+        regroups.append(1)
+        out = regroup_mod.RegroupResult([set(s) for s in sets], [], start=4.0, stopped="no group left")
+        out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
+        out.weights = list(out.cover.weights)
+        return out
+
+    def search(graph, roots, offsets, cover, seconds, lower, prober, progress):
+        searches.append(1)
+        return None, {"run": True, "start": 4.0, "makespan": 4.0, "tried": 2, "stopped": "passes done",
+                      "seconds": 1.0}
+
+    monkeypatch.setattr(regroup_mod, "regroup", stuck)
+    monkeypatch.setattr(tc, "_neighbourhoods", search)
+    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
+
+    class Probe:
+        def bound_now(self):
+            return 1.0
+
+        def offer(self, sets):
+            pass
+
+    heur = cover_from_sets(g, roots, start, method="milp")
+    tcm = build_treecover(g, roots, upper=4.0)
+    tc._regrouped(g, roots, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None, prober=Probe())
+    assert (len(regroups), len(searches)) == (1, 1)

@@ -258,8 +258,8 @@ def _offer_waiting(clp, level: float) -> bool:
 
 
 def _search_waiting(clp, level: float) -> bool:
-    """Whether the neighbourhood search has an offer to take (:func:`_offer_waiting`): the level's own column
-    generation or branching then gives way to it."""
+    """Whether the neighbourhood search has an offer to take (:func:`_offer_waiting`): the branching at the
+    level then gives way to it (never, with the search turned off: ``USE_PRICE_LNS``)."""
     return USE_PRICE_LNS and _offer_waiting(clp, level)
 
 

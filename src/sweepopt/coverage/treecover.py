@@ -801,16 +801,20 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
     # the search is not held to the regrouping's cap when there is a time limit: where it runs the MIP has
     # nothing to add
     reach = REGROUP_SHARE * left if math.isfinite(left) else budget
+    last = rg
     while stalled and cover is not None and reach - (time.perf_counter() - t0) >= LNS_MIN_SECONDS:
         found, info["lns"] = _neighbourhoods(graph, roots, offsets, cover, reach - (time.perf_counter() - t0),
                                              tcm.info["lower"], prober, progress)
         info["lns_rounds"] = info.get("lns_rounds", 0) + 1
-        if found is not None and _lighter(found.weights, cover.weights):
+        moved = found is not None and _lighter(found.weights, cover.weights)
+        if moved:
             cover, info["lns_makespan"] = found, found.makespan
         left_over = reach - (time.perf_counter() - t0)
         if info["lns"].get("stopped") not in ("no group left", "passes done") or \
                 left_over < LNS_STALL_SECONDS + LNS_MIN_SECONDS:
             break
+        if last.stopped == "no group left" and not moved:
+            break  # the regrouping has tried every group of this very cover: it would only try them again
         # every group settled, or tried twice, without a lighter cover: regroup on for another cover of this
         # makespan (the lexicographically lighter ones differ where the groups did not look), then search again
         more = regroup(graph, roots, cover.sets, **{**options, "time_limit": left_over}, seed=seed, threads=threads,
@@ -819,7 +823,7 @@ def _regrouped(graph, roots, offsets, heur: TreeCover, tcm: TreeCoverModel, time
             break
         if more.cover.makespan < cover.makespan - _TOL:
             info.pop("lns_makespan", None)  # the regrouping's own makespan now
-        cover = more.cover
+        cover, last = more.cover, more
         stalled = _stuck(more)
     if side is not None:
         # the side search has the same budget; it stops sooner when it runs out of groups
