@@ -28,7 +28,8 @@ __all__ = ["BranchResult", "branch_and_price", "behind_weights"]
 
 #: seconds the integer master looks for a cover at each node: where it finds one it does so at once, and at 1 s
 #: it took a fifth of a neighbourhood's time on maze_large k = 8 (25 s of 120); with 0.3 s maze_medium k = 4's
-#: cover of 63 comes by the same dive in 44 s instead of 61 (models/treecover.md, "Thirtieth session")
+#: cover of 63 comes by the same dive in 44 s instead of 61, and maze_large k = 8 finds 74 in three 120 s runs of
+#: eight, none of fifteen before (models/treecover.md, "Thirtieth session")
 NODE_COVER_SECONDS = 0.3
 
 
