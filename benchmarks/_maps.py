@@ -1,4 +1,5 @@
-"""The maps a benchmark script runs on: the ``.map`` files of a folder, by name, up to a side length."""
+"""The maps a benchmark script runs on: the ``.map`` files of a folder, by name, up to a side length; and the
+published MIP-MCPP instances."""
 
 from __future__ import annotations
 
@@ -37,6 +38,19 @@ def maps_in(folder: Path, keep: Callable[[str], bool] | None = None, max_side: i
     if not out:
         _fail(f"{folder}: none of its {len(files)} maps is selected (check --only and --max-side {max_side})")
     return out
+
+
+#: the mcpp folder beside the project's checkout (``../shared/benchmarks/mcpp``), the scripts' default
+DEFAULT_MCPP = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "mcpp"
+
+
+def mcpp_instances(folder: Path | str) -> Path:
+    """The MIP-MCPP instance folder of the mcpp folder ``folder``; a missing one ends the script with one line on
+    stderr and exit code 2."""
+    base = Path(folder) / "mip-mcpp" / "instances"
+    if not base.exists():
+        _fail(f"{base} not found: pass the mcpp folder (../shared/benchmarks/mcpp)")
+    return base
 
 
 def _fail(message: str) -> None:

@@ -24,11 +24,11 @@ ours; ``--tau`` also solves terrain_small k = 2 with the published objective to 
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import sweepopt
+from _maps import DEFAULT_MCPP, mcpp_instances
 
 # instance, k, published best makespan of the row (the smallest of MFC, MSTC*, DARP, MIP, LS-MCPP),
 # published proven MIP optimum (target: prove it within the time limit) or None
@@ -103,7 +103,7 @@ def run_row(path: Path, k: int, limit: float, seed: int) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mcpp", nargs="?", default=str(Path(__file__).resolve().parents[1].parent / "shared/benchmarks/mcpp"))
+    ap.add_argument("mcpp", nargs="?", default=str(DEFAULT_MCPP))
     ap.add_argument("--time-limit", type=float, default=60.0, help="MILP seconds on the rows with a published optimum")
     ap.add_argument("--time-limit-other", type=float, default=120.0, help="MILP seconds on the other rows")
     ap.add_argument("--rows", nargs="*", help="only instances whose name contains one of these")
@@ -112,10 +112,7 @@ def main() -> int:
     ap.add_argument("--gap-rows", action="store_true",
                     help="only the rows that stop at the time limit (issue 9 target: gap <= 2 %% at 120 s)")
     args = ap.parse_args()
-    base = Path(args.mcpp) / "mip-mcpp" / "instances"
-    if not base.exists():
-        print(f"{base} not found: pass the mcpp folder (../shared/benchmarks/mcpp)", file=sys.stderr)
-        return 2
+    base = mcpp_instances(args.mcpp)
     head = (f"{'instance':<26} {'k':>2} {'heur':>8} {'forest':>8} {'milp':>8} {'bound':>8} {'gap%':>6} "
             f"{'regroup':>8} {'lp':>8} {'bneck':>8} {'probe':>8} {'status':>9} {'mip s':>6} {'wall s':>6} {'best':>8} {'verdict':>8} "
             "checked")

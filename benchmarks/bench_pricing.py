@@ -14,13 +14,13 @@ per call on this 2-core machine, 92 % of a branch-and-price node.
 from __future__ import annotations
 
 import argparse
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 import sweepopt
+from _maps import DEFAULT_MCPP, mcpp_instances
 from sweepopt.coverage.configlp import ConfigLP, applicable
 from sweepopt.coverage.tree_plans import tree_setup
 
@@ -63,13 +63,10 @@ def run(path: Path, robots: int, level: float) -> dict:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("mcpp", nargs="?", default=str(Path(__file__).resolve().parents[1].parent / "shared/benchmarks/mcpp"))
+    ap.add_argument("mcpp", nargs="?", default=str(DEFAULT_MCPP))
     ap.add_argument("--rows", nargs="*", help="only instances whose name contains one of these")
     args = ap.parse_args()
-    base = Path(args.mcpp) / "mip-mcpp" / "instances"
-    if not base.exists():
-        print(f"{base} not found: pass the mcpp folder (../shared/benchmarks/mcpp)", file=sys.stderr)
-        return 2
+    base = mcpp_instances(args.mcpp)
     head = (f"{'instance':<32} {'k':>2} {'n':>5} {'bags':>5} {'width':>5} {'build s':>7} {'level':>5} "
             f"{'status':>12} {'level s':>7} {'calls':>6} {'ms/call':>7} {'pricing':>7}")
     print(head)

@@ -260,45 +260,66 @@ def test_a_stalled_makespan_near_the_bound_hands_the_time_over():
         regroup(g, [0, 4, 8], sets, stall=0.0)
 
 
-def test_a_stalled_regrouping_alternates_with_the_neighbourhood_search(monkeypatch):
-    """The regrouping stalls near the probe's bound: the neighbourhood search takes over; when it has settled
-    every group, the regrouping goes on from the cover for another of the same makespan, and the search again."""
+PATH9, PATH9_ROOTS = nx.path_graph(9), [0, 4, 8]
+PATH9_START = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}]  # makespan 4 (the optimum is 3)
+
+
+def _regrouping_result(sets, stopped: str):
+    """A :class:`RegroupResult` of the sets ``sets`` of PATH9, weighed, that stopped for ``stopped``."""
+    from sweepopt.coverage import regroup as regroup_mod
+
+    out = regroup_mod.RegroupResult([set(s) for s in sets], [], start=4.0, stopped=stopped)
+    out.cover = cover_from_sets(PATH9, PATH9_ROOTS, out.sets, method="milp")
+    out.weights = list(out.cover.weights)
+    return out
+
+
+class _Probe:
+    """A bound probe that only says its bound and takes offers."""
+
+    def __init__(self, bound: float):
+        self.bound = bound
+
+    def bound_now(self):
+        return self.bound
+
+    def offer(self, sets):
+        pass
+
+
+def _regrouped_with(monkeypatch, regroup, search, bound: float):
+    """``treecover._regrouped`` on PATH9 from PATH9_START with 60 s, the regrouping and the neighbourhood search
+    replaced by ``regroup`` and ``search``, beside a probe whose bound is ``bound``."""
     from sweepopt.coverage import regroup as regroup_mod
     from sweepopt.coverage import treecover as tc
 
-    g = nx.path_graph(9)
-    roots = [0, 4, 8]
-    covers = [[{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], [{0, 1}, {2, 3, 4}, {5, 6, 7, 8}], [{0, 1, 2}, {3, 4, 5}, {6, 7, 8}]]
+    monkeypatch.setattr(regroup_mod, "regroup", regroup)
+    monkeypatch.setattr(tc, "_neighbourhoods", search)
+    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
+    heur = cover_from_sets(PATH9, PATH9_ROOTS, PATH9_START, method="milp")
+    tcm = build_treecover(PATH9, PATH9_ROOTS, upper=4.0)
+    return tc._regrouped(PATH9, PATH9_ROOTS, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None,
+                         prober=_Probe(bound))
+
+
+def test_a_stalled_regrouping_alternates_with_the_neighbourhood_search(monkeypatch):
+    """The regrouping stalls near the probe's bound: the neighbourhood search takes over; when it has settled
+    every group, the regrouping goes on from the cover for another of the same makespan, and the search again."""
+    from sweepopt.coverage import treecover as tc
+
+    covers = [PATH9_START, [{0, 1}, {2, 3, 4}, {5, 6, 7, 8}], [{0, 1, 2}, {3, 4, 5}, {6, 7, 8}]]
     calls, searched = [], []
 
     def stalled(graph, roots, sets, **kw):
         calls.append(kw.get("stall"))
-        out = regroup_mod.RegroupResult([set(s) for s in covers[len(calls)]], [], start=4.0,
-                                        stopped="its makespan did not fall in 12 s")
-        out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
-        out.weights = list(out.cover.weights)
-        return out
+        return _regrouping_result(covers[len(calls)], "its makespan did not fall in 12 s")
 
     def search(graph, roots, offsets, cover, seconds, lower, prober, progress):
         searched.append(sorted(len(s) for s in cover.sets))
         stopped = "no group left" if len(searched) == 1 else "time"
         return None, {"run": True, "start": 4.0, "makespan": 4.0, "tried": 3, "stopped": stopped, "seconds": 1.0}
 
-    monkeypatch.setattr(regroup_mod, "regroup", stalled)
-    monkeypatch.setattr(tc, "_neighbourhoods", search)
-    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
-
-    class Probe:
-        def bound_now(self):
-            return 3.0
-
-        def offer(self, sets):
-            pass
-
-    heur = cover_from_sets(g, roots, covers[0], method="milp")
-    tcm = build_treecover(g, roots, upper=4.0)
-    cover, new, _ = tc._regrouped(g, roots, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None,
-                                  prober=Probe())
+    cover, new, _ = _regrouped_with(monkeypatch, stalled, search, bound=3.0)
     assert calls == [tc.LNS_STALL_SECONDS, tc.LNS_STALL_SECONDS]  # the first regrouping and the one between
     assert searched == [[2, 3, 4], [3, 3, 3]] and new.info["regroup"]["lns_rounds"] == 2
     assert cover.makespan == 3.0 and "lns_makespan" not in new.info["regroup"]  # the regrouping's, not the search's
@@ -307,19 +328,11 @@ def test_a_stalled_regrouping_alternates_with_the_neighbourhood_search(monkeypat
 def test_a_regrouping_with_no_group_left_hands_the_time_to_the_neighbourhood_search(monkeypatch):
     """Every small group tried far above the bound (a local optimum of the regrouping, maze_large k = 8 with
     seed 1 at 79 against 73): the neighbourhood search takes the time left, and its lighter cover is kept."""
-    from sweepopt.coverage import regroup as regroup_mod
-    from sweepopt.coverage import treecover as tc
-
-    g = nx.path_graph(9)
-    roots = [0, 4, 8]
-    start, lighter = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}], [{0, 1, 2}, {3, 4, 5}, {6, 7, 8}]
+    lighter = [{0, 1, 2}, {3, 4, 5}, {6, 7, 8}]
     searched = []
 
     def stuck(graph, roots, sets, **kw):
-        out = regroup_mod.RegroupResult([set(s) for s in sets], [], start=4.0, stopped="no group left")
-        out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
-        out.weights = list(out.cover.weights)
-        return out
+        return _regrouping_result(sets, "no group left")
 
     def search(graph, roots, offsets, cover, seconds, lower, prober, progress):
         searched.append(cover.makespan)
@@ -327,21 +340,8 @@ def test_a_regrouping_with_no_group_left_hands_the_time_to_the_neighbourhood_sea
         return found, {"run": True, "start": 4.0, "makespan": 3.0, "tried": 2, "stopped": "lower bound met",
                        "seconds": 1.0}
 
-    monkeypatch.setattr(regroup_mod, "regroup", stuck)
-    monkeypatch.setattr(tc, "_neighbourhoods", search)
-    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
-
-    class Probe:
-        def bound_now(self):
-            return 1.0  # far below: the regrouping's stall rule would never hand over
-
-        def offer(self, sets):
-            pass
-
-    heur = cover_from_sets(g, roots, start, method="milp")
-    tcm = build_treecover(g, roots, upper=4.0)
-    cover, new, _ = tc._regrouped(g, roots, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None,
-                                  prober=Probe())
+    # a bound far below: the regrouping's stall rule would never hand over
+    cover, new, _ = _regrouped_with(monkeypatch, stuck, search, bound=1.0)
     assert searched == [4.0] and cover.makespan == 3.0
     assert new.info["regroup"]["lns_makespan"] == 3.0 and new.info["regroup"]["lns_rounds"] == 1
 
@@ -349,38 +349,16 @@ def test_a_regrouping_with_no_group_left_hands_the_time_to_the_neighbourhood_sea
 def test_a_regrouping_with_no_group_left_is_not_run_again_on_the_same_cover(monkeypatch):
     """The search after a regrouping that tried every group finds nothing lighter: regrouping that same cover
     again would only try the same groups, so the time goes to the MIP."""
-    from sweepopt.coverage import regroup as regroup_mod
-    from sweepopt.coverage import treecover as tc
-
-    g = nx.path_graph(9)
-    roots = [0, 4, 8]
-    start = [{0}, {1, 2, 3, 4}, {5, 6, 7, 8}]
     regroups, searches = [], []
 
     def stuck(graph, roots, sets, **kw):
         regroups.append(1)
-        out = regroup_mod.RegroupResult([set(s) for s in sets], [], start=4.0, stopped="no group left")
-        out.cover = cover_from_sets(graph, list(roots), out.sets, method="milp")
-        out.weights = list(out.cover.weights)
-        return out
+        return _regrouping_result(sets, "no group left")
 
     def search(graph, roots, offsets, cover, seconds, lower, prober, progress):
         searches.append(1)
         return None, {"run": True, "start": 4.0, "makespan": 4.0, "tried": 2, "stopped": "passes done",
                       "seconds": 1.0}
 
-    monkeypatch.setattr(regroup_mod, "regroup", stuck)
-    monkeypatch.setattr(tc, "_neighbourhoods", search)
-    monkeypatch.setattr(tc, "_config_lp_applies", lambda *a: True)
-
-    class Probe:
-        def bound_now(self):
-            return 1.0
-
-        def offer(self, sets):
-            pass
-
-    heur = cover_from_sets(g, roots, start, method="milp")
-    tcm = build_treecover(g, roots, upper=4.0)
-    tc._regrouped(g, roots, None, heur, tcm, 60.0, time.perf_counter(), 0, 1, lambda *a: None, prober=Probe())
+    _regrouped_with(monkeypatch, stuck, search, bound=1.0)
     assert (len(regroups), len(searches)) == (1, 1)
